@@ -99,13 +99,13 @@ impl Demonstration {
                 });
             }
         }
-        if let Some(labels) = &labels {
-            if labels.len() != samples.len() {
-                return Err(DemonstrationError::LabelCount {
-                    samples: samples.len(),
-                    labels: labels.len(),
-                });
-            }
+        if let Some(labels) = &labels
+            && labels.len() != samples.len()
+        {
+            return Err(DemonstrationError::LabelCount {
+                samples: samples.len(),
+                labels: labels.len(),
+            });
         }
         Ok(Demonstration {
             meta,
