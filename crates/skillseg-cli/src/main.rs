@@ -1,3 +1,36 @@
-fn main() {
-    println!("skillseg: work in progress");
+//! The `skillseg` command-line tool: simulate, inspect, train, segment and watch kinesthetic
+//! demonstrations.
+
+mod commands;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Live skill recognition during kinesthetic teaching.
+#[derive(Parser)]
+#[command(name = "skillseg", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a summary of a demonstration file: duration, rate, labels, wrench ranges.
+    Inspect(commands::inspect::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect(args) => commands::inspect::run(args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(err) => {
+            eprintln!("error: {err:#}");
+            // Exit code 2 means the input was invalid; the message says where and why.
+            ExitCode::from(2)
+        }
+    }
 }
