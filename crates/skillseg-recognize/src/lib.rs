@@ -8,3 +8,4 @@ pub mod pool;
 pub mod postprocess;
 pub mod scoring;
 pub mod search;
+pub mod task;
