@@ -1,0 +1,427 @@
+//! Streaming reader of demonstration CSV v1.
+//!
+//! A hand-rolled line parser rather than the `csv` crate: the format has no quoting, and parsing
+//! each line ourselves gives every error its exact line and column name, keeps one reused buffer
+//! for the whole file (multi-gigabyte recordings stream in constant memory) and lets the reader
+//! validate across lines (time order, label consistency) as it goes.
+
+use crate::error::{ReadError, ReadErrorKind};
+use crate::format::{COLUMNS, HEADER, LABEL_COLUMN, QUATERNION_COLUMNS, QUATERNION_TOLERANCE};
+use crate::is_gzip;
+use flate2::read::MultiGzDecoder;
+use skillseg_core::nalgebra::{Quaternion, Vector3};
+use skillseg_core::{DemoMeta, Demonstration, GripperState, Sample, Skill};
+use std::fs::File;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+
+/// Read buffer size: large enough that a multi-gigabyte file is read in few system calls.
+const BUFFER_BYTES: usize = 1 << 16;
+
+/// One sample of a file, with the line it came from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Record {
+    /// 1-based line number in the (decompressed) file.
+    pub line: u64,
+    /// The sample.
+    pub sample: Sample,
+    /// Its ground-truth label, if the file is labelled.
+    pub label: Option<Skill>,
+}
+
+/// A problem found on a line, before the file name and line number are attached.
+type LineError = (Option<&'static str>, ReadErrorKind);
+
+/// Streams the records of a demonstration CSV v1, validating each line as it is read.
+///
+/// The iterator yields `Ok(record)` per sample, or one `Err` and then ends. Besides per-field
+/// checks it enforces, across lines, strictly increasing time and labels that are either all
+/// present or all absent; a file with a header and no samples yields [`ReadErrorKind::NoSamples`].
+pub struct DemoReader<R> {
+    input: R,
+    path: PathBuf,
+    has_label_column: bool,
+    /// Number of the last line read.
+    line: u64,
+    buffer: Vec<u8>,
+    /// Time and line of the previous sample.
+    previous: Option<(f64, u64)>,
+    /// Whether the first sample had a label, and its line: every later sample must agree.
+    first_labelled: Option<(bool, u64)>,
+    /// The first of a run of blank lines: fine at the end of a file, an error before more data.
+    pending_blank: Option<u64>,
+    finished: bool,
+}
+
+impl DemoReader<Box<dyn BufRead + Send>> {
+    /// Opens a file, decompressing it if its name ends in `.gz`, and reads its header.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, ReadError> {
+        let path = path.as_ref();
+        let file = File::open(path).map_err(|err| ReadError {
+            path: path.to_owned(),
+            line: None,
+            column: None,
+            kind: ReadErrorKind::Io(err),
+        })?;
+        let input: Box<dyn BufRead + Send> = if is_gzip(path) {
+            Box::new(BufReader::with_capacity(
+                BUFFER_BYTES,
+                MultiGzDecoder::new(BufReader::with_capacity(BUFFER_BYTES, file)),
+            ))
+        } else {
+            Box::new(BufReader::with_capacity(BUFFER_BYTES, file))
+        };
+        DemoReader::new(input, path)
+    }
+}
+
+impl<R: BufRead> DemoReader<R> {
+    /// Reads the header from `input`; `path` names the source in errors.
+    pub fn new(input: R, path: impl Into<PathBuf>) -> Result<Self, ReadError> {
+        let mut reader = DemoReader {
+            input,
+            path: path.into(),
+            has_label_column: false,
+            line: 0,
+            buffer: Vec::with_capacity(256),
+            previous: None,
+            first_labelled: None,
+            pending_blank: None,
+            finished: false,
+        };
+        reader.read_header()?;
+        Ok(reader)
+    }
+
+    /// The file being read, as given.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Whether the header has a `label` column (its cells may still all be empty).
+    pub fn has_label_column(&self) -> bool {
+        self.has_label_column
+    }
+
+    /// Reads every remaining record into a demonstration whose source is the path.
+    pub fn read_all(self) -> Result<Demonstration, ReadError> {
+        let path = self.path.clone();
+        let mut samples = Vec::new();
+        let mut labels = Vec::new();
+        for record in self {
+            let record = record?;
+            samples.push(record.sample);
+            labels.extend(record.label);
+        }
+        // The reader guarantees all-or-none labels, so a partial vector cannot occur.
+        let labels = (!labels.is_empty()).then_some(labels);
+        let meta = DemoMeta {
+            source: path.display().to_string(),
+            nominal_rate_hz: None,
+        };
+        Demonstration::new(meta, samples, labels).map_err(|err| ReadError {
+            path,
+            line: None,
+            column: None,
+            kind: ReadErrorKind::Demonstration(err),
+        })
+    }
+
+    fn error(&self, line: Option<u64>, (column, kind): LineError) -> ReadError {
+        ReadError {
+            path: self.path.clone(),
+            line,
+            column,
+            kind,
+        }
+    }
+
+    /// Reads the next line into the buffer without its line ending; `false` at end of input.
+    fn next_line(&mut self) -> Result<bool, ReadError> {
+        self.buffer.clear();
+        let read = self
+            .input
+            .read_until(b'\n', &mut self.buffer)
+            .map_err(|err| self.error(Some(self.line + 1), (None, ReadErrorKind::Io(err))))?;
+        if read == 0 {
+            return Ok(false);
+        }
+        self.line += 1;
+        if self.buffer.last() == Some(&b'\n') {
+            self.buffer.pop();
+        }
+        if self.buffer.last() == Some(&b'\r') {
+            self.buffer.pop();
+        }
+        Ok(true)
+    }
+
+    fn text(&self) -> Result<&str, ReadError> {
+        std::str::from_utf8(&self.buffer)
+            .map_err(|_| self.error(Some(self.line), (None, ReadErrorKind::NotUtf8)))
+    }
+
+    fn read_header(&mut self) -> Result<(), ReadError> {
+        if !self.next_line()? {
+            return Err(self.error(None, (None, ReadErrorKind::Empty { expected: HEADER })));
+        }
+        let text = self.text()?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        if text.trim().is_empty() {
+            // Only blank lines is as good as empty; blank lines before a header are not.
+            while self.next_line()? {
+                if !self.text()?.trim().is_empty() {
+                    return Err(self.error(Some(1), (None, ReadErrorKind::MissingHeader(HEADER))));
+                }
+            }
+            return Err(self.error(None, (None, ReadErrorKind::Empty { expected: HEADER })));
+        }
+        match check_header(text) {
+            Ok(has_label_column) => {
+                self.has_label_column = has_label_column;
+                Ok(())
+            }
+            Err(problem) => Err(self.error(Some(self.line), problem)),
+        }
+    }
+
+    fn next_record(&mut self) -> Result<Option<Record>, ReadError> {
+        loop {
+            if !self.next_line()? {
+                if self.previous.is_none() {
+                    return Err(self.error(None, (None, ReadErrorKind::NoSamples)));
+                }
+                return Ok(None);
+            }
+            if self.text()?.trim().is_empty() {
+                self.pending_blank.get_or_insert(self.line);
+                continue;
+            }
+            if let Some(blank) = self.pending_blank {
+                return Err(self.error(Some(blank), (None, ReadErrorKind::EmptyLine)));
+            }
+            let line = self.line;
+            let record = parse_record(
+                self.text()?,
+                line,
+                self.has_label_column,
+                self.previous,
+                self.first_labelled,
+            )
+            .map_err(|problem| self.error(Some(line), problem))?;
+            self.previous = Some((record.sample.time, line));
+            self.first_labelled
+                .get_or_insert((record.label.is_some(), line));
+            return Ok(Some(record));
+        }
+    }
+}
+
+impl<R: BufRead> Iterator for DemoReader<R> {
+    type Item = Result<Record, ReadError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.finished {
+            return None;
+        }
+        let result = self.next_record().transpose();
+        // After an error or at the end, stop: later lines cannot be trusted to line up.
+        if !matches!(result, Some(Ok(_))) {
+            self.finished = true;
+        }
+        result
+    }
+}
+
+/// Reads a whole demonstration file (`.csv` or `.csv.gz`), checking every line.
+pub fn read_demonstration(path: impl AsRef<Path>) -> Result<Demonstration, ReadError> {
+    DemoReader::open(path)?.read_all()
+}
+
+/// Checks a header line (without BOM); returns whether it has the `label` column.
+fn check_header(text: &str) -> Result<bool, LineError> {
+    let names: Vec<&str> = text.split(',').map(str::trim).collect();
+    let known = |name: &str| COLUMNS.contains(&name) || name == LABEL_COLUMN;
+    let has_label_column = names.contains(&LABEL_COLUMN);
+    if names.len() == COLUMNS.len() + usize::from(has_label_column)
+        && names
+            .iter()
+            .zip(COLUMNS)
+            .all(|(found, expected)| *found == expected)
+    {
+        return Ok(has_label_column);
+    }
+    if let Some(unknown) = names.iter().find(|name| !known(name)) {
+        let kind = if unknown.parse::<f64>().is_ok() {
+            ReadErrorKind::MissingHeader(HEADER)
+        } else {
+            ReadErrorKind::UnknownColumn {
+                found: (*unknown).to_owned(),
+                expected: HEADER,
+            }
+        };
+        return Err((None, kind));
+    }
+    let all_names = COLUMNS.iter().chain([&LABEL_COLUMN]);
+    for name in all_names.clone() {
+        if names.iter().filter(|found| *found == name).count() > 1 {
+            return Err((Some(*name), ReadErrorKind::DuplicateColumn));
+        }
+    }
+    let missing: Vec<&'static str> = COLUMNS
+        .iter()
+        .copied()
+        .filter(|name| !names.contains(name))
+        .collect();
+    if !missing.is_empty() {
+        return Err((None, ReadErrorKind::MissingColumns { missing }));
+    }
+    // All known, none twice, none missing: the order is wrong.
+    let (found, expected) = names
+        .iter()
+        .zip(all_names)
+        .find(|(found, expected)| *found != *expected)
+        .map(|(found, expected)| ((*found).to_owned(), *expected))
+        .unwrap_or_default();
+    Err((
+        Some(expected),
+        ReadErrorKind::ReorderedColumns {
+            found,
+            expected,
+            order: HEADER,
+        },
+    ))
+}
+
+fn parse_number(field: &str) -> Result<f64, ReadErrorKind> {
+    let field = field.trim();
+    if field.is_empty() {
+        return Err(ReadErrorKind::EmptyField);
+    }
+    let value: f64 = field
+        .parse()
+        .map_err(|_| ReadErrorKind::NotANumber(field.to_owned()))?;
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(ReadErrorKind::NonFinite(field.to_owned()))
+    }
+}
+
+fn parse_gripper_state(field: &str) -> Result<GripperState, ReadErrorKind> {
+    let field = field.trim();
+    let invalid = || ReadErrorKind::GripperState(field.to_owned());
+    // Integral floats ("1.0") are accepted: some exporters write every column as float.
+    let value: f64 = field.parse().map_err(|_| invalid())?;
+    if value.fract() != 0.0 || value.abs() > 1.0 {
+        return Err(invalid());
+    }
+    GripperState::from_code(value as i64).map_err(|_| invalid())
+}
+
+fn parse_label(field: &str) -> Result<Option<Skill>, ReadErrorKind> {
+    let field = field.trim();
+    if field.is_empty() {
+        return Ok(None);
+    }
+    match field.parse::<Skill>() {
+        // `contact` is internal to the symbolic layer and never ground truth.
+        Ok(Skill::Contact) | Err(_) => Err(ReadErrorKind::UnknownLabel {
+            found: field.to_owned(),
+        }),
+        Ok(skill) => Ok(Some(skill)),
+    }
+}
+
+/// Parses and validates one data line given what came before it.
+fn parse_record(
+    text: &str,
+    line: u64,
+    has_label_column: bool,
+    previous: Option<(f64, u64)>,
+    first_labelled: Option<(bool, u64)>,
+) -> Result<Record, LineError> {
+    let expected = COLUMNS.len() + usize::from(has_label_column);
+    let found = text.bytes().filter(|&b| b == b',').count() + 1;
+    if found != expected {
+        // Name the first missing column; an extra field has no column to name.
+        let column = COLUMNS.iter().chain([&LABEL_COLUMN]).nth(found).copied();
+        let column = if found < expected { column } else { None };
+        return Err((column, ReadErrorKind::FieldCount { expected, found }));
+    }
+    let mut fields = text.split(',');
+    let mut values = [0.0; COLUMNS.len() - 1];
+    for (value, (name, field)) in values.iter_mut().zip(COLUMNS.iter().zip(fields.by_ref())) {
+        *value = parse_number(field).map_err(|kind| (Some(*name), kind))?;
+    }
+    let [
+        time,
+        pos_x,
+        pos_y,
+        pos_z,
+        quat_w,
+        quat_x,
+        quat_y,
+        quat_z,
+        force_x,
+        force_y,
+        force_z,
+        torque_x,
+        torque_y,
+        torque_z,
+        gripper_width,
+    ] = values;
+    if let Some((previous, previous_line)) = previous
+        && time <= previous
+    {
+        return Err((
+            Some("time"),
+            ReadErrorKind::TimeNotIncreasing {
+                time,
+                previous,
+                previous_line,
+            },
+        ));
+    }
+    let orientation = Quaternion::new(quat_w, quat_x, quat_y, quat_z);
+    let norm = orientation.norm();
+    if (norm - 1.0).abs() > QUATERNION_TOLERANCE {
+        return Err((
+            Some(QUATERNION_COLUMNS),
+            ReadErrorKind::QuaternionNorm {
+                norm,
+                tolerance: QUATERNION_TOLERANCE,
+            },
+        ));
+    }
+    let gripper_state = parse_gripper_state(fields.next().unwrap_or_default())
+        .map_err(|kind| (Some("gripper_state"), kind))?;
+    let label = match fields.next() {
+        Some(field) => parse_label(field).map_err(|kind| (Some(LABEL_COLUMN), kind))?,
+        None => None,
+    };
+    if let Some((first_has_label, first_line)) = first_labelled
+        && first_has_label != label.is_some()
+    {
+        return Err((
+            Some(LABEL_COLUMN),
+            ReadErrorKind::MixedLabels {
+                this_empty: label.is_none(),
+                first_line,
+            },
+        ));
+    }
+    Ok(Record {
+        line,
+        sample: Sample {
+            time,
+            position: Vector3::new(pos_x, pos_y, pos_z),
+            orientation,
+            force: Vector3::new(force_x, force_y, force_z),
+            torque: Vector3::new(torque_x, torque_y, torque_z),
+            gripper_width,
+            gripper_state,
+        },
+        label,
+    })
+}
