@@ -1,0 +1,313 @@
+//! The 35 features of a window or segment and the batch computation over a slice.
+//!
+//! Both the batch path ([`segment_features`]) and the incremental [`crate::SlidingWindow`]
+//! reduce their samples to the same [`Summary`] and turn it into features with
+//! [`Summary::write_features`], so every definition lives in exactly one place.
+
+use crate::DerivedSample;
+use skillseg_core::nalgebra::Vector3;
+
+/// Number of features per window or segment.
+pub const FEATURE_COUNT: usize = 35;
+
+/// The rate the paper was designed for; "sum of values" is normalised to it.
+pub const DESIGN_RATE_HZ: f64 = 50.0;
+
+/// The four magnitude channels the seven statistics are computed on, in feature order:
+/// `|v|`, `|ω|`, `|f|` (index [`FORCE`]), `|τ|` (index [`TORQUE`]).
+pub(crate) const CHANNEL_COUNT: usize = 4;
+pub(crate) const FORCE: usize = 2;
+pub(crate) const TORQUE: usize = 3;
+
+/// The magnitudes `[|v|, |ω|, |f|, |τ|]` of a sample, indexed by channel.
+pub(crate) fn channels(sample: &DerivedSample) -> [f64; CHANNEL_COUNT] {
+    [
+        sample.speed,
+        sample.angular_speed,
+        sample.force_norm,
+        sample.torque_norm,
+    ]
+}
+
+/// Feature names in output order: `<channel>__<statistic>` for the 28 tsfresh features (as
+/// tsfresh names its columns), then the seven of Table 1. See the crate docs for definitions.
+pub const FEATURE_NAMES: [&str; FEATURE_COUNT] = [
+    "speed__standard_deviation",
+    "speed__sum_values",
+    "speed__maximum",
+    "speed__median",
+    "speed__minimum",
+    "speed__variance",
+    "speed__mean",
+    "angular_speed__standard_deviation",
+    "angular_speed__sum_values",
+    "angular_speed__maximum",
+    "angular_speed__median",
+    "angular_speed__minimum",
+    "angular_speed__variance",
+    "angular_speed__mean",
+    "force__standard_deviation",
+    "force__sum_values",
+    "force__maximum",
+    "force__median",
+    "force__minimum",
+    "force__variance",
+    "force__mean",
+    "torque__standard_deviation",
+    "torque__sum_values",
+    "torque__maximum",
+    "torque__median",
+    "torque__minimum",
+    "torque__variance",
+    "torque__mean",
+    "mean_translation_power",
+    "mean_rotation_power",
+    "slope_to_max_force",
+    "slope_from_max_force",
+    "duration",
+    "distance",
+    "force_torque_r2",
+];
+
+/// Statistics of one channel over the samples of a window or segment.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ChannelSummary {
+    pub mean: f64,
+    /// Sum of squared deviations from the mean.
+    pub squared_deviations: f64,
+    pub minimum: f64,
+    pub maximum: f64,
+    pub median: f64,
+}
+
+impl ChannelSummary {
+    /// Exactly constant: decided on the exact extremes, so the batch and the incremental path
+    /// agree on it bit for bit, and rounding noise in the running sums cannot fake a spread.
+    fn is_constant(&self) -> bool {
+        self.maximum == self.minimum
+    }
+
+    /// The mean, pinned to the extremes (a constant channel gets its value exactly).
+    fn clean_mean(&self) -> f64 {
+        if self.is_constant() {
+            self.maximum
+        } else {
+            self.mean.clamp(self.minimum, self.maximum)
+        }
+    }
+
+    /// Population variance (numpy's `var`, ddof 0); exactly 0 for a constant channel.
+    fn variance(&self, count: usize) -> f64 {
+        if self.is_constant() {
+            0.0
+        } else {
+            (self.squared_deviations / count as f64).max(0.0)
+        }
+    }
+}
+
+/// Everything the 35 features need from a non-empty run of samples.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Summary {
+    pub count: usize,
+    pub first_time: f64,
+    pub last_time: f64,
+    pub first_position: Vector3<f64>,
+    pub last_position: Vector3<f64>,
+    pub first_force: f64,
+    pub last_force: f64,
+    /// Time of the first sample where `|f|` reaches its maximum.
+    pub max_force_time: f64,
+    pub channels: [ChannelSummary; CHANNEL_COUNT],
+    pub mean_translation_power: f64,
+    pub mean_rotation_power: f64,
+    /// Sum of `(|f| - mean)(|τ| - mean)`.
+    pub force_torque_codeviation: f64,
+}
+
+impl Summary {
+    /// The mean time step: the span over the number of steps, or the design period when the
+    /// samples give no step (a single sample, or all at one timestamp).
+    fn mean_step(&self) -> f64 {
+        let span = self.last_time - self.first_time;
+        if self.count >= 2 && span > 0.0 {
+            span / (self.count - 1) as f64
+        } else {
+            1.0 / DESIGN_RATE_HZ
+        }
+    }
+
+    /// Writes the 35 features in [`FEATURE_NAMES`] order.
+    pub fn write_features(&self, out: &mut [f64; FEATURE_COUNT]) {
+        let mean_step = self.mean_step();
+        let design_samples = self.count as f64 * DESIGN_RATE_HZ * mean_step;
+        for (channel, chunk) in self.channels.iter().zip(out.chunks_exact_mut(7)) {
+            let mean = channel.clean_mean();
+            let variance = channel.variance(self.count);
+            chunk.copy_from_slice(&[
+                variance.sqrt(),
+                mean * design_samples,
+                channel.maximum,
+                channel.median,
+                channel.minimum,
+                variance,
+                mean,
+            ]);
+        }
+        let force = &self.channels[FORCE];
+        let torque = &self.channels[TORQUE];
+        out[28] = self.mean_translation_power;
+        out[29] = self.mean_rotation_power;
+        out[30] = slope(
+            self.first_force,
+            force.maximum,
+            self.max_force_time - self.first_time,
+        );
+        out[31] = slope(
+            force.maximum,
+            self.last_force,
+            self.last_time - self.max_force_time,
+        );
+        out[32] = self.count as f64 * mean_step;
+        out[33] = (self.last_position - self.first_position).norm();
+        out[34] = if force.is_constant() || torque.is_constant() {
+            0.0
+        } else {
+            let denominator = force.squared_deviations * torque.squared_deviations;
+            if denominator > 0.0 {
+                (self.force_torque_codeviation.powi(2) / denominator).clamp(0.0, 1.0)
+            } else {
+                0.0
+            }
+        };
+    }
+}
+
+/// Change per second from `from` to `to` over `interval` seconds; 0 over no interval.
+fn slope(from: f64, to: f64, interval: f64) -> f64 {
+    if interval > 0.0 {
+        (to - from) / interval
+    } else {
+        0.0
+    }
+}
+
+/// Neumaier's compensated sum: adding and later subtracting the same values leaves an error
+/// of the order of the rounding of the current sum, not of everything that passed through.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct CompensatedSum {
+    sum: f64,
+    compensation: f64,
+}
+
+impl CompensatedSum {
+    pub fn add(&mut self, value: f64) {
+        let total = self.sum + value;
+        if self.sum.abs() >= value.abs() {
+            self.compensation += (self.sum - total) + value;
+        } else {
+            self.compensation += (value - total) + self.sum;
+        }
+        self.sum = total;
+    }
+
+    pub fn value(&self) -> f64 {
+        self.sum + self.compensation
+    }
+}
+
+/// The 35 features of a segment (or one window) of derived samples; see the crate docs for
+/// the definitions. A segment of one sample is valid (spreads and slopes are 0, the duration
+/// one design period); an empty slice gives all zeros.
+pub fn segment_features(samples: &[DerivedSample], out: &mut [f64; FEATURE_COUNT]) {
+    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+        *out = [0.0; FEATURE_COUNT];
+        return;
+    };
+    let count = samples.len();
+    let n = count as f64;
+
+    // Median scratch: on the stack for window-sized inputs, on the heap for long segments.
+    const STACK_SCRATCH: usize = 64;
+    let mut stack = [0.0; STACK_SCRATCH];
+    let mut heap = Vec::new();
+    let scratch: &mut [f64] = if count <= STACK_SCRATCH {
+        &mut stack[..count]
+    } else {
+        heap.resize(count, 0.0);
+        &mut heap
+    };
+
+    let mut summary = Summary {
+        count,
+        first_time: first.time,
+        last_time: last.time,
+        first_position: first.position,
+        last_position: last.position,
+        first_force: first.force_norm,
+        last_force: last.force_norm,
+        max_force_time: first.time,
+        ..Summary::default()
+    };
+    for channel in 0..CHANNEL_COUNT {
+        let mut total = CompensatedSum::default();
+        let (mut minimum, mut maximum) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (slot, sample) in scratch.iter_mut().zip(samples) {
+            let x = channels(sample)[channel];
+            *slot = x;
+            total.add(x);
+            minimum = minimum.min(x);
+            if x > maximum {
+                maximum = x;
+                if channel == FORCE {
+                    summary.max_force_time = sample.time;
+                }
+            }
+        }
+        let mean = total.value() / n;
+        // Corrected two-pass: the second term removes the rounding error of the mean.
+        let (mut squares, mut deviations) = (CompensatedSum::default(), CompensatedSum::default());
+        for &x in scratch.iter() {
+            squares.add((x - mean) * (x - mean));
+            deviations.add(x - mean);
+        }
+        let squared_deviations = squares.value() - deviations.value().powi(2) / n;
+        summary.channels[channel] = ChannelSummary {
+            mean,
+            squared_deviations,
+            minimum,
+            maximum,
+            median: median(scratch),
+        };
+    }
+
+    let force_mean = summary.channels[FORCE].mean;
+    let torque_mean = summary.channels[TORQUE].mean;
+    let (mut translation, mut rotation, mut codeviation) = (
+        CompensatedSum::default(),
+        CompensatedSum::default(),
+        CompensatedSum::default(),
+    );
+    for sample in samples {
+        translation.add(sample.translation_power);
+        rotation.add(sample.rotation_power);
+        codeviation.add((sample.force_norm - force_mean) * (sample.torque_norm - torque_mean));
+    }
+    summary.mean_translation_power = translation.value() / n;
+    summary.mean_rotation_power = rotation.value() / n;
+    summary.force_torque_codeviation = codeviation.value();
+    summary.write_features(out);
+}
+
+/// numpy's median of a non-empty slice (reordering it): the middle value, or the mean of the
+/// two middle values for an even length.
+fn median(values: &mut [f64]) -> f64 {
+    let is_odd = values.len() % 2 == 1;
+    let (lower, upper, _) = values.select_nth_unstable_by(values.len() / 2, f64::total_cmp);
+    if is_odd {
+        *upper
+    } else {
+        let below = lower.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (below + *upper) / 2.0
+    }
+}

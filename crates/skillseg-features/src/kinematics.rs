@@ -1,0 +1,296 @@
+//! Per-sample derived channels: velocities, base-frame wrench, magnitudes and powers.
+//!
+//! Everything here is causal: a [`DerivedSample`] depends only on its own [`Sample`] and the
+//! ones before it, so the online recogniser (one [`KinematicsTracker::push`] per sample) and the
+//! offline path ([`derive_kinematics`], built on the tracker) give bit-identical values.
+
+use skillseg_core::Sample;
+use skillseg_core::nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// The channels derived from one sample and its predecessor, all in the robot base frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DerivedSample {
+    /// Time of the sample, seconds.
+    pub time: f64,
+    /// Sensor frame origin in the base frame, metres.
+    pub position: Vector3<f64>,
+    /// Linear velocity `v` in the base frame, m/s (backward difference).
+    pub velocity: Vector3<f64>,
+    /// Angular velocity `ω` in the base frame, rad/s (from consecutive orientations).
+    pub angular_velocity: Vector3<f64>,
+    /// Force rotated into the base frame, newtons.
+    pub force_base: Vector3<f64>,
+    /// Torque rotated into the base frame, newton-metres.
+    pub torque_base: Vector3<f64>,
+    /// `|v|`, m/s.
+    pub speed: f64,
+    /// `|ω|`, rad/s.
+    pub angular_speed: f64,
+    /// `|f|`, newtons (the same in every frame).
+    pub force_norm: f64,
+    /// `|τ|`, newton-metres (the same in every frame).
+    pub torque_norm: f64,
+    /// Translation power `f_base · v`, watts.
+    pub translation_power: f64,
+    /// Rotation power `τ_base · ω`, watts.
+    pub rotation_power: f64,
+}
+
+/// Streaming computation of [`DerivedSample`]s, one sample at a time.
+///
+/// Definitions, for sample `k` with predecessor `k-1` and step `Δt = t_k - t_{k-1}`:
+/// - `v_k = (p_k - p_{k-1}) / Δt`, a backward difference on the actual time step, so a
+///   non-uniform grid or a dropped sample gives the mean velocity over the real interval.
+/// - `ω_k = 2·log(q_k · q_{k-1}⁻¹) / Δt`: the rotation that carries the previous orientation
+///   into the current one, applied in the base frame (`q_k = Δq · q_{k-1}`), as a rotation
+///   vector per second. Both quaternions are normalised first, and `Δq` is replaced by `-Δq`
+///   when its scalar part is negative, so a recorder flipping `q` to `-q` (the same rotation)
+///   gives no spike and every step takes the shortest way round (steps below π).
+/// - `f_base = R_k f`, `τ_base = R_k τ` with `R_k` the sensor orientation of sample `k`.
+///
+/// Odd but valid input: the first sample (or the first after [`KinematicsTracker::reset`]) has
+/// `v = ω = 0`. A step `Δt ≤ 0` (repeated timestamp) or a non-finite step keeps the previous
+/// velocities instead of dividing by zero. An orientation of zero or non-finite norm keeps the
+/// previous orientation (identity at the start) instead of producing NaN.
+#[derive(Clone, Debug, Default)]
+pub struct KinematicsTracker {
+    previous: Option<Previous>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Previous {
+    time: f64,
+    position: Vector3<f64>,
+    rotation: UnitQuaternion<f64>,
+    velocity: Vector3<f64>,
+    angular_velocity: Vector3<f64>,
+}
+
+impl KinematicsTracker {
+    /// A tracker with no history.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Forgets the history, e.g. before the next demonstration.
+    pub fn reset(&mut self) {
+        self.previous = None;
+    }
+
+    /// Derives the channels of `sample` from it and the samples pushed before.
+    pub fn push(&mut self, sample: &Sample) -> DerivedSample {
+        let fallback_rotation = self
+            .previous
+            .map_or_else(UnitQuaternion::identity, |p| p.rotation);
+        let rotation = normalised(sample.orientation).unwrap_or(fallback_rotation);
+
+        let (velocity, angular_velocity) = match &self.previous {
+            None => (Vector3::zeros(), Vector3::zeros()),
+            Some(previous) => {
+                let dt = sample.time - previous.time;
+                if dt > 0.0 && dt.is_finite() {
+                    (
+                        (sample.position - previous.position) / dt,
+                        rotation_vector(rotation * previous.rotation.inverse()) / dt,
+                    )
+                } else {
+                    (previous.velocity, previous.angular_velocity)
+                }
+            }
+        };
+
+        self.previous = Some(Previous {
+            time: sample.time,
+            position: sample.position,
+            rotation,
+            velocity,
+            angular_velocity,
+        });
+
+        let force_base = rotation * sample.force;
+        let torque_base = rotation * sample.torque;
+        DerivedSample {
+            time: sample.time,
+            position: sample.position,
+            velocity,
+            angular_velocity,
+            force_base,
+            torque_base,
+            speed: velocity.norm(),
+            angular_speed: angular_velocity.norm(),
+            force_norm: sample.force.norm(),
+            torque_norm: sample.torque.norm(),
+            translation_power: force_base.dot(&velocity),
+            rotation_power: torque_base.dot(&angular_velocity),
+        }
+    }
+}
+
+/// The derived channels of a whole recording, by pushing every sample through a fresh
+/// [`KinematicsTracker`] (so the result equals the online path sample for sample).
+pub fn derive_kinematics(samples: &[Sample]) -> Vec<DerivedSample> {
+    let mut tracker = KinematicsTracker::new();
+    samples.iter().map(|s| tracker.push(s)).collect()
+}
+
+/// `q / |q|`, or `None` when `q` has no direction (zero, infinite or NaN norm).
+fn normalised(q: Quaternion<f64>) -> Option<UnitQuaternion<f64>> {
+    let norm = q.norm();
+    (norm.is_finite() && norm > 0.0).then(|| UnitQuaternion::new_unchecked(q / norm))
+}
+
+/// The rotation vector (axis · angle, radians) of a unit quaternion, taking the shorter of the
+/// two equivalent rotations `q` and `-q`.
+fn rotation_vector(q: UnitQuaternion<f64>) -> Vector3<f64> {
+    let (w, axis_part) = if q.w < 0.0 {
+        (-q.w, -q.imag())
+    } else {
+        (q.w, q.imag())
+    };
+    let half_sine = axis_part.norm();
+    if half_sine == 0.0 {
+        return Vector3::zeros();
+    }
+    // atan2 rather than acos(w): accurate for the tiny angles of one sample period at 2 kHz.
+    let angle = 2.0 * half_sine.atan2(w);
+    axis_part * (angle / half_sine)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skillseg_core::GripperState;
+    use skillseg_core::nalgebra::Unit;
+
+    fn sample(time: f64, position: Vector3<f64>, orientation: Quaternion<f64>) -> Sample {
+        Sample {
+            time,
+            position,
+            orientation,
+            force: Vector3::zeros(),
+            torque: Vector3::zeros(),
+            gripper_width: 0.08,
+            gripper_state: GripperState::NoObject,
+        }
+    }
+
+    /// Times on an irregular grid: steps between 3 ms and 37 ms.
+    fn irregular_times(count: usize) -> Vec<f64> {
+        let mut t = 0.7;
+        (0..count)
+            .map(|k| {
+                t += 0.003 + 0.034 * (((k * 7919) % 97) as f64 / 96.0);
+                t
+            })
+            .collect()
+    }
+
+    #[test]
+    fn constant_velocity_on_a_non_uniform_grid_is_recovered() {
+        let velocity = Vector3::new(0.12, -0.05, 0.31);
+        let start = Vector3::new(0.4, 0.1, 0.3);
+        let times = irregular_times(200);
+        let samples: Vec<Sample> = times
+            .iter()
+            .map(|&t| sample(t, start + velocity * t, Quaternion::identity()))
+            .collect();
+        let derived = derive_kinematics(&samples);
+        assert_eq!(derived[0].velocity, Vector3::zeros());
+        for d in &derived[1..] {
+            assert!((d.velocity - velocity).norm() < 1e-9, "{:?}", d.velocity);
+            assert!((d.speed - velocity.norm()).abs() < 1e-9);
+            assert_eq!(d.angular_speed, 0.0);
+        }
+    }
+
+    #[test]
+    fn known_rotation_rate_gives_its_angular_speed_and_axis() {
+        let rate = 1.3; // rad/s
+        let axis = Unit::new_normalize(Vector3::new(1.0, -2.0, 0.5));
+        let base = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.1);
+        let times = irregular_times(300);
+        let samples: Vec<Sample> = times
+            .iter()
+            .map(|&t| {
+                // Rotating about a base-frame axis: q(t) = exp(rate·t·axis) · q0.
+                let q = UnitQuaternion::from_axis_angle(&axis, rate * t) * base;
+                sample(t, Vector3::zeros(), q.into_inner())
+            })
+            .collect();
+        let derived = derive_kinematics(&samples);
+        for d in &derived[1..] {
+            assert!((d.angular_speed - rate).abs() < 1e-9, "{}", d.angular_speed);
+            assert!((d.angular_velocity - axis.into_inner() * rate).norm() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn quaternion_sign_flip_and_scale_give_no_spike() {
+        let rate = 0.8;
+        let axis = Vector3::z_axis();
+        let samples: Vec<Sample> = (0..100)
+            .map(|k| {
+                let t = k as f64 * 0.02;
+                let q = UnitQuaternion::from_axis_angle(&axis, rate * t).into_inner();
+                // Every third sample is recorded as -q, every fifth off unit length.
+                let sign = if k % 3 == 0 { -1.0 } else { 1.0 };
+                let scale = if k % 5 == 0 { 1.7 } else { 1.0 };
+                sample(t, Vector3::zeros(), q * (sign * scale))
+            })
+            .collect();
+        for d in &derive_kinematics(&samples)[1..] {
+            assert!((d.angular_speed - rate).abs() < 1e-9, "{}", d.angular_speed);
+        }
+    }
+
+    #[test]
+    fn held_weight_appears_as_minus_m_g_z_in_the_base_frame() {
+        let mass = 1.5;
+        let weight_base = Vector3::new(0.0, 0.0, -mass * 9.81);
+        for (roll, pitch, yaw) in [(0.0, 0.0, 0.0), (3.1, 0.2, -0.7), (-1.2, 1.0, 2.5)] {
+            let rotation = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+            // A wrist sensor reports the weight in its own frame: f_sensor = R⁻¹ · f_base.
+            let mut s = sample(1.0, Vector3::zeros(), rotation.into_inner());
+            s.force = rotation.inverse() * weight_base;
+            let d = KinematicsTracker::new().push(&s);
+            assert!(
+                (d.force_base - weight_base).norm() < 1e-12,
+                "{:?}",
+                d.force_base
+            );
+            assert!((d.force_norm - mass * 9.81).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn powers_are_base_frame_dot_products() {
+        let rotation = UnitQuaternion::from_euler_angles(0.4, -0.3, 0.9);
+        let mut first = sample(0.0, Vector3::zeros(), rotation.into_inner());
+        first.force = Vector3::new(1.0, 2.0, 3.0);
+        let mut second = first;
+        second.time = 0.5;
+        second.position = Vector3::new(0.1, 0.0, -0.2);
+        let mut tracker = KinematicsTracker::new();
+        tracker.push(&first);
+        let d = tracker.push(&second);
+        let expected = (rotation * second.force).dot(&Vector3::new(0.2, 0.0, -0.4));
+        assert!((d.translation_power - expected).abs() < 1e-12);
+        assert_eq!(d.rotation_power, 0.0);
+    }
+
+    #[test]
+    fn repeated_timestamp_and_zero_quaternion_give_no_nan() {
+        let mut tracker = KinematicsTracker::new();
+        let q = Quaternion::identity();
+        tracker.push(&sample(0.0, Vector3::zeros(), q));
+        let moving = tracker.push(&sample(0.1, Vector3::new(0.01, 0.0, 0.0), q));
+        let repeated = tracker.push(&sample(0.1, Vector3::new(0.02, 0.0, 0.0), q));
+        assert_eq!(repeated.velocity, moving.velocity);
+        let degenerate = tracker.push(&sample(
+            0.2,
+            Vector3::zeros(),
+            Quaternion::new(0.0, 0.0, 0.0, 0.0),
+        ));
+        assert!(degenerate.angular_speed == 0.0 && degenerate.speed.is_finite());
+    }
+}

@@ -1,0 +1,68 @@
+//! Kinematics, window and segment features, and the feature scaler of skillseg (paper §2.3,
+//! Table 1). Pure computation: no I/O.
+//!
+//! # Pipeline
+//! 1. [`KinematicsTracker::push`] turns each [`skillseg_core::Sample`] into a
+//!    [`DerivedSample`]: velocities by causal finite differences, the wrench in the base frame,
+//!    magnitudes and powers ([`derive_kinematics`] does a whole recording the same way).
+//! 2. [`SlidingWindow::push`] keeps the 35 features of the last `W` seconds (default 0.4 s)
+//!    up to date at sensor rate, incrementally; [`segment_features`] computes the same 35 on
+//!    any slice (a window, or a whole segment candidate).
+//! 3. [`StandardScaler::fit`] learns per-feature mean and standard deviation on training rows;
+//!    [`Scaler::transform`] standardises a row.
+//!
+//! # Derived channels (per sample `k`, `Δt = t_k − t_{k−1}`)
+//! | channel | definition |
+//! |---|---|
+//! | `v` | `(p_k − p_{k−1}) / Δt`, base frame, m/s |
+//! | `ω` | `2·log(q_k · q_{k−1}⁻¹) / Δt`, base frame, rad/s; quaternions normalised, `Δq` taken with a non-negative scalar part so `q ↔ −q` flips give no spike |
+//! | `f_base`, `τ_base` | `R_k f`, `R_k τ`: sensor-frame wrench rotated by the sample's orientation |
+//! | `|v|`, `|ω|`, `|f|`, `|τ|` | Euclidean norms |
+//! | translation power | `f_base · v`, W |
+//! | rotation power | `τ_base · ω`, W |
+//!
+//! The first sample has `v = ω = 0`; a step `Δt ≤ 0` keeps the previous velocities.
+//!
+//! # Features ([`FEATURE_NAMES`] order)
+//! Over the `n ≥ 1` samples `x_1 … x_n` of a window or segment, with times `t_1 … t_n`. The mean
+//! step is `Δt̄ = (t_n − t_1)/(n − 1)`, or the design period `1/50 s` when `n = 1` or all samples
+//! share one timestamp. `r = 50 Hz` is [`DESIGN_RATE_HZ`].
+//!
+//! Indices 0–27: for each channel `|v|` (0–6), `|ω|` (7–13), `|f|` (14–20), `|τ|` (21–27) the
+//! seven statistics of tsfresh's minimal set, each equal to tsfresh on a uniform 50 Hz series
+//! (checked against golden values written by `tools/oracle/tsfresh_golden.py`):
+//!
+//! | feature | definition |
+//! |---|---|
+//! | `standard_deviation` | `√variance` |
+//! | `sum_values` | `Σ x_i · (r·Δt̄)`: tsfresh's `Σ x_i` at 50 Hz, and at any other uniform rate the sum of the 50 Hz samples the same time span would hold, so it does not scale with the input rate |
+//! | `maximum`, `minimum` | `max x_i`, `min x_i` |
+//! | `median` | the middle value, or the mean of the two middle values for even `n` (numpy) |
+//! | `variance` | `(1/n) Σ (x_i − mean)²` (population, ddof 0, as numpy/tsfresh); exactly 0 when `max = min` |
+//! | `mean` | `(1/n) Σ x_i` |
+//!
+//! Indices 28–34: Table 1 of the paper, with times in seconds instead of samples so that the
+//! values do not depend on the input rate:
+//!
+//! | # | feature | definition |
+//! |---|---|---|
+//! | 28 | `mean_translation_power` | `(1/n) Σ f_base,i · v_i`, W |
+//! | 29 | `mean_rotation_power` | `(1/n) Σ τ_base,i · ω_i`, W |
+//! | 30 | `slope_to_max_force` | `(max|f| − |f|_1) / (t_m − t_1)` with `m` the first index of the maximum of `|f|`; 0 if `t_m = t_1`; N/s |
+//! | 31 | `slope_from_max_force` | `(|f|_n − max|f|) / (t_n − t_m)`; 0 if `t_m = t_n`; N/s |
+//! | 32 | `duration` | `n · Δt̄`, s: the time the `n` samples cover (0.4 s for a full 0.4 s window at any uniform rate) |
+//! | 33 | `distance` | `|p_n − p_1|`, m |
+//! | 34 | `force_torque_r2` | `R²` of the least-squares line `|f| ≈ a + b·|τ|`, i.e. `cov(|f|,|τ|)² / (var|f| · var|τ|)` in `[0, 1]`; 0 when either series is constant (`max = min`), including `n = 1` |
+//!
+//! Degenerate input never yields NaN: a one-sample segment gives spreads, slopes and `R²` of 0,
+//! a duration of one design period, and `sum_values = x_1`; an empty slice gives all zeros.
+
+mod features;
+mod kinematics;
+mod scaler;
+mod window;
+
+pub use features::{DESIGN_RATE_HZ, FEATURE_COUNT, FEATURE_NAMES, segment_features};
+pub use kinematics::{DerivedSample, KinematicsTracker, derive_kinematics};
+pub use scaler::{Scaler, ScalerError, StandardScaler};
+pub use window::{SlidingWindow, WindowConfig, WindowConfigError};
