@@ -1,0 +1,365 @@
+//! The fitted one-vs-one model and allocation-free prediction.
+
+use serde::{Deserialize, Serialize};
+
+use crate::kernel::squared_distance;
+use crate::{Features, SvmError, SvmParams};
+
+/// Solver statistics of one binary (pair) problem.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairStats {
+    /// SMO iterations used.
+    pub iterations: usize,
+    /// Final value of the dual objective.
+    pub objective: f64,
+    /// True if the iteration limit stopped the solver before the tolerance was met.
+    pub reached_max_iterations: bool,
+    /// Support vectors of this pair alone.
+    pub n_support: usize,
+}
+
+/// What is persisted of a model; checked on deserialisation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub(crate) struct ModelParts {
+    pub params: SvmParams,
+    /// Sorted distinct training labels; class `k` in every per-class output is `classes[k]`.
+    pub classes: Vec<usize>,
+    pub n_features: usize,
+    /// Support vectors grouped by class, row-major.
+    pub support_vectors: Vec<f64>,
+    /// Support vectors per class.
+    pub sv_counts: Vec<usize>,
+    /// `(k−1) × n_sv` dual coefficients in LIBSVM's `sv_coef` layout.
+    pub coefficients: Vec<f64>,
+    /// Offset of each pair's decision function, pairs in order (0,1), (0,2), …, (k−2,k−1).
+    pub rho: Vec<f64>,
+    pub pair_stats: Vec<PairStats>,
+}
+
+/// A fitted multi-class RBF C-SVC (one-vs-one, LIBSVM layout).
+///
+/// Classes are the sorted distinct training labels ([`Self::classes`]); per-class outputs are in
+/// that order and pairwise outputs in the order (0,1), (0,2), …, (0,k−1), (1,2), …, like
+/// LIBSVM and scikit-learn. Pairwise decision values are positive in favour of the first class
+/// of the pair (LIBSVM's sign; scikit-learn negates the binary case).
+///
+/// Prediction computes the kernel against every support vector once per sample and reuses it for
+/// all pairs. The `*_with` methods take a [`Workspace`] and do not allocate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ModelParts", into = "ModelParts")]
+pub struct SvmModel {
+    parts: ModelParts,
+    /// Index of the first support vector of each class.
+    sv_start: Vec<usize>,
+}
+
+impl From<SvmModel> for ModelParts {
+    fn from(model: SvmModel) -> Self {
+        model.parts
+    }
+}
+
+impl TryFrom<ModelParts> for SvmModel {
+    type Error = SvmError;
+
+    fn try_from(parts: ModelParts) -> Result<Self, SvmError> {
+        Self::from_parts(parts)
+    }
+}
+
+/// Reusable scratch memory for prediction with one model (see [`SvmModel::workspace`]).
+#[derive(Debug, Clone)]
+pub struct Workspace {
+    kernel: Vec<f64>,
+    decision: Vec<f64>,
+    votes: Vec<u32>,
+}
+
+impl SvmModel {
+    /// Validates the invariants that prediction relies on (a corrupt file must not panic later).
+    pub(crate) fn from_parts(parts: ModelParts) -> Result<Self, SvmError> {
+        let corrupt = |what: String| Err(SvmError::CorruptModel(what));
+        let k = parts.classes.len();
+        if k < 2 {
+            return corrupt(format!("{k} classes, need at least 2"));
+        }
+        if parts.classes.windows(2).any(|w| w[0] >= w[1]) {
+            return corrupt("class labels are not strictly increasing".into());
+        }
+        if parts.n_features == 0 {
+            return corrupt("zero features".into());
+        }
+        if let Err(e) = parts.params.check() {
+            return corrupt(e.to_string());
+        }
+        if parts.sv_counts.len() != k {
+            return corrupt(format!(
+                "{} support-vector counts for {k} classes",
+                parts.sv_counts.len()
+            ));
+        }
+        let n_sv: usize = parts.sv_counts.iter().sum();
+        if parts.support_vectors.len() != n_sv * parts.n_features {
+            return corrupt(format!(
+                "{} support-vector values for {n_sv} vectors of {} features",
+                parts.support_vectors.len(),
+                parts.n_features
+            ));
+        }
+        if parts.coefficients.len() != (k - 1) * n_sv {
+            return corrupt(format!(
+                "{} coefficients for {n_sv} support vectors",
+                parts.coefficients.len()
+            ));
+        }
+        let n_pairs = k * (k - 1) / 2;
+        if parts.rho.len() != n_pairs || parts.pair_stats.len() != n_pairs {
+            return corrupt(format!(
+                "{} offsets for {n_pairs} class pairs",
+                parts.rho.len()
+            ));
+        }
+        let values = parts
+            .support_vectors
+            .iter()
+            .chain(&parts.coefficients)
+            .chain(&parts.rho);
+        if values.into_iter().any(|v| !v.is_finite()) {
+            return corrupt("non-finite support vector, coefficient or offset".into());
+        }
+        let sv_start = parts
+            .sv_counts
+            .iter()
+            .scan(0, |start, &count| {
+                let s = *start;
+                *start += count;
+                Some(s)
+            })
+            .collect();
+        Ok(Self { parts, sv_start })
+    }
+
+    /// The sorted distinct training labels; index `k` of per-class outputs refers to `classes()[k]`.
+    pub fn classes(&self) -> &[usize] {
+        &self.parts.classes
+    }
+
+    /// Number of classes `k`.
+    pub fn n_classes(&self) -> usize {
+        self.parts.classes.len()
+    }
+
+    /// Number of class pairs `k(k−1)/2`, the length of [`Self::decision_function_ovo`] output.
+    pub fn n_pairs(&self) -> usize {
+        self.parts.rho.len()
+    }
+
+    /// Features per sample.
+    pub fn n_features(&self) -> usize {
+        self.parts.n_features
+    }
+
+    /// Support vectors in total (each stored once even if several pairs use it).
+    pub fn n_support(&self) -> usize {
+        self.parts.sv_counts.iter().sum()
+    }
+
+    /// Support vectors per class, in [`Self::classes`] order (scikit-learn's `n_support_`).
+    pub fn n_support_per_class(&self) -> &[usize] {
+        &self.parts.sv_counts
+    }
+
+    /// Offsets `rho` of the pairwise decision functions (scikit-learn's `intercept_` is `-rho`).
+    pub fn rho(&self) -> &[f64] {
+        &self.parts.rho
+    }
+
+    /// The hyper-parameters the model was trained with.
+    pub fn params(&self) -> &SvmParams {
+        &self.parts.params
+    }
+
+    /// Solver statistics per class pair, in pair order.
+    pub fn pair_stats(&self) -> &[PairStats] {
+        &self.parts.pair_stats
+    }
+
+    /// Scratch memory sized for this model, for the allocation-free `*_with` methods.
+    pub fn workspace(&self) -> Workspace {
+        Workspace {
+            kernel: vec![0.0; self.n_support()],
+            decision: vec![0.0; self.n_pairs()],
+            votes: vec![0; self.n_classes()],
+        }
+    }
+
+    fn check_sample(&self, ws: &Workspace, x: &[f64]) -> Result<(), SvmError> {
+        if x.len() != self.parts.n_features {
+            return Err(SvmError::DimensionMismatch {
+                expected: self.parts.n_features,
+                actual: x.len(),
+            });
+        }
+        if let Some(feature) = x.iter().position(|v| !v.is_finite()) {
+            return Err(SvmError::NonFinite {
+                sample: 0,
+                feature,
+                value: x[feature],
+            });
+        }
+        if ws.kernel.len() != self.n_support()
+            || ws.decision.len() != self.n_pairs()
+            || ws.votes.len() != self.n_classes()
+        {
+            return Err(SvmError::ForeignWorkspace);
+        }
+        Ok(())
+    }
+
+    /// Fills `ws.decision` with the pairwise decision values of `x` (already checked).
+    fn compute_decision(&self, ws: &mut Workspace, x: &[f64]) {
+        let p = &self.parts;
+        let gamma = p.params.gamma;
+        for (kv, sv) in ws
+            .kernel
+            .iter_mut()
+            .zip(p.support_vectors.chunks_exact(p.n_features))
+        {
+            *kv = (-gamma * squared_distance(x, sv)).exp();
+        }
+        let n_sv = ws.kernel.len();
+        let k = self.n_classes();
+        let mut pair = 0;
+        for i in 0..k {
+            for j in i + 1..k {
+                let weighted = |row: usize, class: usize| -> f64 {
+                    let range = self.sv_start[class]..self.sv_start[class] + p.sv_counts[class];
+                    let coef = &p.coefficients[row * n_sv..(row + 1) * n_sv];
+                    coef[range.clone()]
+                        .iter()
+                        .zip(&ws.kernel[range])
+                        .map(|(c, kv)| c * kv)
+                        .sum::<f64>()
+                };
+                ws.decision[pair] = weighted(j - 1, i) + weighted(i, j) - p.rho[pair];
+                pair += 1;
+            }
+        }
+    }
+
+    /// Pairwise decision values of `x` into `out` (length [`Self::n_pairs`]); no allocation.
+    pub fn decision_function_ovo_with(
+        &self,
+        ws: &mut Workspace,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), SvmError> {
+        self.check_sample(ws, x)?;
+        check_buffer("out", self.n_pairs(), out.len())?;
+        self.compute_decision(ws, x);
+        out.copy_from_slice(&ws.decision);
+        Ok(())
+    }
+
+    /// Per-class scores of `x` into `out` (length [`Self::n_classes`]) exactly like
+    /// scikit-learn's `decision_function` with `decision_function_shape='ovr'`: the number of
+    /// pairwise votes plus the summed pairwise confidences mapped monotonically into (−⅓, ⅓), so
+    /// the argmax agrees with the vote and ties are broken by confidence. Also defined for two
+    /// classes (where scikit-learn returns a single value instead). No allocation.
+    pub fn decision_function_ovr_with(
+        &self,
+        ws: &mut Workspace,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), SvmError> {
+        self.check_sample(ws, x)?;
+        check_buffer("out", self.n_classes(), out.len())?;
+        self.compute_decision(ws, x);
+        let k = self.n_classes();
+        let (votes, confidence) = (&mut ws.votes, out);
+        votes.fill(0);
+        confidence.fill(0.0);
+        let mut pair = 0;
+        for i in 0..k {
+            for j in i + 1..k {
+                let dec = ws.decision[pair];
+                confidence[i] += dec;
+                confidence[j] -= dec;
+                // scikit-learn counts a vote for j only when dec < 0 (LIBSVM's predict differs at 0).
+                votes[if dec < 0.0 { j } else { i }] += 1;
+                pair += 1;
+            }
+        }
+        for (score, &v) in confidence.iter_mut().zip(votes.iter()) {
+            *score = f64::from(v) + *score / (3.0 * (score.abs() + 1.0));
+        }
+        Ok(())
+    }
+
+    /// Predicted label of `x` by LIBSVM's one-vs-one vote (a pair votes for its first class when
+    /// its decision value is > 0; equal votes go to the lower class index). No allocation.
+    pub fn predict_with(&self, ws: &mut Workspace, x: &[f64]) -> Result<usize, SvmError> {
+        self.check_sample(ws, x)?;
+        self.compute_decision(ws, x);
+        let k = self.n_classes();
+        ws.votes.fill(0);
+        let mut pair = 0;
+        for i in 0..k {
+            for j in i + 1..k {
+                ws.votes[if ws.decision[pair] > 0.0 { i } else { j }] += 1;
+                pair += 1;
+            }
+        }
+        let mut best = 0;
+        for c in 1..k {
+            if ws.votes[c] > ws.votes[best] {
+                best = c;
+            }
+        }
+        Ok(self.parts.classes[best])
+    }
+
+    /// Predicted label of `x`; allocates a workspace (use [`Self::predict_with`] in loops).
+    pub fn predict(&self, x: &[f64]) -> Result<usize, SvmError> {
+        self.predict_with(&mut self.workspace(), x)
+    }
+
+    /// Pairwise decision values of `x` into `out`; allocates a workspace.
+    pub fn decision_function_ovo(&self, x: &[f64], out: &mut [f64]) -> Result<(), SvmError> {
+        self.decision_function_ovo_with(&mut self.workspace(), x, out)
+    }
+
+    /// Per-class (ovr-shaped) scores of `x` into `out`; allocates a workspace.
+    pub fn decision_function_ovr(&self, x: &[f64], out: &mut [f64]) -> Result<(), SvmError> {
+        self.decision_function_ovr_with(&mut self.workspace(), x, out)
+    }
+
+    /// Labels of all rows of `x`, computed in parallel.
+    pub fn predict_all(&self, x: &Features) -> Result<Vec<usize>, SvmError> {
+        use rayon::prelude::*;
+        if x.n_features() != self.parts.n_features {
+            return Err(SvmError::DimensionMismatch {
+                expected: self.parts.n_features,
+                actual: x.n_features(),
+            });
+        }
+        // Checked here so that the error names the sample.
+        x.check_finite()?;
+        (0..x.n_samples())
+            .into_par_iter()
+            .map_init(|| self.workspace(), |ws, i| self.predict_with(ws, x.row(i)))
+            .collect()
+    }
+}
+
+fn check_buffer(name: &'static str, expected: usize, actual: usize) -> Result<(), SvmError> {
+    if expected == actual {
+        Ok(())
+    } else {
+        Err(SvmError::BufferLength {
+            name,
+            expected,
+            actual,
+        })
+    }
+}
