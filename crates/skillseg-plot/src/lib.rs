@@ -101,6 +101,9 @@ const FORCE_Z_COLOR: RGBColor = RGBColor(0, 90, 160);
 const FORCE_NORM_COLOR: RGBColor = RGBColor(20, 20, 20);
 const POSITION_COLOR: RGBColor = RGBColor(170, 30, 30);
 
+/// A panel or band row: time in seconds against a value.
+type TimeChart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
 fn rgb(skill: Skill) -> RGBColor {
     let (r, g, b) = skill_color(skill);
     RGBColor(r, g, b)
@@ -179,8 +182,10 @@ fn decimate(
     }
     let width = (span.end - span.start) / columns as f64;
     let mut kept = Vec::with_capacity(2 * columns + 2);
-    let mut bucket: Option<(usize, (f64, f64), (f64, f64))> = None;
-    let flush = |kept: &mut Vec<(f64, f64)>, low: (f64, f64), high: (f64, f64)| {
+    // The current pixel column and its lowest and highest point so far.
+    let mut column = usize::MAX;
+    let (mut low, mut high) = ((0.0, 0.0), (0.0, 0.0));
+    let mut flush = |low: (f64, f64), high: (f64, f64)| {
         // In time order, so the polyline does not double back.
         if low.0 <= high.0 {
             kept.extend([low, high]);
@@ -189,22 +194,20 @@ fn decimate(
         }
     };
     for point in points {
-        let column = ((point.0 - span.start) / width) as usize;
-        bucket = Some(match bucket {
-            Some((current, low, high)) if current == column => (
-                current,
-                if point.1 < low.1 { point } else { low },
-                if point.1 > high.1 { point } else { high },
-            ),
-            Some((_, low, high)) => {
-                flush(&mut kept, low, high);
-                (column, point, point)
+        let point_column = ((point.0 - span.start) / width) as usize;
+        if point_column != column {
+            if column != usize::MAX {
+                flush(low, high);
             }
-            None => (column, point, point),
-        });
+            (column, low, high) = (point_column, point, point);
+        } else if point.1 < low.1 {
+            low = point;
+        } else if point.1 > high.1 {
+            high = point;
+        }
     }
-    if let Some((_, low, high)) = bucket {
-        flush(&mut kept, low, high);
+    if column != usize::MAX {
+        flush(low, high);
     }
     kept
 }
@@ -225,7 +228,7 @@ fn plot_columns(width: u32) -> usize {
 }
 
 fn shade<DB: DrawingBackend>(
-    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    chart: &mut TimeChart<'_, DB>,
     segments: &[Segment],
     span: &Range<f64>,
     y: &Range<f64>,
@@ -258,10 +261,7 @@ fn panel_chart<'a, DB: DrawingBackend>(
     span: &Range<f64>,
     y: &Range<f64>,
     x_label_area: u32,
-) -> Result<
-    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    DrawingAreaErrorKind<DB::ErrorType>,
-> {
+) -> Result<TimeChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     ChartBuilder::on(area)
         .margin_left(MARGIN_LEFT)
         .margin_right(MARGIN_RIGHT)
