@@ -1,0 +1,166 @@
+//! The wrench baseline that contact is measured against.
+//!
+//! The reference is the wrench of the *empty* gripper in free motion: force in the robot base
+//! frame (where gravity, and with it a held object's weight, is constant whatever the
+//! orientation), torque in the sensor frame (where the sensor's bias lives; a held object's
+//! torque is a small lever-arm effect well below the torque threshold).
+//!
+//! * It is acquired at the start as a per-component median over a short warm-up (a median, so
+//!   that a sensor spike among the first samples does not bias it).
+//! * It then follows slow sensor drift with an exponential average, but only while the wrench is
+//!   quiet (deviation below the onset band), no contact is open and the fingers are at rest. A
+//!   slowly rising press leaves the quiet band long before it reaches the threshold, so at most
+//!   the part of it inside the band, for as long as it stays there, leaks into the baseline.
+//! * A held object is **not** absorbed into it. After a pick the object rests on the table until
+//!   lift-off, then its weight (and inertia) appear; instead of re-taring, a downward force of up
+//!   to the heaviest payload is attributed to the object while it is held. This keeps the
+//!   natural meaning of a press with a held object — the table's push beyond the object's
+//!   weight — and setting the object down gently reads as no contact at all, where a re-tared
+//!   baseline would read the object's whole weight as an upward push.
+//! * A recording that starts already holding an object acquires its baseline with the object
+//!   (its weight, if any, is then part of the reference, as a tared sensor would have it); after
+//!   that object is placed, the empty-gripper baseline is acquired afresh.
+//!
+//! Convention: force and torque are the external wrench on the tool; the base frame's z axis
+//! points up, so a held object's weight reads along −z and a push from below along +z.
+
+use crate::SymbolicParams;
+use skillseg_core::Sample;
+use skillseg_core::nalgebra::Vector3;
+
+/// Tracks the reference wrench and measures a sample's deviation from it.
+#[derive(Clone, Debug)]
+pub(crate) struct WrenchBaseline {
+    force_base: Vector3<f64>,
+    torque_sensor: Vector3<f64>,
+    /// Warm-up samples `[f_base; τ_sensor]`, capacity fixed at construction.
+    warmup: Vec<[f64; 6]>,
+    /// Sorting space for the warm-up median, capacity fixed at construction.
+    scratch: Vec<f64>,
+    /// Time of the first warm-up sample, while acquiring.
+    warmup_start: Option<f64>,
+    acquiring: bool,
+    /// The baseline was acquired while already holding an object.
+    includes_payload: bool,
+    /// An object picked up during the recording is held: its weight is excused.
+    payload_excused: bool,
+}
+
+impl WrenchBaseline {
+    pub(crate) fn new(params: &SymbolicParams) -> Self {
+        let capacity = params.warmup_capacity();
+        WrenchBaseline {
+            force_base: Vector3::zeros(),
+            torque_sensor: Vector3::zeros(),
+            warmup: Vec::with_capacity(capacity),
+            scratch: Vec::with_capacity(capacity),
+            warmup_start: None,
+            acquiring: true,
+            includes_payload: false,
+            payload_excused: false,
+        }
+    }
+
+    /// Starts over as for a new recording, keeping the buffers.
+    pub(crate) fn reset(&mut self) {
+        self.restart_acquisition();
+        self.payload_excused = false;
+        self.includes_payload = false;
+    }
+
+    fn restart_acquisition(&mut self) {
+        self.warmup.clear();
+        self.warmup_start = None;
+        self.acquiring = true;
+    }
+
+    /// Whether the baseline is still being acquired (no contact can be measured yet).
+    pub(crate) fn is_acquiring(&self) -> bool {
+        self.acquiring
+    }
+
+    /// Feeds a sample to the warm-up while acquiring; completes the acquisition once the warm-up
+    /// time has passed or the buffer is full.
+    pub(crate) fn acquire(
+        &mut self,
+        sample: &Sample,
+        force_base: &Vector3<f64>,
+        params: &SymbolicParams,
+    ) {
+        let start = *self.warmup_start.get_or_insert(sample.time);
+        if self.warmup.len() < self.warmup.capacity() {
+            let (f, t) = (force_base, &sample.torque);
+            self.warmup.push([f.x, f.y, f.z, t.x, t.y, t.z]);
+        }
+        let done = sample.time - start >= params.baseline_warmup_s
+            || self.warmup.len() == self.warmup.capacity();
+        if done {
+            let mut median = [0.0; 6];
+            for (component, value) in median.iter_mut().enumerate() {
+                self.scratch.clear();
+                self.scratch
+                    .extend(self.warmup.iter().map(|w| w[component]));
+                let mid = self.scratch.len() / 2;
+                let (_, m, _) = self.scratch.select_nth_unstable_by(mid, f64::total_cmp);
+                *value = *m;
+            }
+            self.force_base = Vector3::new(median[0], median[1], median[2]);
+            self.torque_sensor = Vector3::new(median[3], median[4], median[5]);
+            self.includes_payload = sample.gripper_state == skillseg_core::GripperState::Holding
+                && !self.payload_excused;
+            self.acquiring = false;
+        }
+    }
+
+    /// The contact level of a sample: `max(|Δf| / f_th, |Δτ| / τ_th)`, the larger of the force
+    /// and torque deviations in units of their thresholds (1 = at the threshold).
+    pub(crate) fn level(
+        &self,
+        sample: &Sample,
+        force_base: &Vector3<f64>,
+        params: &SymbolicParams,
+    ) -> f64 {
+        let mut force_deviation = force_base - self.force_base;
+        if self.payload_excused
+            && sample.gripper_state == skillseg_core::GripperState::Holding
+            && force_deviation.z < 0.0
+        {
+            force_deviation.z = (force_deviation.z + params.max_payload_n).min(0.0);
+        }
+        let torque_deviation = sample.torque - self.torque_sensor;
+        (force_deviation.norm() / params.force_threshold_n)
+            .max(torque_deviation.norm() / params.torque_threshold_nm)
+    }
+
+    /// Moves the baseline a step `dt` towards the sample (exponential average): called only for
+    /// quiet samples in free motion.
+    pub(crate) fn track(
+        &mut self,
+        sample: &Sample,
+        force_base: &Vector3<f64>,
+        dt: f64,
+        params: &SymbolicParams,
+    ) {
+        let alpha = 1.0 - (-dt / params.baseline_time_constant_s).exp();
+        self.force_base += (force_base - self.force_base) * alpha;
+        self.torque_sensor += (sample.torque - self.torque_sensor) * alpha;
+    }
+
+    /// A pick finished: its object's weight will appear at lift-off and is excused from then on.
+    /// An object held since before the baseline was acquired is already part of it.
+    pub(crate) fn on_pick(&mut self) {
+        if !self.includes_payload {
+            self.payload_excused = true;
+        }
+    }
+
+    /// A place finished: nothing is held any more. A baseline that contained the object is
+    /// acquired again.
+    pub(crate) fn on_place(&mut self) {
+        self.payload_excused = false;
+        if self.includes_payload {
+            self.includes_payload = false;
+            self.restart_acquisition();
+        }
+    }
+}

@@ -1,0 +1,231 @@
+use std::fmt;
+
+/// Hyper-parameters of the symbolic recogniser. All durations are in seconds, so the same values
+/// work at any sample rate. Check them once with [`SymbolicParams::check`] (the recogniser's
+/// constructor does).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SymbolicParams {
+    /// Contact threshold on the force deviation `|Δf|`, newtons (paper: 5 N).
+    pub force_threshold_n: f64,
+    /// Contact threshold on the torque deviation `|Δτ|`, newton-metres (paper: 2 Nm).
+    pub torque_threshold_nm: f64,
+    /// Hysteresis as a fraction of the thresholds: a contact is released only once the wrench
+    /// falls below `(1 - hysteresis) ×` threshold, so noise around the threshold does not chatter.
+    pub hysteresis: f64,
+    /// How long the wrench must stay past a threshold (above the release level for a rising
+    /// edge, below the threshold for a falling edge) before the edge counts, seconds. Rejects
+    /// single-sample spikes and short dips.
+    pub debounce_s: f64,
+    /// The baseline band as a fraction of the thresholds: a confirmed contact starts where the
+    /// wrench deviation last rose above `onset_level ×` threshold and ends where it first drops
+    /// back below it. Also the "quiet" gate below which the baseline may adapt.
+    pub onset_level: f64,
+    /// How far the onset may be moved back from the threshold crossing, and how long after the
+    /// falling edge the recogniser waits for the wrench to return to its baseline, seconds.
+    pub max_refine_s: f64,
+    /// Time constant of the baseline's slow tracking of sensor drift during quiet free motion,
+    /// seconds.
+    pub baseline_time_constant_s: f64,
+    /// Length of the initial baseline acquisition (a per-component median), seconds. Contact
+    /// detection starts after it.
+    pub baseline_warmup_s: f64,
+    /// The heaviest held object's weight, newtons (0.5 kg ≈ 4.9 N). While an object picked up
+    /// during the recording is held, a downward force up to this size is attributed to it.
+    pub max_payload_n: f64,
+    /// Finger opening at or below which empty fingers count as closed, metres.
+    pub closed_width_m: f64,
+    /// Highest sample rate the history buffers are sized for, Hz. Above it the onset refinement
+    /// reaches back proportionally less far.
+    pub max_rate_hz: f64,
+}
+
+impl Default for SymbolicParams {
+    fn default() -> Self {
+        SymbolicParams {
+            force_threshold_n: 5.0,
+            torque_threshold_nm: 2.0,
+            hysteresis: 0.2,
+            debounce_s: 0.04,
+            onset_level: 0.2,
+            max_refine_s: 2.0,
+            baseline_time_constant_s: 5.0,
+            baseline_warmup_s: 0.2,
+            max_payload_n: 5.0,
+            closed_width_m: 0.01,
+            max_rate_hz: 2000.0,
+        }
+    }
+}
+
+/// A [`SymbolicParams`] field with an unusable value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ParamError {
+    /// The field's name.
+    pub field: &'static str,
+    /// Its value.
+    pub value: f64,
+    /// What it must satisfy.
+    pub requirement: &'static str,
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "symbolic parameter {} = {} must be {}",
+            self.field, self.value, self.requirement
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
+/// The largest history the buffers may hold, samples: keeps a mistyped rate from reserving
+/// gigabytes.
+const MAX_HISTORY_SAMPLES: f64 = 1.0e7;
+
+impl SymbolicParams {
+    /// Checks every field; the first unusable one is reported.
+    pub fn check(&self) -> Result<(), ParamError> {
+        let require = |field, value: f64, ok: bool, requirement| {
+            if value.is_finite() && ok {
+                Ok(())
+            } else {
+                Err(ParamError {
+                    field,
+                    value,
+                    requirement,
+                })
+            }
+        };
+        let p = self;
+        require(
+            "force_threshold_n",
+            p.force_threshold_n,
+            p.force_threshold_n > 0.0,
+            "finite and > 0",
+        )?;
+        require(
+            "torque_threshold_nm",
+            p.torque_threshold_nm,
+            p.torque_threshold_nm > 0.0,
+            "finite and > 0",
+        )?;
+        require(
+            "hysteresis",
+            p.hysteresis,
+            (0.0..1.0).contains(&p.hysteresis),
+            "in [0, 1)",
+        )?;
+        require(
+            "debounce_s",
+            p.debounce_s,
+            p.debounce_s >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "onset_level",
+            p.onset_level,
+            p.onset_level > 0.0 && p.onset_level < 1.0 - p.hysteresis,
+            "> 0 and below the release level 1 - hysteresis",
+        )?;
+        require(
+            "max_refine_s",
+            p.max_refine_s,
+            p.max_refine_s >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "baseline_time_constant_s",
+            p.baseline_time_constant_s,
+            p.baseline_time_constant_s > 0.0,
+            "finite and > 0",
+        )?;
+        require(
+            "baseline_warmup_s",
+            p.baseline_warmup_s,
+            p.baseline_warmup_s >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "max_payload_n",
+            p.max_payload_n,
+            p.max_payload_n >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "closed_width_m",
+            p.closed_width_m,
+            p.closed_width_m >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "max_rate_hz",
+            p.max_rate_hz,
+            p.max_rate_hz > 0.0
+                && (p.max_refine_s + p.debounce_s + p.baseline_warmup_s) * p.max_rate_hz
+                    <= MAX_HISTORY_SAMPLES,
+            "> 0, with (max_refine_s + debounce_s + baseline_warmup_s) × max_rate_hz \
+             at most 1e7 samples",
+        )?;
+        Ok(())
+    }
+
+    /// Samples the history ring must hold: the refinement reach plus the debounce span, at the
+    /// highest rate, with room for rounding.
+    pub(crate) fn history_capacity(&self) -> usize {
+        samples_for(self.max_refine_s + self.debounce_s, self.max_rate_hz)
+    }
+
+    /// Samples the warm-up buffer must hold.
+    pub(crate) fn warmup_capacity(&self) -> usize {
+        samples_for(self.baseline_warmup_s, self.max_rate_hz)
+    }
+}
+
+fn samples_for(seconds: f64, rate_hz: f64) -> usize {
+    // `check` bounds the product, so the cast cannot overflow.
+    (seconds * rate_hz).ceil() as usize + 2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_follow_the_paper_and_pass_the_check() {
+        let p = SymbolicParams::default();
+        assert_eq!(p.force_threshold_n, 5.0);
+        assert_eq!(p.torque_threshold_nm, 2.0);
+        assert!(p.check().is_ok());
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let p = SymbolicParams {
+            hysteresis: 1.0,
+            ..SymbolicParams::default()
+        };
+        let err = p.check().unwrap_err();
+        assert_eq!(err.field, "hysteresis");
+        assert!(err.to_string().contains("hysteresis = 1"));
+
+        let p = SymbolicParams {
+            onset_level: 0.9,
+            ..SymbolicParams::default()
+        };
+        assert_eq!(p.check().unwrap_err().field, "onset_level");
+
+        let p = SymbolicParams {
+            force_threshold_n: f64::NAN,
+            ..SymbolicParams::default()
+        };
+        assert_eq!(p.check().unwrap_err().field, "force_threshold_n");
+
+        let p = SymbolicParams {
+            max_rate_hz: 1e9,
+            ..SymbolicParams::default()
+        };
+        assert_eq!(p.check().unwrap_err().field, "max_rate_hz");
+    }
+}

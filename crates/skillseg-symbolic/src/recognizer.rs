@@ -1,0 +1,309 @@
+//! The push-style symbolic recogniser: Algorithm 1 of the paper as a state machine over samples.
+//!
+//! Every sample, the predicates are evaluated (HoldingObject, GripperOpen, gripper moving, and
+//! the debounced contact edges), then the logic skills are updated. Exactly one logic skill is
+//! ACTIVE in the output at any time, and a skill that becomes DONE is reported at once with its
+//! final `[start, end)` range:
+//!
+//! * `contact` — pre: ContactRisingEdge (starting at the refined onset); post: ContactFallingEdge
+//!   (ending where the wrench is back at its baseline) **or the fingers start moving**. A gripper
+//!   skill that begins during a contact is the first to satisfy its pre-condition and overrides
+//!   the contact (the ground-truth convention too): a press that ends because the gripper opens
+//!   comes out as `contact` directly followed by `place` (paper §4.2.2).
+//! * gripper skills — ACTIVE while the fingers move; which one is DONE follows from the pre- and
+//!   post-state of the gripper status (see [`crate::gripper`]). Contact is not evaluated and the
+//!   baseline is not tracked while the fingers move.
+//! * `move` — pre: any other logic skill's post-condition; post: any other's pre-condition. It
+//!   fills every gap, so the segments tile the samples.
+
+use crate::InputError;
+use crate::baseline::WrenchBaseline;
+use crate::contact::{ContactDetector, ContactEdge, History, Mark};
+use crate::events::{Events, SymbolicEvent, SymbolicSegment};
+use crate::gripper::{self, GripperChange, GripperTracker};
+use crate::{ParamError, SymbolicParams};
+use skillseg_core::{GripperState, Sample, Skill};
+
+/// A quaternion shorter than this denotes no rotation at all (recorded ones are within rounding
+/// of unit length).
+const MIN_QUATERNION_NORM: f64 = 1e-3;
+
+/// The values of the predicates at the last pushed sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Predicates {
+    /// HoldingObject: the gripper status is `Holding`.
+    pub holding_object: bool,
+    /// GripperOpen: the fingers hold nothing and are apart (wider than the closed width).
+    pub gripper_open: bool,
+    /// The fingers are moving (status `Moving`).
+    pub gripper_moving: bool,
+    /// The wrench's deviation from its baseline in units of the thresholds (1 = at the force or
+    /// torque threshold); `None` while the baseline is being acquired or the fingers move.
+    pub contact_level: Option<f64>,
+    /// A confirmed contact is open.
+    pub in_contact: bool,
+    /// ContactRisingEdge was confirmed at this sample.
+    pub contact_rising_edge: bool,
+    /// ContactFallingEdge was confirmed at this sample (including a contact cut short by the
+    /// fingers starting to move).
+    pub contact_falling_edge: bool,
+}
+
+/// The ACTIVE logic skill of the output.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum ActiveSkill {
+    Move { start: Mark },
+    Contact { start: Mark },
+    Gripper,
+}
+
+/// The online symbolic recogniser. Feed it samples in time order with [`push`], and call
+/// [`finish`] at the end of the data. All buffers are allocated by [`new`]; `push` allocates
+/// nothing.
+///
+/// [`push`]: SymbolicRecognizer::push
+/// [`finish`]: SymbolicRecognizer::finish
+/// [`new`]: SymbolicRecognizer::new
+#[derive(Clone, Debug)]
+pub struct SymbolicRecognizer {
+    params: SymbolicParams,
+    baseline: WrenchBaseline,
+    history: History,
+    contact: ContactDetector,
+    gripper: GripperTracker,
+    active: Option<ActiveSkill>,
+    next_index: usize,
+    last_time: Option<f64>,
+    last_step: f64,
+    predicates: Predicates,
+}
+
+impl SymbolicRecognizer {
+    /// A recogniser for one stream of samples, after checking the parameters.
+    pub fn new(params: SymbolicParams) -> Result<Self, ParamError> {
+        params.check()?;
+        Ok(SymbolicRecognizer {
+            baseline: WrenchBaseline::new(&params),
+            history: History::new(params.history_capacity()),
+            contact: ContactDetector::new(),
+            gripper: GripperTracker::default(),
+            active: None,
+            next_index: 0,
+            last_time: None,
+            last_step: 0.0,
+            predicates: Predicates::default(),
+            params,
+        })
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &SymbolicParams {
+        &self.params
+    }
+
+    /// The predicates at the last pushed sample.
+    pub fn predicates(&self) -> &Predicates {
+        &self.predicates
+    }
+
+    /// Number of samples pushed since the start (or the last [`finish`](Self::finish)).
+    pub fn samples_seen(&self) -> usize {
+        self.next_index
+    }
+
+    /// Feeds the next sample. Its index is the number of samples accepted before it. A sample
+    /// with a non-finite value, a zero orientation quaternion, or a time not later than the
+    /// previous one is rejected with an error naming its index and leaves the recogniser
+    /// unchanged.
+    pub fn push(&mut self, sample: &Sample) -> Result<Events, InputError> {
+        let index = self.next_index;
+        if !is_finite(sample) {
+            return Err(InputError::NonFinite { index });
+        }
+        if sample.orientation.norm() < MIN_QUATERNION_NORM {
+            return Err(InputError::ZeroOrientation { index });
+        }
+        if let Some(previous) = self.last_time
+            && sample.time <= previous
+        {
+            return Err(InputError::TimeNotIncreasing {
+                index,
+                time: sample.time,
+                previous,
+            });
+        }
+        let step = self
+            .last_time
+            .map_or(0.0, |previous| sample.time - previous);
+        let now = Mark {
+            index,
+            time: sample.time,
+        };
+        self.next_index += 1;
+        self.last_time = Some(sample.time);
+        self.last_step = step;
+
+        let mut events = Events::new();
+        let closed_width = self.params.closed_width_m;
+        let moving = sample.gripper_state == GripperState::Moving;
+        self.predicates = Predicates {
+            holding_object: sample.gripper_state == GripperState::Holding,
+            gripper_open: gripper::gripper_open(
+                sample.gripper_state,
+                sample.gripper_width,
+                closed_width,
+            ),
+            gripper_moving: moving,
+            ..Predicates::default()
+        };
+        if self.active.is_none() && !moving {
+            self.active = Some(ActiveSkill::Move { start: now });
+        }
+
+        match self.gripper.step(sample, now, closed_width) {
+            Some(GripperChange::Started) => {
+                self.predicates.contact_falling_edge = self.contact.in_contact();
+                self.close_active(now, &mut events);
+                self.contact.reset();
+                self.active = Some(ActiveSkill::Gripper);
+                events.push(SymbolicEvent::GripperStarted {
+                    index,
+                    time: sample.time,
+                });
+            }
+            Some(GripperChange::Finished { skill, start }) => {
+                events.push(done(skill, start, now));
+                self.active = Some(ActiveSkill::Move { start: now });
+                match skill {
+                    Skill::Pick => self.baseline.on_pick(),
+                    Skill::Place => self.baseline.on_place(),
+                    _ => {}
+                }
+            }
+            None => {}
+        }
+
+        let force_base = sample.force_in_base();
+        let level = if moving {
+            None
+        } else if self.baseline.is_acquiring() {
+            self.baseline.acquire(sample, &force_base, &self.params);
+            None
+        } else {
+            Some(self.baseline.level(sample, &force_base, &self.params))
+        };
+        // Samples without a level cannot belong to a refined onset.
+        self.history.push(level.unwrap_or(0.0), sample.time);
+        if let Some(level) = level {
+            self.predicates.contact_level = Some(level);
+            self.update_contact(now, level, &mut events);
+            if self.contact.is_idle() && level < self.params.onset_level {
+                self.baseline.track(sample, &force_base, step, &self.params);
+            }
+        }
+        self.predicates.in_contact = self.contact.in_contact();
+        Ok(events)
+    }
+
+    fn update_contact(&mut self, now: Mark, level: f64, events: &mut Events) {
+        let floor = match self.active {
+            Some(ActiveSkill::Move { start }) => start.index,
+            _ => now.index,
+        };
+        match self
+            .contact
+            .step(now, level, floor, &self.history, &self.params)
+        {
+            Some(ContactEdge::Rising { start }) => {
+                self.predicates.contact_rising_edge = true;
+                self.close_active(start, events);
+                self.active = Some(ActiveSkill::Contact { start });
+                events.push(SymbolicEvent::ContactStarted {
+                    start: start.index,
+                    start_time: start.time,
+                    confirmed_at: now.index,
+                });
+            }
+            Some(ContactEdge::Falling { end }) => {
+                self.predicates.contact_falling_edge = true;
+                self.close_active(end, events);
+                self.active = Some(ActiveSkill::Move { start: end });
+            }
+            None => {}
+        }
+    }
+
+    /// Reports the ACTIVE move or contact as DONE, ending at `end` (a move that would be empty
+    /// is not reported). A gripper skill is closed by its own post-condition instead.
+    fn close_active(&mut self, end: Mark, events: &mut Events) {
+        match self.active {
+            Some(ActiveSkill::Move { start }) if start.index < end.index => {
+                events.push(done(Skill::Move, start, end));
+            }
+            Some(ActiveSkill::Contact { start }) => {
+                events.push(done(Skill::Contact, start, end));
+            }
+            _ => {}
+        }
+    }
+
+    /// Ends the data: reports the skills still ACTIVE as DONE, up to the last sample (the end
+    /// time is the last sample's time plus the last time step), and resets the recogniser for a
+    /// new recording.
+    pub fn finish(&mut self) -> Events {
+        let mut events = Events::new();
+        if let Some(last_time) = self.last_time {
+            let end = Mark {
+                index: self.next_index,
+                time: last_time + self.last_step,
+            };
+            match self.active {
+                Some(ActiveSkill::Contact { .. }) => {
+                    let contact_end = self.contact.end_at_finish(end);
+                    self.close_active(contact_end, &mut events);
+                    self.active = Some(ActiveSkill::Move { start: contact_end });
+                    self.close_active(end, &mut events);
+                }
+                Some(ActiveSkill::Gripper) => {
+                    if let Some((skill, start)) = self.gripper.finish(self.params.closed_width_m) {
+                        events.push(done(skill, start, end));
+                    }
+                }
+                Some(ActiveSkill::Move { .. }) | None => self.close_active(end, &mut events),
+            }
+        }
+        self.reset();
+        events
+    }
+
+    fn reset(&mut self) {
+        self.baseline.reset();
+        self.history.reset();
+        self.contact.reset();
+        self.gripper = GripperTracker::default();
+        self.active = None;
+        self.next_index = 0;
+        self.last_time = None;
+        self.last_step = 0.0;
+        self.predicates = Predicates::default();
+    }
+}
+
+fn done(skill: Skill, start: Mark, end: Mark) -> SymbolicEvent {
+    SymbolicEvent::SkillDone(SymbolicSegment {
+        skill,
+        start: start.index,
+        end: end.index,
+        start_time: start.time,
+        end_time: end.time,
+    })
+}
+
+fn is_finite(sample: &Sample) -> bool {
+    sample.time.is_finite()
+        && sample.position.iter().all(|v| v.is_finite())
+        && sample.orientation.coords.iter().all(|v| v.is_finite())
+        && sample.force.iter().all(|v| v.is_finite())
+        && sample.torque.iter().all(|v| v.is_finite())
+        && sample.gripper_width.is_finite()
+}
