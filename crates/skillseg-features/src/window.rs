@@ -311,11 +311,12 @@ impl SlidingWindow {
             translation_power: sample.translation_power,
             rotation_power: sample.rotation_power,
         };
-        if let Some(last) = self.entries.back() {
-            // `!(a >= b)` rather than `a < b`: a NaN time also starts over.
-            if !(entry.time >= last.time) {
-                self.reset();
-            }
+        if self
+            .entries
+            .back()
+            .is_some_and(|last| entry.time < last.time || entry.time.is_nan())
+        {
+            self.reset();
         }
         while let Some(oldest) = self.entries.front() {
             if entry.time - oldest.time < self.length_s - EDGE_TOLERANCE_S {
