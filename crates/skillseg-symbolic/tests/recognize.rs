@@ -128,6 +128,15 @@ fn picking_and_carrying_a_heavy_object_fires_no_contact() {
         assert_eq!(segments[1].range(), pick.0..pick.1);
         assert_eq!(segments[3].range(), place.0..place.1);
     }
+    // The recording is hard enough that, without the payload allowance, the weight and swing of
+    // the heavy object alone would read as a contact.
+    let mut b = Builder::new(RATE).noise(0.1);
+    pick_carry_place(&mut b, 4.9);
+    let no_allowance = SymbolicParams {
+        max_payload_n: 0.0,
+        ..SymbolicParams::default()
+    };
+    assert!(labels(&segments_with(b.samples(), &no_allowance)).contains(&Contact));
 }
 
 #[test]
