@@ -45,6 +45,10 @@ pub(crate) struct ModelParts {
 ///
 /// Prediction computes the kernel against every support vector once per sample and reuses it for
 /// all pairs. The `*_with` methods take a [`Workspace`] and do not allocate.
+///
+/// Serialisable with serde; deserialisation validates the model and fails with
+/// [`SvmError::CorruptModel`]. Predictions survive a round trip exactly only through a lossless
+/// float format (for `serde_json`, enable its `float_roundtrip` feature).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "ModelParts", into = "ModelParts")]
 pub struct SvmModel {

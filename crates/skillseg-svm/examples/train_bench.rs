@@ -1,0 +1,124 @@
+//! Training and prediction benchmark (prints figures; not a timed test).
+//!
+//! ```text
+//! cargo run --release -p skillseg-svm --example train_bench [-- N_SAMPLES]
+//! python3 tools/oracle/svm_bench.py          # scikit-learn on the same data
+//! ```
+//!
+//! Generates `N_SAMPLES` (default 20 000) samples × 35 features in 6 overlapping classes
+//! (each a mixture of two Gaussian blobs) deterministically, writes them to
+//! `/tmp/skillseg-svm-bench/` for `svm_bench.py`, trains with C = 100, γ = 0.01 and reports
+//! training time, support vectors and prediction throughput.
+
+use std::time::Instant;
+
+use skillseg_svm::{Features, SvmParams};
+
+const N_FEATURES: usize = 35;
+const N_CLASSES: usize = 6;
+const DIR: &str = "/tmp/skillseg-svm-bench";
+
+/// SplitMix64: tiny, deterministic, good enough for synthetic data.
+struct SplitMix64(u64);
+
+impl SplitMix64 {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in (0, 1].
+    fn uniform(&mut self) -> f64 {
+        ((self.next_u64() >> 11) + 1) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal by Box–Muller (one value per call, for simplicity).
+    fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
+    }
+}
+
+fn generate(n: usize) -> (Vec<f64>, Vec<usize>) {
+    let mut rng = SplitMix64(20_251_212);
+    let centres: Vec<f64> = (0..N_CLASSES * 2 * N_FEATURES)
+        .map(|_| 0.5 * rng.normal())
+        .collect();
+    let mut x = Vec::with_capacity(n * N_FEATURES);
+    let mut y = Vec::with_capacity(n);
+    for _ in 0..n {
+        let blob = (rng.next_u64() % (2 * N_CLASSES as u64)) as usize;
+        y.push(blob / 2);
+        let centre = &centres[blob * N_FEATURES..(blob + 1) * N_FEATURES];
+        x.extend(centre.iter().map(|c| c + rng.normal()));
+    }
+    (x, y)
+}
+
+fn write_for_python(x: &[f64], y: &[usize]) -> std::io::Result<()> {
+    std::fs::create_dir_all(DIR)?;
+    let xb: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let yb: Vec<u8> = y.iter().flat_map(|&v| (v as u64).to_le_bytes()).collect();
+    std::fs::write(format!("{DIR}/x_f64le.bin"), xb)?;
+    std::fs::write(format!("{DIR}/y_u64le.bin"), yb)?;
+    std::fs::write(
+        format!("{DIR}/shape.txt"),
+        format!("{} {N_FEATURES}\n", y.len()),
+    )
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let n: usize = std::env::args().nth(1).map_or(Ok(20_000), |a| a.parse())?;
+    let (data, y) = generate(n);
+    write_for_python(&data, &y)?;
+    let x = Features::new(data, N_FEATURES)?;
+    println!(
+        "data: {n} samples x {N_FEATURES} features, {N_CLASSES} classes (written to {DIR}), rayon threads: {}",
+        rayon::current_num_threads()
+    );
+
+    let params = SvmParams::new(100.0, 0.01);
+    let start = Instant::now();
+    let model = params.fit(&x, &y)?;
+    let train_s = start.elapsed().as_secs_f64();
+    let iterations: usize = model.pair_stats().iter().map(|s| s.iterations).sum();
+    println!(
+        "train: {train_s:.2} s, {} support vectors {:?}, {iterations} SMO iterations over {} pairs",
+        model.n_support(),
+        model.n_support_per_class(),
+        model.n_pairs()
+    );
+
+    let n_eval = n.min(5_000);
+    let mut ws = model.workspace();
+    let mut scores = vec![0.0; model.n_classes()];
+    let start = Instant::now();
+    let mut correct = 0;
+    for (i, &label) in y.iter().enumerate().take(n_eval) {
+        correct += usize::from(model.predict_with(&mut ws, x.row(i))? == label);
+    }
+    let predict_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    for i in 0..n_eval {
+        model.decision_function_ovr_with(&mut ws, x.row(i), &mut scores)?;
+    }
+    let ovr_s = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let all = model.predict_all(&x)?;
+    let batch_s = start.elapsed().as_secs_f64();
+    let train_acc = all.iter().zip(&y).filter(|(a, b)| a == b).count() as f64 / n as f64;
+    println!(
+        "predict (one sample at a time, workspace): {:.1} µs/sample ({:.0} samples/s); ovr scores {:.1} µs/sample",
+        1e6 * predict_s / n_eval as f64,
+        n_eval as f64 / predict_s,
+        1e6 * ovr_s / n_eval as f64
+    );
+    println!(
+        "predict_all (parallel batch): {:.0} samples/s; training accuracy {train_acc:.4} (first {n_eval}: {correct})",
+        n as f64 / batch_s
+    );
+    Ok(())
+}
