@@ -14,7 +14,7 @@ const EDGE_TOLERANCE_S: f64 = 1e-6;
 
 /// The running sums are recomputed exactly once the mean has moved more than this many
 /// standard deviations from the shift they are taken around (see [`ShiftedSums`]).
-const MAX_SHIFT_IN_STD: f64 = 10.0;
+const MAX_SHIFT_IN_STD: f64 = 100.0;
 
 /// Length and sizing of a [`SlidingWindow`], checked once on construction.
 #[derive(Clone, Copy, Debug, PartialEq)]
