@@ -18,12 +18,15 @@ struct Cli {
 enum Command {
     /// Print a summary of a demonstration file: duration, rate, labels, wrench ranges.
     Inspect(commands::inspect::Args),
+    /// Draw position z and force over time with coloured skill bands (SVG), like the paper's Fig. 9.
+    Plot(commands::plot::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect(args) => commands::inspect::run(args),
+        Command::Plot(args) => commands::plot::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -186,10 +186,11 @@ fn timing(demo: &Demonstration) -> Option<Timing> {
     let count = (samples.len() - 1) as f64;
     let mean = steps.clone().sum::<f64>() / count;
     let variance = steps.clone().map(|step| (step - mean).powi(2)).sum::<f64>() / count;
+    // The first of equally long steps, so that a uniform recording reports its start.
     let (gap_index, largest_gap) = steps
         .clone()
         .enumerate()
-        .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        .reduce(|best, step| if step.1 > best.1 { step } else { best })?;
     let span = samples[samples.len() - 1].time - samples[0].time;
     Some(Timing {
         mean_rate_hz: count / span,

@@ -1,0 +1,134 @@
+//! `skillseg inspect` and `skillseg plot` on a real recording and on broken files.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn skillseg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_skillseg"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn hiro_file() -> Option<PathBuf> {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/real/hiro-snap/hiro-20121127-HIROSA-S-02.csv");
+    if file.is_file() {
+        Some(file)
+    } else {
+        println!("note: {} does not exist; skipping", file.display());
+        None
+    }
+}
+
+/// A scratch directory of its own for each test, so tests can run in parallel.
+fn scratch(name: &str) -> PathBuf {
+    let directory = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&directory);
+    std::fs::create_dir_all(&directory).unwrap();
+    directory
+}
+
+const HEADER: &str = "time,pos_x,pos_y,pos_z,quat_w,quat_x,quat_y,quat_z,force_x,force_y,force_z,\
+                      torque_x,torque_y,torque_z,gripper_width,gripper_state,label";
+
+fn bad_file(directory: &Path) -> PathBuf {
+    let path = directory.join("bad.csv");
+    std::fs::write(
+        &path,
+        format!(
+            "{HEADER}\n0,0,0,0.5,1,0,0,0,0,0,0.1,0,0,0,0.085,-1,move\n\
+             0.02,0,0,0.5,1,0,0,0,0,0,nan,0,0,0,0.085,-1,move\n"
+        ),
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn inspect_summarises_a_real_recording() {
+    let Some(file) = hiro_file() else { return };
+    let output = skillseg(&["inspect", file.to_str().unwrap()]);
+    let stdout = text(&output.stdout);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    for needle in [
+        "samples       6659",
+        "200.00 Hz",
+        "median period 5.000 ms",
+        "peg_in_hole",
+        "|f|",
+    ] {
+        assert!(stdout.contains(needle), "{needle:?} not in\n{stdout}");
+    }
+    let json = skillseg(&["inspect", "--json", file.to_str().unwrap()]);
+    let summary: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    assert_eq!(summary["samples"], 6659);
+    assert_eq!(summary["label_runs"][1]["label"], "peg_in_hole");
+}
+
+#[test]
+fn inspect_rejects_a_bad_file_with_exit_code_2_and_the_position() {
+    let directory = scratch("inspect_bad");
+    let output = skillseg(&["inspect", bad_file(&directory).to_str().unwrap()]);
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = text(&output.stderr);
+    assert!(
+        stderr.contains("bad.csv:3: column force_z: `nan` is not a finite number"),
+        "{stderr}"
+    );
+    assert!(output.stdout.is_empty());
+    let missing = skillseg(&["inspect", directory.join("absent.csv").to_str().unwrap()]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(text(&missing.stderr).contains("absent.csv: cannot read"));
+}
+
+#[test]
+fn plot_writes_an_svg_with_truth_and_extra_rows() {
+    let Some(file) = hiro_file() else { return };
+    let directory = scratch("plot_hiro");
+    let segments = directory.join("recognised.json");
+    std::fs::write(
+        &segments,
+        r#"[{"label":"move","start":0.0,"end":7.5},{"label":"press","start":7.5,"end":40.0}]"#,
+    )
+    .unwrap();
+    let figure = directory.join("fig.svg");
+    let output = skillseg(&[
+        "plot",
+        file.to_str().unwrap(),
+        "-o",
+        figure.to_str().unwrap(),
+        "--segments",
+        segments.to_str().unwrap(),
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let svg = std::fs::read_to_string(&figure).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    for name in ["truth", "recognised", "move", "peg_in_hole", "press"] {
+        assert!(
+            svg.contains(&format!("\n{name}\n</text>")),
+            "no text {name}"
+        );
+    }
+}
+
+#[test]
+fn plot_of_a_bad_file_fails_and_writes_nothing() {
+    let directory = scratch("plot_bad");
+    let figure = directory.join("fig.svg");
+    let output = skillseg(&[
+        "plot",
+        bad_file(&directory).to_str().unwrap(),
+        "-o",
+        figure.to_str().unwrap(),
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(text(&output.stderr).contains("bad.csv:3"));
+    assert!(!figure.exists());
+    let entries = std::fs::read_dir(&directory).unwrap().count();
+    assert_eq!(entries, 1, "only the input, no temporary file");
+}
