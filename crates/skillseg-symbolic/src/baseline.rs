@@ -11,6 +11,11 @@
 //!   quiet (deviation below the onset band), no contact is open and the fingers are at rest. A
 //!   slowly rising press leaves the quiet band long before it reaches the threshold, so at most
 //!   the part of it inside the band, for as long as it stays there, leaks into the baseline.
+//! * If the wrench instead settles off the baseline but below contact for `baseline_recovery_s`
+//!   (a sensor offset after a heavy load, a contact that never fully released), the baseline
+//!   jumps to the mean of that stretch, so it cannot stay stuck outside the quiet band. A press
+//!   that takes longer than that to climb from the band to the threshold is lost this way; the
+//!   default (5 s) is well beyond a careful press (1-2 s).
 //! * A held object is **not** absorbed into it. After a pick the object rests on the table until
 //!   lift-off, then its weight (and inertia) appear; instead of re-taring, a downward force of up
 //!   to the heaviest payload is attributed to the object while it is held. This keeps the
@@ -28,6 +33,27 @@ use crate::SymbolicParams;
 use skillseg_core::Sample;
 use skillseg_core::nalgebra::Vector3;
 
+/// A sample's deviation from the baseline.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Deviation {
+    /// Force deviation in the base frame, after the payload allowance, newtons.
+    pub(crate) force: Vector3<f64>,
+    /// Torque deviation in the sensor frame, newton-metres.
+    pub(crate) torque: Vector3<f64>,
+    /// The contact level: `max(|Δf| / f_th, |Δτ| / τ_th)`, the larger deviation in units of its
+    /// threshold (1 = at the threshold).
+    pub(crate) level: f64,
+}
+
+/// A run of samples off the baseline but below contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Offset {
+    since: f64,
+    samples: usize,
+    force: Vector3<f64>,
+    torque: Vector3<f64>,
+}
+
 /// Tracks the reference wrench and measures a sample's deviation from it.
 #[derive(Clone, Debug)]
 pub(crate) struct WrenchBaseline {
@@ -44,6 +70,8 @@ pub(crate) struct WrenchBaseline {
     includes_payload: bool,
     /// An object picked up during the recording is held: its weight is excused.
     payload_excused: bool,
+    /// The run of offset samples in progress.
+    offset: Option<Offset>,
 }
 
 impl WrenchBaseline {
@@ -58,6 +86,7 @@ impl WrenchBaseline {
             acquiring: true,
             includes_payload: false,
             payload_excused: false,
+            offset: None,
         }
     }
 
@@ -69,6 +98,7 @@ impl WrenchBaseline {
     }
 
     fn restart_acquisition(&mut self) {
+        self.offset = None;
         self.warmup.clear();
         self.warmup_start = None;
         self.acquiring = true;
@@ -112,38 +142,70 @@ impl WrenchBaseline {
         }
     }
 
-    /// The contact level of a sample: `max(|Δf| / f_th, |Δτ| / τ_th)`, the larger of the force
-    /// and torque deviations in units of their thresholds (1 = at the threshold).
-    pub(crate) fn level(
+    /// The deviation of a sample from the baseline, with a held object's weight excused.
+    pub(crate) fn deviation(
         &self,
         sample: &Sample,
         force_base: &Vector3<f64>,
         params: &SymbolicParams,
-    ) -> f64 {
-        let mut force_deviation = force_base - self.force_base;
+    ) -> Deviation {
+        let mut force = force_base - self.force_base;
         if self.payload_excused
             && sample.gripper_state == skillseg_core::GripperState::Holding
-            && force_deviation.z < 0.0
+            && force.z < 0.0
         {
-            force_deviation.z = (force_deviation.z + params.max_payload_n).min(0.0);
+            force.z = (force.z + params.max_payload_n).min(0.0);
         }
-        let torque_deviation = sample.torque - self.torque_sensor;
-        (force_deviation.norm() / params.force_threshold_n)
-            .max(torque_deviation.norm() / params.torque_threshold_nm)
+        let torque = sample.torque - self.torque_sensor;
+        Deviation {
+            force,
+            torque,
+            level: (force.norm() / params.force_threshold_n)
+                .max(torque.norm() / params.torque_threshold_nm),
+        }
     }
 
-    /// Moves the baseline a step `dt` towards the sample (exponential average): called only for
-    /// quiet samples in free motion.
-    pub(crate) fn track(
-        &mut self,
-        sample: &Sample,
-        force_base: &Vector3<f64>,
-        dt: f64,
-        params: &SymbolicParams,
-    ) {
+    /// Moves the baseline a step `dt` towards a quiet sample in free motion (an exponential
+    /// average). It moves by the deviation *after* the payload allowance, so a held object's
+    /// weight never leaks into the empty-gripper reference.
+    pub(crate) fn track(&mut self, deviation: &Deviation, dt: f64, params: &SymbolicParams) {
         let alpha = 1.0 - (-dt / params.baseline_time_constant_s).exp();
-        self.force_base += (force_base - self.force_base) * alpha;
-        self.torque_sensor += (sample.torque - self.torque_sensor) * alpha;
+        self.force_base += deviation.force * alpha;
+        self.torque_sensor += deviation.torque * alpha;
+        self.offset = None;
+    }
+
+    /// Accumulates a sample in free motion that is neither quiet nor a contact. Once such samples
+    /// have lasted `baseline_recovery_s` without a break, the baseline has shifted (a sensor
+    /// offset after a load, say) and jumps by their mean deviation. Returns whether it did.
+    pub(crate) fn note_offset(
+        &mut self,
+        deviation: &Deviation,
+        time: f64,
+        params: &SymbolicParams,
+    ) -> bool {
+        let offset = self.offset.get_or_insert(Offset {
+            since: time,
+            samples: 0,
+            force: Vector3::zeros(),
+            torque: Vector3::zeros(),
+        });
+        offset.samples += 1;
+        offset.force += deviation.force;
+        offset.torque += deviation.torque;
+        if time - offset.since < params.baseline_recovery_s {
+            return false;
+        }
+        let count = offset.samples as f64;
+        self.force_base += offset.force / count;
+        self.torque_sensor += offset.torque / count;
+        self.offset = None;
+        true
+    }
+
+    /// Breaks a run of offset samples (a contact, moving fingers).
+    pub(crate) fn interrupt_offset(&mut self) {
+        self.offset = None;
     }
 
     /// A pick finished: its object's weight will appear at lift-off and is excused from then on.

@@ -26,6 +26,9 @@ pub struct SymbolicParams {
     /// Time constant of the baseline's slow tracking of sensor drift during quiet free motion,
     /// seconds.
     pub baseline_time_constant_s: f64,
+    /// How long the wrench may sit off its baseline (above the onset band) in free motion
+    /// without becoming a contact before the baseline is moved there, seconds.
+    pub baseline_recovery_s: f64,
     /// Length of the initial baseline acquisition (a per-component median), seconds. Contact
     /// detection starts after it.
     pub baseline_warmup_s: f64,
@@ -49,6 +52,7 @@ impl Default for SymbolicParams {
             onset_level: 0.2,
             max_refine_s: 2.0,
             baseline_time_constant_s: 5.0,
+            baseline_recovery_s: 5.0,
             baseline_warmup_s: 0.2,
             max_payload_n: 5.0,
             closed_width_m: 0.01,
@@ -139,6 +143,12 @@ impl SymbolicParams {
             "baseline_time_constant_s",
             p.baseline_time_constant_s,
             p.baseline_time_constant_s > 0.0,
+            "finite and > 0",
+        )?;
+        require(
+            "baseline_recovery_s",
+            p.baseline_recovery_s,
+            p.baseline_recovery_s > 0.0,
             "finite and > 0",
         )?;
         require(

@@ -73,6 +73,8 @@ pub struct SymbolicRecognizer {
     gripper: GripperTracker,
     active: Option<ActiveSkill>,
     next_index: usize,
+    /// No onset may be moved back before this sample (the last baseline jump).
+    refine_floor: usize,
     last_time: Option<f64>,
     last_step: f64,
     predicates: Predicates,
@@ -89,6 +91,7 @@ impl SymbolicRecognizer {
             gripper: GripperTracker::default(),
             active: None,
             next_index: 0,
+            refine_floor: 0,
             last_time: None,
             last_step: 0.0,
             predicates: Predicates::default(),
@@ -184,21 +187,31 @@ impl SymbolicRecognizer {
         }
 
         let force_base = sample.force_in_base();
-        let level = if moving {
+        let deviation = if moving {
+            self.baseline.interrupt_offset();
             None
         } else if self.baseline.is_acquiring() {
             self.baseline.acquire(sample, &force_base, &self.params);
             None
         } else {
-            Some(self.baseline.level(sample, &force_base, &self.params))
+            Some(self.baseline.deviation(sample, &force_base, &self.params))
         };
         // Samples without a level cannot belong to a refined onset.
-        self.history.push(level.unwrap_or(0.0), sample.time);
-        if let Some(level) = level {
-            self.predicates.contact_level = Some(level);
-            self.update_contact(now, level, &mut events);
-            if self.contact.is_idle() && level < self.params.onset_level {
-                self.baseline.track(sample, &force_base, step, &self.params);
+        self.history
+            .push(deviation.map_or(0.0, |d| d.level), sample.time);
+        if let Some(deviation) = deviation {
+            self.predicates.contact_level = Some(deviation.level);
+            self.update_contact(now, deviation.level, &mut events);
+            if !self.contact.is_idle() {
+                self.baseline.interrupt_offset();
+            } else if deviation.level < self.params.onset_level {
+                self.baseline.track(&deviation, step, &self.params);
+            } else if self
+                .baseline
+                .note_offset(&deviation, sample.time, &self.params)
+            {
+                // Levels before the jump were measured against the old baseline.
+                self.refine_floor = now.index + 1;
             }
         }
         self.predicates.in_contact = self.contact.in_contact();
@@ -207,7 +220,7 @@ impl SymbolicRecognizer {
 
     fn update_contact(&mut self, now: Mark, level: f64, events: &mut Events) {
         let floor = match self.active {
-            Some(ActiveSkill::Move { start }) => start.index,
+            Some(ActiveSkill::Move { start }) => start.index.max(self.refine_floor),
             _ => now.index,
         };
         match self
@@ -283,6 +296,7 @@ impl SymbolicRecognizer {
         self.gripper = GripperTracker::default();
         self.active = None;
         self.next_index = 0;
+        self.refine_floor = 0;
         self.last_time = None;
         self.last_step = 0.0;
         self.predicates = Predicates::default();

@@ -481,3 +481,33 @@ fn no_samples_give_no_segments_and_one_sample_one_move() {
     assert_eq!(labels(&segments), vec![Move]);
     assert_tiles(&segments, 1);
 }
+
+#[test]
+fn a_lasting_sensor_offset_after_a_contact_is_recovered_from() {
+    let mut b = Builder::new(RATE).noise(0.05);
+    b.free(1.0);
+    b.smooth_press(0.3, 1.0, 30.0);
+    // The sensor keeps 2.5 N of offset after the heavy press (hysteresis of the gauge).
+    let release = b.index();
+    b.press(8.0, |_| 2.5);
+    let start = b.index();
+    b.press(1.6, |t| 2.5 + 15.0 * bump(t, 0.3, 1.0));
+    b.press(1.0, |_| 2.5);
+    let samples = b.build();
+    let second_onset_error = |params: &SymbolicParams| {
+        let segments = segments_with(&samples, params);
+        assert_eq!(labels(&segments), vec![Move, Contact, Move, Contact, Move]);
+        // The first contact never returns to the band: it ends where it fell below release.
+        assert!(segments[1].end <= release);
+        segments[3].start_time - samples[start].time
+    };
+    // After the baseline moved to the offset, the second onset is found as sharply as ever;
+    // stuck on the old baseline, it would be moved back the whole refinement reach.
+    let error = second_onset_error(&SymbolicParams::default());
+    assert!((0.0..0.1).contains(&error), "onset error {error}");
+    let stuck = SymbolicParams {
+        baseline_recovery_s: 100.0,
+        ..SymbolicParams::default()
+    };
+    assert!(second_onset_error(&stuck) < -1.9);
+}
