@@ -11,6 +11,32 @@
 //! 3. [`StandardScaler::fit`] learns per-feature mean and standard deviation on training rows;
 //!    [`Scaler::transform`] standardises a row.
 //!
+//! ```
+//! use skillseg_core::nalgebra::{Quaternion, Vector3};
+//! use skillseg_core::{GripperState, Sample};
+//! use skillseg_features::{KinematicsTracker, SlidingWindow, StandardScaler, WindowConfig};
+//!
+//! let mut tracker = KinematicsTracker::new();
+//! let mut window = SlidingWindow::new(&WindowConfig::default()); // W = 0.4 s
+//! let mut rows = Vec::new();
+//! for k in 0..100 {
+//!     let sample = Sample {
+//!         time: k as f64 / 50.0,
+//!         position: Vector3::new(0.001 * k as f64, 0.0, 0.3),
+//!         orientation: Quaternion::identity(),
+//!         force: Vector3::new(0.0, 0.0, (k % 7) as f64),
+//!         torque: Vector3::zeros(),
+//!         gripper_width: 0.08,
+//!         gripper_state: GripperState::NoObject,
+//!     };
+//!     rows.push(*window.push(tracker.push(&sample)));
+//! }
+//! let scaler = StandardScaler.fit(&rows)?;
+//! let mut latest = rows[99];
+//! scaler.transform(&mut latest)?;
+//! # Ok::<(), skillseg_features::ScalerError>(())
+//! ```
+//!
 //! # Derived channels (per sample `k`, `Δt = t_k − t_{k−1}`)
 //! | channel | definition |
 //! |---|---|
@@ -53,6 +79,15 @@
 //! | 32 | `duration` | `n · Δt̄`, s: the time the `n` samples cover (0.4 s for a full 0.4 s window at any uniform rate) |
 //! | 33 | `distance` | `|p_n − p_1|`, m |
 //! | 34 | `force_torque_r2` | `R²` of the least-squares line `|f| ≈ a + b·|τ|`, i.e. `cov(|f|,|τ|)² / (var|f| · var|τ|)` in `[0, 1]`; 0 when either series is constant (`max = min`), including `n = 1` |
+//!
+//! # Incremental window
+//! [`SlidingWindow`] keeps monotonic queues for minimum, maximum and the first maximum of `|f|`,
+//! a sorted copy of each channel for the median (binary search plus tail shift), and
+//! compensated (Neumaier) sums of `x − K`, `(x − K)²`, the powers and the force-torque
+//! cross-products, with `K` a shift near the data. When the window mean drifts more than 100
+//! standard deviations from `K` (e.g. after a loud stretch leaves a quiet window), the sums are
+//! recomputed exactly around the current median; this happens for well under 1% of samples.
+//! The incremental features equal [`segment_features`] to about 1e-11 relative.
 //!
 //! Degenerate input never yields NaN: a one-sample segment gives spreads, slopes and `R²` of 0,
 //! a duration of one design period, and `sum_values = x_1`; an empty slice gives all zeros.
