@@ -30,8 +30,8 @@
 //! points up, so a held object's weight reads along −z and a push from below along +z.
 
 use crate::SymbolicParams;
-use skillseg_core::Sample;
 use skillseg_core::nalgebra::Vector3;
+use skillseg_core::{GripperState, Sample};
 
 /// A sample's deviation from the baseline.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -76,12 +76,12 @@ pub(crate) struct WrenchBaseline {
 
 impl WrenchBaseline {
     pub(crate) fn new(params: &SymbolicParams) -> Self {
-        let capacity = params.warmup_capacity();
+        let warmup = Vec::with_capacity(params.warmup_capacity());
         WrenchBaseline {
             force_base: Vector3::zeros(),
             torque_sensor: Vector3::zeros(),
-            warmup: Vec::with_capacity(capacity),
-            scratch: Vec::with_capacity(capacity),
+            scratch: Vec::with_capacity(warmup.capacity()),
+            warmup,
             warmup_start: None,
             acquiring: true,
             includes_payload: false,
@@ -136,8 +136,8 @@ impl WrenchBaseline {
             }
             self.force_base = Vector3::new(median[0], median[1], median[2]);
             self.torque_sensor = Vector3::new(median[3], median[4], median[5]);
-            self.includes_payload = sample.gripper_state == skillseg_core::GripperState::Holding
-                && !self.payload_excused;
+            self.includes_payload =
+                sample.gripper_state == GripperState::Holding && !self.payload_excused;
             self.acquiring = false;
         }
     }
@@ -150,10 +150,7 @@ impl WrenchBaseline {
         params: &SymbolicParams,
     ) -> Deviation {
         let mut force = force_base - self.force_base;
-        if self.payload_excused
-            && sample.gripper_state == skillseg_core::GripperState::Holding
-            && force.z < 0.0
-        {
+        if self.payload_excused && sample.gripper_state == GripperState::Holding && force.z < 0.0 {
             force.z = (force.z + params.max_payload_n).min(0.0);
         }
         let torque = sample.torque - self.torque_sensor;

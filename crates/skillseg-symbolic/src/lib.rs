@@ -13,6 +13,43 @@
 //! [`SymbolicRecognizer`].
 //!
 //! Pure and deterministic: no I/O, no clock, no randomness.
+//!
+//! ```
+//! use skillseg_core::nalgebra::{Quaternion, Vector3};
+//! use skillseg_core::{GripperState, Sample, Skill};
+//! use skillseg_symbolic::{SymbolicEvent, SymbolicParams, SymbolicRecognizer};
+//!
+//! // 1 s of free motion, then a 10 N push from below, at 100 Hz.
+//! let samples: Vec<Sample> = (0..200)
+//!     .map(|i| Sample {
+//!         time: i as f64 * 0.01,
+//!         position: Vector3::zeros(),
+//!         orientation: Quaternion::identity(),
+//!         force: Vector3::new(0.0, 0.0, if i < 100 { 0.0 } else { 10.0 }),
+//!         torque: Vector3::zeros(),
+//!         gripper_width: 0.085,
+//!         gripper_state: GripperState::NoObject,
+//!     })
+//!     .collect();
+//! let mut recognizer = SymbolicRecognizer::new(SymbolicParams::default())?;
+//! let mut done = Vec::new();
+//! for sample in &samples {
+//!     for event in &recognizer.push(sample)? {
+//!         match event {
+//!             SymbolicEvent::ContactStarted { start, .. } => assert_eq!(*start, 100),
+//!             SymbolicEvent::SkillDone(segment) => done.push(segment.skill),
+//!             SymbolicEvent::GripperStarted { .. } => {}
+//!         }
+//!     }
+//! }
+//! for event in &recognizer.finish() {
+//!     if let SymbolicEvent::SkillDone(segment) = event {
+//!         done.push(segment.skill);
+//!     }
+//! }
+//! assert_eq!(done, [Skill::Move, Skill::Contact]);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
 mod baseline;
 mod contact;
