@@ -50,13 +50,13 @@ pub enum ReadErrorKind {
     #[error("cannot read: {0}")]
     Io(#[from] io::Error),
     /// Not even a header line.
-    #[error("the file is empty (expected the header line `{expected}`)")]
+    #[error("the file is empty (expected the header line `{expected}`, optionally `,label`)")]
     Empty {
         /// The header a v1 file starts with.
         expected: &'static str,
     },
     /// The first line is not a header (blank, or data).
-    #[error("the first line must be the header `{0}`")]
+    #[error("the first line must be the header `{0}`, optionally followed by `,label`")]
     MissingHeader(&'static str),
     /// A header line but no samples after it.
     #[error("the file has a header but no samples")]
@@ -65,10 +65,15 @@ pub enum ReadErrorKind {
     #[error("the line is not valid UTF-8 text")]
     NotUtf8,
     /// A header column that v1 does not define.
-    #[error("unknown header column `{found}` (the header must be exactly `{expected}`)")]
+    #[error(
+        "unknown header column `{found}` (field {position}); the header must be exactly \
+         `{expected}`, optionally followed by `,label`"
+    )]
     UnknownColumn {
         /// The name found.
         found: String,
+        /// Its 1-based position in the header.
+        position: usize,
         /// The header a v1 file starts with.
         expected: &'static str,
     },
@@ -95,7 +100,10 @@ pub enum ReadErrorKind {
         order: &'static str,
     },
     /// A data line with too few or too many fields.
-    #[error("expected {expected} fields as in the header, found {found}")]
+    #[error(
+        "expected {expected} fields as in the header, found {found} ({})",
+        if .found < .expected { "the line ends before this column" } else { "too many" }
+    )]
     FieldCount {
         /// Fields the header announces.
         expected: usize,

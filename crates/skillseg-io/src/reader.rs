@@ -251,12 +251,13 @@ fn check_header(text: &str) -> Result<bool, LineError> {
     {
         return Ok(has_label_column);
     }
-    if let Some(unknown) = names.iter().find(|name| !known(name)) {
+    if let Some((index, unknown)) = names.iter().enumerate().find(|(_, name)| !known(name)) {
         let kind = if unknown.parse::<f64>().is_ok() {
             ReadErrorKind::MissingHeader(HEADER)
         } else {
             ReadErrorKind::UnknownColumn {
                 found: (*unknown).to_owned(),
+                position: index + 1,
                 expected: HEADER,
             }
         };

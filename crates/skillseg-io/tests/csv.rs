@@ -6,6 +6,7 @@ use skillseg_io::{
     DemoReader, HEADER, ReadError, ReadErrorKind, list_demonstrations, read_demonstration,
     write_csv, write_demonstration,
 };
+use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
 const LINE_2: &str = "0,0.3,-0.1,0.5,1,0,0,0,0.1,0.2,0.3,0.01,0.02,0.03,0.085,-1";
@@ -247,7 +248,11 @@ fn rejects_bad_headers_naming_the_columns() {
         &format!("{unknown}\n{LINE_2}\n"),
         Some(1),
         None,
-        &["unknown header column `forcex`", HEADER],
+        &[
+            "unknown header column `forcex` (field 9)",
+            HEADER,
+            "optionally followed by `,label`",
+        ],
     );
     let extra = format!("{HEADER},temperature");
     rejected(
@@ -300,13 +305,17 @@ fn rejects_wrong_field_counts() {
         &format!("{HEADER}\n{LINE_2}\n{short}\n"),
         Some(3),
         Some("gripper_state"),
-        &["expected 16 fields", "found 15"],
+        &[
+            "expected 16 fields",
+            "found 15",
+            "the line ends before this column",
+        ],
     );
     rejected(
         &format!("{HEADER}\n{LINE_2},move\n"),
         Some(2),
         None,
-        &["expected 16 fields", "found 17"],
+        &["expected 16 fields", "found 17 (too many)"],
     );
     // A truncated last line, as a crash mid-write leaves it.
     rejected(
@@ -490,4 +499,57 @@ fn every_hiro_recording_loads() {
             .unwrap();
         assert_bit_identical(&demo, &reread);
     }
+}
+
+/// Produces a long recording line by line on demand, as a pipe or a huge file would: nothing
+/// but the current line exists in memory.
+struct GeneratedRecording {
+    next_line: u64,
+    lines: u64,
+    current: Vec<u8>,
+    offset: usize,
+}
+
+impl Read for GeneratedRecording {
+    fn read(&mut self, buffer: &mut [u8]) -> std::io::Result<usize> {
+        if self.offset == self.current.len() {
+            if self.next_line > self.lines {
+                return Ok(0);
+            }
+            self.current = if self.next_line == 1 {
+                format!("{HEADER}\n").into_bytes()
+            } else {
+                let time = (self.next_line - 2) as f64 * 0.001;
+                format!("{time},0.3,-0.1,0.5,1,0,0,0,0.1,0.2,0.3,0.01,0.02,0.03,0.085,-1\n")
+                    .into_bytes()
+            };
+            self.offset = 0;
+            self.next_line += 1;
+        }
+        let count = buffer.len().min(self.current.len() - self.offset);
+        buffer[..count].copy_from_slice(&self.current[self.offset..self.offset + count]);
+        self.offset += count;
+        Ok(count)
+    }
+}
+
+#[test]
+fn streams_a_long_recording_record_by_record() {
+    let lines = 200_001;
+    let source = GeneratedRecording {
+        next_line: 1,
+        lines,
+        current: Vec::new(),
+        offset: 0,
+    };
+    let reader = DemoReader::new(BufReader::new(source), "generated.csv").unwrap();
+    let mut count = 0u64;
+    let mut last_line = 0;
+    for record in reader {
+        let record = record.unwrap();
+        count += 1;
+        last_line = record.line;
+    }
+    assert_eq!(count, lines - 1);
+    assert_eq!(last_line, lines);
 }
