@@ -92,7 +92,8 @@ impl ChannelSummary {
         if self.is_constant() {
             self.maximum
         } else {
-            self.mean.clamp(self.minimum, self.maximum)
+            // Not `clamp`, which panics on NaN bounds (invalid input must not panic).
+            self.mean.max(self.minimum).min(self.maximum)
         }
     }
 

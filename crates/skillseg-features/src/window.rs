@@ -133,11 +133,14 @@ impl ShiftedSums {
         )
     }
 
-    /// Whether the shift has drifted so far from the mean that the moments lose precision.
+    /// Whether the shift has drifted so far from the mean that the moments lose precision, or
+    /// a non-finite value (invalid input) has poisoned the sums, which only a recomputation
+    /// clears once that value has left the window.
     fn is_stale(&self, count: f64) -> bool {
         let first = self.first.value();
         let squared_deviations = self.second.value() - first * first / count;
-        first * first > MAX_SHIFT_IN_STD * MAX_SHIFT_IN_STD * count * squared_deviations
+        !(first.is_finite() && squared_deviations.is_finite())
+            || first * first > MAX_SHIFT_IN_STD * MAX_SHIFT_IN_STD * count * squared_deviations
     }
 }
 

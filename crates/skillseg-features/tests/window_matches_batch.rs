@@ -199,3 +199,26 @@ fn single_sample_and_repeated_timestamps_give_finite_features() {
     segment_features(&derived, &mut batch);
     assert_eq!(&batch, window.features());
 }
+
+#[test]
+fn a_non_finite_sample_stops_mattering_once_it_leaves_the_window() {
+    let mut samples = recording(50.0, 3.0, 5);
+    samples[40].force.x = f64::NAN;
+    samples[41].position.y = f64::INFINITY;
+    let derived = derive_kinematics(&samples);
+    let mut window = SlidingWindow::new(&WindowConfig::default());
+    for sample in &derived {
+        window.push(*sample);
+    }
+    let mut batch = [0.0; FEATURE_COUNT];
+    segment_features(&derived[derived.len() - window.len()..], &mut batch);
+    for k in 0..FEATURE_COUNT {
+        let a = window.features()[k];
+        assert!(
+            close(a, batch[k], 1e-9, 1e-12),
+            "{}: {a} vs {}",
+            FEATURE_NAMES[k],
+            batch[k]
+        );
+    }
+}
