@@ -92,32 +92,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         model.n_pairs()
     );
 
+    // Per-call latency of the online path (one sample, reused workspace), as percentiles because
+    // the machine is shared and means are noisy.
     let n_eval = n.min(5_000);
     let mut ws = model.workspace();
     let mut scores = vec![0.0; model.n_classes()];
-    let start = Instant::now();
-    let mut correct = 0;
-    for (i, &label) in y.iter().enumerate().take(n_eval) {
-        correct += usize::from(model.predict_with(&mut ws, x.row(i))? == label);
-    }
-    let predict_s = start.elapsed().as_secs_f64();
-    let start = Instant::now();
+    let mut latencies = Vec::with_capacity(n_eval);
     for i in 0..n_eval {
+        let start = Instant::now();
         model.decision_function_ovr_with(&mut ws, x.row(i), &mut scores)?;
+        latencies.push(start.elapsed().as_secs_f64() * 1e6);
     }
-    let ovr_s = start.elapsed().as_secs_f64();
+    latencies.sort_by(f64::total_cmp);
+    let percentile = |q: f64| latencies[((latencies.len() - 1) as f64 * q) as usize];
+    println!(
+        "ovr scores, one sample per call: min {:.1} µs, p50 {:.1} µs, p99 {:.1} µs ({} SVs x {N_FEATURES} features)",
+        percentile(0.0),
+        percentile(0.5),
+        percentile(0.99),
+        model.n_support()
+    );
     let start = Instant::now();
     let all = model.predict_all(&x)?;
     let batch_s = start.elapsed().as_secs_f64();
     let train_acc = all.iter().zip(&y).filter(|(a, b)| a == b).count() as f64 / n as f64;
     println!(
-        "predict (one sample at a time, workspace): {:.1} µs/sample ({:.0} samples/s); ovr scores {:.1} µs/sample",
-        1e6 * predict_s / n_eval as f64,
-        n_eval as f64 / predict_s,
-        1e6 * ovr_s / n_eval as f64
-    );
-    println!(
-        "predict_all (parallel batch): {:.0} samples/s; training accuracy {train_acc:.4} (first {n_eval}: {correct})",
+        "predict_all (parallel batch): {:.0} samples/s; training accuracy {train_acc:.4}",
         n as f64 / batch_s
     );
     Ok(())

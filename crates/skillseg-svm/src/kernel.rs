@@ -24,25 +24,97 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
 }
 
-/// Squared Euclidean distance, vectorisable like [`dot`]. Used at prediction, where computing the
-/// difference directly (as LIBSVM's `k_function` does) is more accurate than the norm expansion.
-#[inline]
-pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| (x - y) * (x - y))
-        .sum();
-    let mut acc = [0.0f64; 4];
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            let d = x[k] - y[k];
-            acc[k] += d * d;
+/// Support vectors whose partial distances are accumulated together (they stay in L1).
+const BLOCK: usize = 256;
+
+/// `out[s] = exp(-γ‖x − sv_s‖²)` for all support vectors, stored feature-major
+/// (`sv_by_feature[f * n + s]` with `n = out.len()`).
+///
+/// The inner loop runs over support vectors, so it vectorises while each distance is still summed
+/// feature by feature in order, exactly like LIBSVM's prediction kernel.
+pub(crate) fn rbf_row(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2, the only feature `rbf_row_avx2` is compiled for.
+        return unsafe { rbf_row_avx2(x, sv_by_feature, gamma, out) };
+    }
+    rbf_row_portable(x, sv_by_feature, gamma, out);
+}
+
+/// [`rbf_row`] compiled for 256-bit vectors. Rust never fuses multiply-adds on its own, so the
+/// results are bit-identical to the portable build, only faster.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rbf_row_avx2(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
+    rbf_row_portable(x, sv_by_feature, gamma, out);
+}
+
+#[inline(always)]
+fn rbf_row_portable(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
+    let n = out.len();
+    for start in (0..n).step_by(BLOCK) {
+        let block = &mut out[start..(start + BLOCK).min(n)];
+        block.fill(0.0);
+        let len = block.len();
+        let column = |f: usize| &sv_by_feature[f * n + start..f * n + start + len];
+        // Four features per pass over the block cut its loads and stores by four; the additions
+        // still happen in feature order.
+        let mut f = 0;
+        while f + 4 <= x.len() {
+            let (c0, c1, c2, c3) = (column(f), column(f + 1), column(f + 2), column(f + 3));
+            let (x0, x1, x2, x3) = (x[f], x[f + 1], x[f + 2], x[f + 3]);
+            for (s, acc) in block.iter_mut().enumerate() {
+                let (d0, d1, d2, d3) = (x0 - c0[s], x1 - c1[s], x2 - c2[s], x3 - c3[s]);
+                *acc = (((*acc + d0 * d0) + d1 * d1) + d2 * d2) + d3 * d3;
+            }
+            f += 4;
+        }
+        for (f, &xf) in x.iter().enumerate().skip(f) {
+            for (acc, &v) in block.iter_mut().zip(column(f)) {
+                let d = xf - v;
+                *acc += d * d;
+            }
+        }
+        for v in block.iter_mut() {
+            *v = exp_non_positive(-gamma * *v);
         }
     }
-    (acc[0] + acc[2]) + (acc[1] + acc[3]) + tail
+}
+
+/// `e^x` for `x ≤ 0`, within 2 ulp of `f64::exp`, branch-free so that loops over it vectorise
+/// (the libm call is half of the prediction time otherwise). Values below `e^-708` are
+/// returned as `e^-708` instead of subnormals: as kernel values they are indistinguishable from 0.
+#[inline(always)]
+pub(crate) fn exp_non_positive(x: f64) -> f64 {
+    const LOG2_E: f64 = std::f64::consts::LOG2_E;
+    // ln 2 split so that n·LN2_HI is exact for the |n| ≤ 1022 used here (fdlibm's constants).
+    const LN2_HI: f64 = 6.931_471_803_691_238_164_9e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+    // Adding 1.5·2^52 rounds to an integer held in the low mantissa bits.
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let x = x.clamp(-708.0, 0.0);
+    let t = x * LOG2_E + ROUND;
+    let n = t - ROUND;
+    let r = (x - n * LN2_HI) - n * LN2_LO; // |r| ≤ ln2 / 2
+    // Taylor polynomial of degree 12: the remainder is below 2e-16 for |r| ≤ ln2 / 2.
+    const INV_FACTORIAL: [f64; 13] = [
+        1.0,
+        1.0,
+        1.0 / 2.0,
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 120.0,
+        1.0 / 720.0,
+        1.0 / 5_040.0,
+        1.0 / 40_320.0,
+        1.0 / 362_880.0,
+        1.0 / 3_628_800.0,
+        1.0 / 39_916_800.0,
+        1.0 / 479_001_600.0,
+    ];
+    let p = INV_FACTORIAL.iter().rev().fold(0.0, |acc, &c| acc * r + c);
+    let exponent = (t.to_bits() as i64).wrapping_sub(ROUND.to_bits() as i64);
+    p * f64::from_bits(((exponent + 1023) << 52) as u64)
 }
 
 /// Sentinel node of the LRU list (index `l` in `prev`/`next`).
@@ -242,5 +314,47 @@ impl SignedKernel {
         self.x_sq.swap(i, j);
         self.y.swap(i, j);
         self.diagonal.swap(i, j);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_exp_matches_libm() {
+        let mut worst: f64 = 0.0;
+        for k in 0..=200_000 {
+            let x = -(k as f64) * 700.0 / 200_000.0 - 1e-9 * (k % 7) as f64;
+            let (ours, libm) = (exp_non_positive(x), x.exp());
+            worst = worst.max(((ours - libm) / libm).abs());
+        }
+        assert!(worst <= 4.5e-16, "relative error {worst:e}");
+        assert_eq!(exp_non_positive(0.0), 1.0);
+        assert_eq!(exp_non_positive(-0.0), 1.0);
+        assert!(exp_non_positive(-1e6) < 1e-300);
+    }
+
+    #[test]
+    fn rbf_row_matches_direct_formula() {
+        let (d, n) = (5, 300);
+        let svs: Vec<f64> = (0..n * d)
+            .map(|k| ((k * 37 % 101) as f64 - 50.0) / 17.0)
+            .collect();
+        let by_feature: Vec<f64> = (0..d)
+            .flat_map(|f| (0..n).map(move |s| (f, s)))
+            .map(|(f, s)| svs[s * d + f])
+            .collect();
+        let x = [0.3, -1.0, 2.0, 0.0, 0.7];
+        let mut out = vec![0.0; n];
+        rbf_row(&x, &by_feature, 0.2, &mut out);
+        for (s, &k) in out.iter().enumerate() {
+            let d2: f64 = svs[s * d..(s + 1) * d]
+                .iter()
+                .zip(&x)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum();
+            assert!((k - (-0.2 * d2).exp()).abs() <= 1e-15, "sv {s}");
+        }
     }
 }

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::kernel::squared_distance;
+use crate::kernel::rbf_row;
 use crate::{Features, SvmError, SvmParams};
 
 /// Solver statistics of one binary (pair) problem.
@@ -55,6 +55,8 @@ pub struct SvmModel {
     parts: ModelParts,
     /// Index of the first support vector of each class.
     sv_start: Vec<usize>,
+    /// Support vectors feature-major (`[f * n_sv + s]`), the layout fast prediction needs.
+    sv_by_feature: Vec<f64>,
 }
 
 impl From<SvmModel> for ModelParts {
@@ -140,7 +142,15 @@ impl SvmModel {
                 Some(s)
             })
             .collect();
-        Ok(Self { parts, sv_start })
+        let d = parts.n_features;
+        let sv_by_feature = (0..d)
+            .flat_map(|f| parts.support_vectors.iter().skip(f).step_by(d).copied())
+            .collect();
+        Ok(Self {
+            parts,
+            sv_start,
+            sv_by_feature,
+        })
     }
 
     /// The sorted distinct training labels; index `k` of per-class outputs refers to `classes()[k]`.
@@ -223,14 +233,7 @@ impl SvmModel {
     /// Fills `ws.decision` with the pairwise decision values of `x` (already checked).
     fn compute_decision(&self, ws: &mut Workspace, x: &[f64]) {
         let p = &self.parts;
-        let gamma = p.params.gamma;
-        for (kv, sv) in ws
-            .kernel
-            .iter_mut()
-            .zip(p.support_vectors.chunks_exact(p.n_features))
-        {
-            *kv = (-gamma * squared_distance(x, sv)).exp();
-        }
+        rbf_row(x, &self.sv_by_feature, p.params.gamma, &mut ws.kernel);
         let n_sv = ws.kernel.len();
         let k = self.n_classes();
         let mut pair = 0;
