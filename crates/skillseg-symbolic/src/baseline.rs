@@ -17,17 +17,17 @@
 //!   that takes longer than that to climb from the band to the threshold is lost this way; the
 //!   default (5 s) is well beyond a careful press (1-2 s).
 //! * A held object is **not** absorbed into it. After a pick the object rests on the table until
-//!   lift-off, then its weight (and inertia) appear; instead of re-taring, a downward force of up
-//!   to the heaviest payload is attributed to the object while it is held. This keeps the
+//!   lift-off, then its weight (and inertia) appear; instead of re-taring, a force of up to the
+//!   heaviest payload along the weight's direction is attributed to the object while it is held. This keeps the
 //!   natural meaning of a press with a held object — the table's push beyond the object's
 //!   weight — and setting the object down gently reads as no contact at all, where a re-tared
-//!   baseline would read the object's whole weight as an upward push.
+//!   baseline would read the object's whole weight as a push.
 //! * A recording that starts already holding an object acquires its baseline with the object
 //!   (its weight, if any, is then part of the reference, as a tared sensor would have it); after
 //!   that object is placed, the empty-gripper baseline is acquired afresh.
 //!
-//! Convention: force and torque are the external wrench on the tool; the base frame's z axis
-//! points up, so a held object's weight reads along −z and a push from below along +z.
+//! The direction in which a held object's weight reads is a parameter, since sensors differ in
+//! sign convention (by default up, as for the wrench the sensor flange exerts on the tool).
 
 use crate::SymbolicParams;
 use skillseg_core::nalgebra::Vector3;
@@ -72,6 +72,8 @@ pub(crate) struct WrenchBaseline {
     payload_excused: bool,
     /// The run of offset samples in progress.
     offset: Option<Offset>,
+    /// Unit vector along which a held object's weight reads, base frame.
+    payload_direction: Vector3<f64>,
 }
 
 impl WrenchBaseline {
@@ -87,6 +89,7 @@ impl WrenchBaseline {
             includes_payload: false,
             payload_excused: false,
             offset: None,
+            payload_direction: params.payload_direction_base.normalize(),
         }
     }
 
@@ -150,8 +153,11 @@ impl WrenchBaseline {
         params: &SymbolicParams,
     ) -> Deviation {
         let mut force = force_base - self.force_base;
-        if self.payload_excused && sample.gripper_state == GripperState::Holding && force.z < 0.0 {
-            force.z = (force.z + params.max_payload_n).min(0.0);
+        if self.payload_excused && sample.gripper_state == GripperState::Holding {
+            let along = force.dot(&self.payload_direction);
+            if along > 0.0 {
+                force -= self.payload_direction * along.min(params.max_payload_n);
+            }
         }
         let torque = sample.torque - self.torque_sensor;
         Deviation {

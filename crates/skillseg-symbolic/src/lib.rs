@@ -19,7 +19,7 @@
 //! use skillseg_core::{GripperState, Sample, Skill};
 //! use skillseg_symbolic::{SymbolicEvent, SymbolicParams, SymbolicRecognizer};
 //!
-//! // 1 s of free motion, then a 10 N push from below, at 100 Hz.
+//! // 1 s of free motion, then a 10 N push, at 100 Hz.
 //! let samples: Vec<Sample> = (0..200)
 //!     .map(|i| Sample {
 //!         time: i as f64 * 0.01,

@@ -1,3 +1,4 @@
+use skillseg_core::nalgebra::Vector3;
 use std::fmt;
 
 /// Hyper-parameters of the symbolic recogniser. All durations are in seconds, so the same values
@@ -33,8 +34,14 @@ pub struct SymbolicParams {
     /// detection starts after it.
     pub baseline_warmup_s: f64,
     /// The heaviest held object's weight, newtons (0.5 kg ≈ 4.9 N). While an object picked up
-    /// during the recording is held, a downward force up to this size is attributed to it.
+    /// during the recording is held, a force up to this size along `payload_direction_base` is
+    /// attributed to it.
     pub max_payload_n: f64,
+    /// The direction in the robot base frame along which a held object's weight reads (the
+    /// opposite of where a push on the tool from below reads). The sign depends on the sensor's
+    /// convention; the default, up (+z), is that of a sensor reporting the wrench its flange
+    /// exerts on the tool, as the simulator does. Only its direction matters.
+    pub payload_direction_base: Vector3<f64>,
     /// Finger opening at or below which empty fingers count as closed, metres.
     pub closed_width_m: f64,
     /// Highest sample rate the history buffers are sized for, Hz. Above it the onset refinement
@@ -55,6 +62,7 @@ impl Default for SymbolicParams {
             baseline_recovery_s: 5.0,
             baseline_warmup_s: 0.2,
             max_payload_n: 5.0,
+            payload_direction_base: Vector3::z(),
             closed_width_m: 0.01,
             max_rate_hz: 2000.0,
         }
@@ -162,6 +170,13 @@ impl SymbolicParams {
             p.max_payload_n,
             p.max_payload_n >= 0.0,
             "finite and >= 0",
+        )?;
+        let direction = p.payload_direction_base.norm();
+        require(
+            "payload_direction_base",
+            direction,
+            direction > 1e-9,
+            "a finite, non-zero vector (its length is shown)",
         )?;
         require(
             "closed_width_m",

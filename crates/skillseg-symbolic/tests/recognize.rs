@@ -172,7 +172,7 @@ fn a_press_that_ends_by_opening_the_gripper_is_contact_directly_followed_by_plac
     b.press(1.5, |t| 15.0 * bump(t, 0.4, 2.0));
     // Still pressing, the fingers open: the force fades as the object is let go.
     let place = b.gripper_with(0.8, 0.085, NoObject, |t| {
-        Vector3::z() * 15.0 * (1.0 - t / 0.3).max(0.0)
+        -Vector3::z() * 15.0 * (1.0 - t / 0.3).max(0.0)
     });
     b.free(1.5);
     let samples = b.build();
@@ -226,10 +226,11 @@ fn data_ending_while_the_fingers_move_ends_with_that_gripper_skill() {
 
 #[test]
 fn releasing_an_object_the_sensor_was_tared_with_is_no_contact() {
-    let mut b = Builder::new(RATE).noise(0.1).holding_tared(0.04);
+    let mut b = Builder::new(RATE).noise(0.2).holding_tared(0.04);
     b.free(2.0);
     b.gripper(0.8, 0.085, NoObject);
-    // The weight the sensor was tared with is gone: it reads 4.9 N upwards from then on.
+    // The weight the sensor was tared with is gone: it reads 4.9 N downwards from then on, which
+    // the noise would push across the threshold.
     b.set_payload(-4.9);
     b.free(2.0);
     b.smooth_press(0.3, 0.5, 15.0);
@@ -312,7 +313,7 @@ fn everything() -> Vec<skillseg_core::Sample> {
     b.carry(0.1, 0.0);
     b.press(1.5, |t| 15.0 * bump(t, 0.4, 2.0));
     b.gripper_with(0.8, 0.085, NoObject, |t| {
-        Vector3::z() * 15.0 * (1.0 - t / 0.3).max(0.0)
+        -Vector3::z() * 15.0 * (1.0 - t / 0.3).max(0.0)
     });
     b.free(1.0);
     b.gripper(0.5, 0.0, NoObject);
@@ -510,4 +511,32 @@ fn a_lasting_sensor_offset_after_a_contact_is_recovered_from() {
         ..SymbolicParams::default()
     };
     assert!(second_onset_error(&stuck) < -1.9);
+}
+
+#[test]
+fn the_opposite_sign_convention_is_a_parameter() {
+    let mut b = Builder::new(RATE).noise(0.1);
+    pick_carry_place(&mut b, 4.9);
+    b.smooth_press(0.3, 0.5, 15.0);
+    b.free(0.5);
+    let samples = b.build();
+    let expected = segments(&samples);
+    // A sensor reporting the external wrench on the tool reads everything negated.
+    let mirrored: Vec<_> = samples
+        .iter()
+        .map(|s| skillseg_core::Sample {
+            force: -s.force,
+            torque: -s.torque,
+            ..*s
+        })
+        .collect();
+    let params = SymbolicParams {
+        payload_direction_base: -Vector3::z(),
+        ..SymbolicParams::default()
+    };
+    assert_eq!(segments_with(&mirrored, &params), expected);
+    assert_eq!(
+        labels(&expected),
+        vec![Move, Pick, Move, Place, Move, Contact, Move]
+    );
 }

@@ -8,9 +8,9 @@ use skillseg_symbolic::{
     Events, SymbolicEvent, SymbolicParams, SymbolicRecognizer, SymbolicSegment, recognize,
 };
 
-/// Builds a recording at a fixed rate. Forces are given in the base frame (+z up, the external
-/// force on the tool), a held object's weight is added along −z, and everything is rotated into
-/// the sensor frame.
+/// Builds a recording at a fixed rate. Forces are given in the base frame (+z up) as the wrench
+/// the sensor flange exerts on the tool, the simulator's convention: a press into a surface below
+/// reads along −z, a held object's weight along +z. Everything is rotated into the sensor frame.
 pub struct Builder {
     period: f64,
     samples: Vec<Sample>,
@@ -77,7 +77,7 @@ impl Builder {
     }
 
     fn emit(&mut self, force_base: Vector3<f64>, torque_sensor: Vector3<f64>) {
-        let total = force_base - Vector3::z() * self.payload;
+        let total = force_base + Vector3::z() * self.payload;
         let mut force = self.rotation.inverse() * total;
         let mut torque = torque_sensor;
         for axis in 0..3 {
@@ -120,9 +120,9 @@ impl Builder {
         self
     }
 
-    /// A vertical push from below (a press) of the given profile over `seconds`.
+    /// A press down into a surface of the given profile over `seconds`.
     pub fn press(&mut self, seconds: f64, mut newtons: impl FnMut(f64) -> f64) -> &mut Self {
-        self.wrench(seconds, |t| (Vector3::z() * newtons(t), Vector3::zeros()))
+        self.wrench(seconds, |t| (-Vector3::z() * newtons(t), Vector3::zeros()))
     }
 
     /// A smooth press: raised-cosine rise over `ramp` to `peak`, hold, raised-cosine fall.
