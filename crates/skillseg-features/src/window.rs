@@ -4,6 +4,7 @@ use crate::DerivedSample;
 use crate::features::{
     CHANNEL_COUNT, ChannelSummary, CompensatedSum, FEATURE_COUNT, FORCE, Summary, TORQUE, channels,
 };
+use serde::{Deserialize, Serialize};
 use skillseg_core::nalgebra::Vector3;
 use std::collections::VecDeque;
 use std::fmt;
@@ -16,11 +17,28 @@ const EDGE_TOLERANCE_S: f64 = 1e-6;
 /// standard deviations from the shift they are taken around (see [`ShiftedSums`]).
 const MAX_SHIFT_IN_STD: f64 = 100.0;
 
-/// Length and sizing of a [`SlidingWindow`], checked once on construction.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// Length and sizing of a [`SlidingWindow`], checked once on construction (and when loaded
+/// from a model file, through serde).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "WindowConfigFields")]
 pub struct WindowConfig {
     length_s: f64,
     max_rate_hz: f64,
+}
+
+/// The serialised form, validated into a [`WindowConfig`] on load.
+#[derive(Deserialize)]
+struct WindowConfigFields {
+    length_s: f64,
+    max_rate_hz: f64,
+}
+
+impl TryFrom<WindowConfigFields> for WindowConfig {
+    type Error = WindowConfigError;
+
+    fn try_from(fields: WindowConfigFields) -> Result<Self, Self::Error> {
+        Self::new(fields.length_s, fields.max_rate_hz)
+    }
 }
 
 impl Default for WindowConfig {
@@ -436,5 +454,25 @@ impl SlidingWindow {
             force_torque_codeviation: self.force_torque_product.value()
                 - force_first * torque_first / n,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn config_is_checked_on_construction_and_on_load() {
+        assert_eq!(
+            WindowConfig::new(0.0, 50.0),
+            Err(WindowConfigError::Length(0.0))
+        );
+        assert!(WindowConfig::new(0.4, f64::INFINITY).is_err());
+        let config = WindowConfig::default();
+        let json = serde_json::to_string(&config).unwrap();
+        assert_eq!(json, r#"{"length_s":0.4,"max_rate_hz":2000.0}"#);
+        assert_eq!(serde_json::from_str::<WindowConfig>(&json).unwrap(), config);
+        let bad = serde_json::from_str::<WindowConfig>(r#"{"length_s":-1.0,"max_rate_hz":50.0}"#);
+        assert!(bad.unwrap_err().to_string().contains("window length -1 s"));
     }
 }
