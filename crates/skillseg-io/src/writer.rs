@@ -7,7 +7,7 @@ use crate::is_gzip;
 use flate2::Compression;
 use flate2::write::GzEncoder;
 use skillseg_core::{Demonstration, Sample, Skill};
-use std::io::{self, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
 /// Writes demonstration CSV v1 one sample at a time, for producers that never hold a whole
@@ -92,7 +92,13 @@ pub fn write_demonstration(path: impl AsRef<Path>, demo: &Demonstration) -> Resu
     let path = path.as_ref();
     write_atomic(path, |output| {
         if is_gzip(path) {
-            write_csv(GzEncoder::new(output, Compression::default()), demo)?.finish()?;
+            // Buffer before the encoder: compressing each small `write!` on its own is slow.
+            let encoder = GzEncoder::new(output, Compression::default());
+            let buffered = write_csv(BufWriter::with_capacity(1 << 16, encoder), demo)?;
+            buffered
+                .into_inner()
+                .map_err(|err| err.into_error())?
+                .finish()?;
         } else {
             write_csv(output, demo)?;
         }
