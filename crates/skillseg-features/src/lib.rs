@@ -43,7 +43,7 @@
 //! | `v` | `(p_k − p_{k−1}) / Δt`, base frame, m/s |
 //! | `ω` | `2·log(q_k · q_{k−1}⁻¹) / Δt`, base frame, rad/s; quaternions normalised, `Δq` taken with a non-negative scalar part so `q ↔ −q` flips give no spike |
 //! | `f_base`, `τ_base` | `R_k f`, `R_k τ`: sensor-frame wrench rotated by the sample's orientation |
-//! | `|v|`, `|ω|`, `|f|`, `|τ|` | Euclidean norms |
+//! | `\|v\|`, `\|ω\|`, `\|f\|`, `\|τ\|` | Euclidean norms |
 //! | translation power | `f_base · v`, W |
 //! | rotation power | `τ_base · ω`, W |
 //!
@@ -74,11 +74,11 @@
 //! |---|---|---|
 //! | 28 | `mean_translation_power` | `(1/n) Σ f_base,i · v_i`, W |
 //! | 29 | `mean_rotation_power` | `(1/n) Σ τ_base,i · ω_i`, W |
-//! | 30 | `slope_to_max_force` | `(max|f| − |f|_1) / (t_m − t_1)` with `m` the first index of the maximum of `|f|`; 0 if `t_m = t_1`; N/s |
-//! | 31 | `slope_from_max_force` | `(|f|_n − max|f|) / (t_n − t_m)`; 0 if `t_m = t_n`; N/s |
+//! | 30 | `slope_to_max_force` | `(max\|f\| − \|f\|_1) / (t_m − t_1)` with `m` the first index of the maximum of `\|f\|`; 0 if `t_m = t_1`; N/s |
+//! | 31 | `slope_from_max_force` | `(\|f\|_n − max\|f\|) / (t_n − t_m)`; 0 if `t_m = t_n`; N/s |
 //! | 32 | `duration` | `n · Δt̄`, s: the time the `n` samples cover (0.4 s for a full 0.4 s window at any uniform rate) |
-//! | 33 | `distance` | `|p_n − p_1|`, m |
-//! | 34 | `force_torque_r2` | `R²` of the least-squares line `|f| ≈ a + b·|τ|`, i.e. `cov(|f|,|τ|)² / (var|f| · var|τ|)` in `[0, 1]`; 0 when either series is constant (`max = min`), including `n = 1` |
+//! | 33 | `distance` | `\|p_n − p_1\|`, m |
+//! | 34 | `force_torque_r2` | `R²` of the least-squares line `\|f\| ≈ a + b·\|τ\|`, i.e. `cov(\|f\|,\|τ\|)² / (var\|f\| · var\|τ\|)` in `[0, 1]`; 0 when either series is constant (`max = min`), including `n = 1` |
 //!
 //! # Incremental window
 //! [`SlidingWindow`] keeps monotonic queues for minimum, maximum and the first maximum of `|f|`,
