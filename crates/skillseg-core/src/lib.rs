@@ -17,7 +17,9 @@ pub use demonstration::{DemoMeta, Demonstration, DemonstrationError};
 pub use sample::{GripperState, InvalidGripperState, Sample};
 pub use segment::{LabelRun, Segment, label_runs, runs_to_segments};
 pub use skill::{Skill, UnknownSkill};
-pub use summary::{DemoSummary, GripperStateCounts, RunSummary, Timing, ValueRange, WrenchRanges};
+pub use summary::{
+    DemoSummary, GripperStateCounts, RunSummary, SummaryBuilder, Timing, ValueRange, WrenchRanges,
+};
 
 /// Re-exported so downstream crates use the same linear-algebra types as the data model.
 pub use nalgebra;

@@ -103,65 +103,12 @@ pub struct DemoSummary {
 impl DemoSummary {
     /// Summarises a demonstration; `None` if it has no samples.
     pub fn of(demo: &Demonstration) -> Option<Self> {
-        let samples = demo.samples();
-        let first = samples.first()?;
-        let range = |signal: fn(&Sample) -> f64| {
-            let start = ValueRange {
-                min: signal(first),
-                max: signal(first),
-            };
-            samples
-                .iter()
-                .map(signal)
-                .fold(start, ValueRange::including)
-        };
-        let wrench = WrenchRanges {
-            force: [
-                range(|s| s.force.x),
-                range(|s| s.force.y),
-                range(|s| s.force.z),
-            ],
-            torque: [
-                range(|s| s.torque.x),
-                range(|s| s.torque.y),
-                range(|s| s.torque.z),
-            ],
-            force_norm: range(Sample::force_norm),
-            torque_norm: range(Sample::torque_norm),
-        };
-        let mut gripper_states = GripperStateCounts::default();
-        for sample in samples {
-            *match sample.gripper_state {
-                GripperState::NoObject => &mut gripper_states.no_object,
-                GripperState::Moving => &mut gripper_states.moving,
-                GripperState::Holding => &mut gripper_states.holding,
-            } += 1;
+        let mut builder = SummaryBuilder::new(demo.meta.nominal_rate_hz);
+        let labels = demo.labels();
+        for (index, sample) in demo.samples().iter().enumerate() {
+            builder.push(sample, labels.map(|labels| labels[index]));
         }
-        let label_runs = demo
-            .label_runs()
-            .zip(demo.segments())
-            .map(|(runs, segments)| {
-                runs.iter()
-                    .zip(segments)
-                    .map(|(run, segment)| RunSummary {
-                        label: run.label,
-                        first_sample: run.range.start,
-                        samples: run.range.len(),
-                        start: segment.start,
-                        duration: segment.duration(),
-                    })
-                    .collect()
-            });
-        Some(DemoSummary {
-            samples: samples.len(),
-            start: first.time,
-            duration: demo.end_time() - first.time,
-            timing: timing(demo),
-            label_runs,
-            wrench,
-            gripper_width: range(|s| s.gripper_width),
-            gripper_states,
-        })
+        builder.finish()
     }
 
     /// Total samples and duration per skill, in [`Skill::CONCRETE`] order, skipping absent ones.
@@ -179,26 +126,177 @@ impl DemoSummary {
     }
 }
 
-fn timing(demo: &Demonstration) -> Option<Timing> {
-    let samples = demo.samples();
-    let median_period = demo.median_period()?;
-    let steps = samples.windows(2).map(|pair| pair[1].time - pair[0].time);
-    let count = (samples.len() - 1) as f64;
-    let mean = steps.clone().sum::<f64>() / count;
-    let variance = steps.clone().map(|step| (step - mean).powi(2)).sum::<f64>() / count;
-    // The first of equally long steps, so that a uniform recording reports its start.
-    let (gap_index, largest_gap) = steps
-        .clone()
-        .enumerate()
-        .reduce(|best, step| if step.1 > best.1 { step } else { best })?;
-    let span = samples[samples.len() - 1].time - samples[0].time;
+/// Builds a [`DemoSummary`] one sample at a time, so that a recording too large to load can be
+/// summarised while it streams from disk.
+///
+/// It keeps 8 bytes per sample (the time steps, for an exact median period) instead of the
+/// whole sample. Samples must come in strictly increasing time, as a [`Demonstration`] holds
+/// them. Whether the summary is labelled is decided by the first sample; an unlabelled sample
+/// after that is counted in the current run.
+#[derive(Clone, Debug)]
+pub struct SummaryBuilder {
+    nominal_rate_hz: Option<f64>,
+    running: Option<Running>,
+}
+
+#[derive(Clone, Debug)]
+struct Running {
+    samples: usize,
+    start: f64,
+    last_time: f64,
+    steps: Vec<f64>,
+    /// The longest step so far and the time it starts from.
+    largest_gap: (f64, f64),
+    wrench: WrenchRanges,
+    gripper_width: ValueRange,
+    gripper_states: GripperStateCounts,
+    /// Runs so far; the last one's duration is set when it ends.
+    runs: Option<Vec<RunSummary>>,
+}
+
+fn point(value: f64) -> ValueRange {
+    ValueRange {
+        min: value,
+        max: value,
+    }
+}
+
+impl SummaryBuilder {
+    /// A builder for a recording made at `nominal_rate_hz`, if known (it sets the length of the
+    /// last sample's period, as in [`Demonstration::end_time`]).
+    pub fn new(nominal_rate_hz: Option<f64>) -> Self {
+        SummaryBuilder {
+            nominal_rate_hz,
+            running: None,
+        }
+    }
+
+    /// Adds the next sample and its label, if labelled.
+    pub fn push(&mut self, sample: &Sample, label: Option<Skill>) {
+        let Some(running) = &mut self.running else {
+            self.running = Some(Running {
+                samples: 1,
+                start: sample.time,
+                last_time: sample.time,
+                steps: Vec::new(),
+                largest_gap: (f64::NEG_INFINITY, sample.time),
+                wrench: WrenchRanges {
+                    force: [sample.force.x, sample.force.y, sample.force.z].map(point),
+                    torque: [sample.torque.x, sample.torque.y, sample.torque.z].map(point),
+                    force_norm: point(sample.force_norm()),
+                    torque_norm: point(sample.torque_norm()),
+                },
+                gripper_width: point(sample.gripper_width),
+                gripper_states: GripperStateCounts::default().counting(sample.gripper_state),
+                runs: label.map(|label| {
+                    vec![RunSummary {
+                        label,
+                        first_sample: 0,
+                        samples: 1,
+                        start: sample.time,
+                        duration: 0.0,
+                    }]
+                }),
+            });
+            return;
+        };
+        let step = sample.time - running.last_time;
+        running.steps.push(step);
+        // Strictly longer: of equally long steps the first is reported.
+        if step > running.largest_gap.0 {
+            running.largest_gap = (step, running.last_time);
+        }
+        let wrench = &mut running.wrench;
+        for axis in 0..3 {
+            wrench.force[axis] = wrench.force[axis].including(sample.force[axis]);
+            wrench.torque[axis] = wrench.torque[axis].including(sample.torque[axis]);
+        }
+        wrench.force_norm = wrench.force_norm.including(sample.force_norm());
+        wrench.torque_norm = wrench.torque_norm.including(sample.torque_norm());
+        running.gripper_width = running.gripper_width.including(sample.gripper_width);
+        running.gripper_states = running.gripper_states.counting(sample.gripper_state);
+        if let Some(runs) = &mut running.runs
+            && let Some(current) = runs.last_mut()
+        {
+            match label {
+                Some(label) if label != current.label => {
+                    current.duration = sample.time - current.start;
+                    runs.push(RunSummary {
+                        label,
+                        first_sample: running.samples,
+                        samples: 1,
+                        start: sample.time,
+                        duration: 0.0,
+                    });
+                }
+                _ => current.samples += 1,
+            }
+        }
+        running.samples += 1;
+        running.last_time = sample.time;
+    }
+
+    /// The summary of the samples pushed; `None` if there were none.
+    pub fn finish(self) -> Option<DemoSummary> {
+        let mut running = self.running?;
+        let timing = timing(&mut running);
+        // The same rule as `Demonstration::end_time`: one period after the last sample.
+        let period = self
+            .nominal_rate_hz
+            .map(|rate| 1.0 / rate)
+            .or(timing.map(|timing| timing.median_period))
+            .unwrap_or(0.0);
+        let end = running.last_time + period;
+        if let Some(last) = running.runs.as_mut().and_then(|runs| runs.last_mut()) {
+            last.duration = end - last.start;
+        }
+        Some(DemoSummary {
+            samples: running.samples,
+            start: running.start,
+            duration: end - running.start,
+            timing,
+            label_runs: running.runs,
+            wrench: running.wrench,
+            gripper_width: running.gripper_width,
+            gripper_states: running.gripper_states,
+        })
+    }
+}
+
+impl GripperStateCounts {
+    fn counting(mut self, state: GripperState) -> Self {
+        *match state {
+            GripperState::NoObject => &mut self.no_object,
+            GripperState::Moving => &mut self.moving,
+            GripperState::Holding => &mut self.holding,
+        } += 1;
+        self
+    }
+}
+
+fn timing(running: &mut Running) -> Option<Timing> {
+    let steps = &mut running.steps;
+    if steps.is_empty() {
+        return None;
+    }
+    let count = steps.len() as f64;
+    let mean = steps.iter().sum::<f64>() / count;
+    let variance = steps.iter().map(|step| (step - mean).powi(2)).sum::<f64>() / count;
+    let span = running.last_time - running.start;
+    let (largest_gap, largest_gap_at) = running.largest_gap;
+    // The median as `Demonstration::median_period` takes it.
+    let mid = steps.len() / 2;
+    let median_period = *steps.select_nth_unstable_by(mid, f64::total_cmp).1;
     Some(Timing {
         mean_rate_hz: count / span,
         median_period,
         jitter: variance.sqrt(),
         largest_gap,
-        largest_gap_at: samples[gap_index].time,
-        long_steps: steps.filter(|&step| step > 1.5 * median_period).count(),
+        largest_gap_at,
+        long_steps: steps
+            .iter()
+            .filter(|&&step| step > 1.5 * median_period)
+            .count(),
     })
 }
 
@@ -323,6 +421,27 @@ mod tests {
                 holding: 2
             }
         );
+    }
+
+    #[test]
+    fn summary_agrees_with_the_demonstration_on_period_and_end() {
+        let times = [0.0, 0.02, 0.05, 0.06, 0.5, 0.52, 0.54];
+        let labels = vec![Move, Move, Pick, Pick, Move, Press, Press];
+        let mut demonstration = demo(&times, Some(labels));
+        for nominal_rate_hz in [None, Some(40.0)] {
+            demonstration.meta.nominal_rate_hz = nominal_rate_hz;
+            let summary = DemoSummary::of(&demonstration).unwrap();
+            let timing = summary.timing.unwrap();
+            assert_eq!(timing.median_period, demonstration.median_period().unwrap());
+            assert_eq!(summary.start + summary.duration, demonstration.end_time());
+            let segments = demonstration.segments().unwrap();
+            let runs = summary.label_runs.unwrap();
+            assert_eq!(runs.len(), segments.len());
+            for (run, segment) in runs.iter().zip(&segments) {
+                assert_eq!((run.label, run.start), (segment.label, segment.start));
+                assert!((run.duration - segment.duration()).abs() < 1e-12);
+            }
+        }
     }
 
     #[test]

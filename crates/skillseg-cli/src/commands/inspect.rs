@@ -1,5 +1,5 @@
 use anyhow::Context;
-use skillseg_core::{DemoSummary, ValueRange};
+use skillseg_core::{DemoSummary, SummaryBuilder, ValueRange};
 use std::path::PathBuf;
 
 /// Sampling rates the recogniser is designed for; outside them `inspect` warns.
@@ -17,10 +17,16 @@ pub struct Args {
 
 /// Prints a summary of one demonstration file.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let demo = skillseg_io::read_demonstration(&args.file)?;
+    // Streamed record by record: a multi-gigabyte recording is never held in memory.
+    let mut builder = SummaryBuilder::new(None);
+    for record in skillseg_io::DemoReader::open(&args.file)? {
+        let record = record?;
+        builder.push(&record.sample, record.label);
+    }
     // The reader rejects files without samples, so a summary always exists.
-    let summary =
-        DemoSummary::of(&demo).with_context(|| format!("{}: no samples", args.file.display()))?;
+    let summary = builder
+        .finish()
+        .with_context(|| format!("{}: no samples", args.file.display()))?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
