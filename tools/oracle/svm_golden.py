@@ -9,14 +9,19 @@ values rounded so the JSON holds them exactly) and sklearn's support-vector coun
 labels and decision values. Decision values use LIBSVM's sign convention: positive favours the
 first class of a pair; for two classes that is the negation of sklearn's decision_function.
 The ovr scores are sklearn's `_ovr_decision_function`, as decision_function(shape='ovr') for k>2.
+Three cases also hold sklearn's Platt sigmoids (probA_, probB_) and predict_proba.
 """
 import json
 import pathlib
+import warnings
 
 import numpy as np
 import sklearn
 from sklearn.svm import SVC
 from sklearn.utils.multiclass import _ovr_decision_function
+
+# sklearn 1.9 deprecates SVC(probability=True); it still is LIBSVM's -b 1, which we reproduce.
+warnings.filterwarnings("ignore", category=FutureWarning)
 
 OUT = pathlib.Path(__file__).resolve().parents[2] / "crates/skillseg-svm/tests/golden"
 
@@ -39,7 +44,7 @@ def rings(rng, n, n_classes):
     return np.column_stack([radius * np.cos(angle), radius * np.sin(angle)]), y
 
 
-def case(name, seed, c, gamma, make, n_train, n_test):
+def case(name, seed, c, gamma, make, n_train, n_test, probability=False):
     rng = np.random.default_rng(seed)
     x, y = make(rng, n_train + n_test)
     x = np.round(x, 4)
@@ -72,17 +77,25 @@ def case(name, seed, c, gamma, make, n_train, n_test):
         "ovo": ovo.ravel().tolist(),
         "ovr": ovr.ravel().tolist(),
     }
+    if probability:
+        # Platt scaling with sklearn's own CV shuffle: our test injects these sigmoids to check
+        # the probability path exactly, and compares its own fit loosely.
+        clf_p = SVC(kernel="rbf", C=c, gamma=gamma, tol=1e-3, shrinking=True, cache_size=200,
+                    probability=True, random_state=0).fit(x_train, y_train)
+        data["prob_a"] = clf_p.probA_.tolist()
+        data["prob_b"] = clf_p.probB_.tolist()
+        data["proba"] = clf_p.predict_proba(x_test).ravel().tolist()
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / f"{name}.json").write_text(json.dumps(data, separators=(",", ":")) + "\n")
     print(f"{name}: {n_train} train, {k} classes, {clf.n_support_.sum()} SVs")
 
 
 case("binary_blobs", 1, 100.0, 0.01,
-     lambda r, n: blobs(r, n, 2, 5, 1.0, 1.0, labels=[7, 3]), 160, 80)
-case("three_rings", 2, 1.0, 0.5, lambda r, n: rings(r, n, 3), 240, 80)
+     lambda r, n: blobs(r, n, 2, 5, 1.0, 1.0, labels=[7, 3]), 160, 80, probability=True)
+case("three_rings", 2, 1.0, 0.5, lambda r, n: rings(r, n, 3), 240, 80, probability=True)
 case("three_overlap_hard", 3, 100.0, 0.01,
      lambda r, n: blobs(r, n, 3, 8, 0.3, 1.0), 300, 80)
 case("six_classes_35", 4, 100.0, 0.01,
-     lambda r, n: blobs(r, n, 6, 35, 0.5, 1.0), 300, 60)
+     lambda r, n: blobs(r, n, 6, 35, 0.5, 1.0), 300, 60, probability=True)
 case("six_overlap_hard_35", 5, 100.0, 0.05,
      lambda r, n: blobs(r, n, 6, 35, 0.25, 1.0, labels=[10, 11, 12, 20, 21, 30]), 360, 60)

@@ -49,6 +49,9 @@ pub enum SvmError {
     /// A workspace created by a different model was passed in.
     #[error("workspace does not belong to this model (it was sized for another model)")]
     ForeignWorkspace,
+    /// Probabilities were asked of a model trained without [`crate::SvmParams::probability`].
+    #[error("the model was trained without probability estimates")]
+    NoProbability,
     /// A deserialised model violates an internal invariant.
     #[error("corrupt SVM model: {0}")]
     CorruptModel(String),

@@ -7,6 +7,7 @@
 //! - Multi-class is one-vs-one in LIBSVM's pair order; support vectors are shared across pairs
 //!   and prediction computes one kernel row per sample for all pairs. A [`Workspace`] makes
 //!   prediction allocation-free.
+//! - Optional class probabilities as LIBSVM `-b 1` (Platt scaling per pair, pairwise coupling).
 //! - [`GridSearch`] picks `C` and `γ` by stratified k-fold cross-validation in parallel.
 //!
 //! The crate knows nothing about the data it classifies; labels are arbitrary `usize` values.
@@ -25,6 +26,7 @@ mod grid;
 mod kernel;
 mod model;
 mod params;
+mod probability;
 mod solver;
 
 pub use error::SvmError;

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::kernel::rbf_row;
+use crate::probability::{PairSigmoids, couple, pair_probability};
 use crate::{Features, SvmError, SvmParams};
 
 /// Solver statistics of one binary (pair) problem.
@@ -34,6 +35,8 @@ pub(crate) struct ModelParts {
     /// Offset of each pair's decision function, pairs in order (0,1), (0,2), …, (k−2,k−1).
     pub rho: Vec<f64>,
     pub pair_stats: Vec<PairStats>,
+    /// Present if trained with [`SvmParams::probability`].
+    pub probability: Option<PairSigmoids>,
 }
 
 /// A fitted multi-class RBF C-SVC (one-vs-one, LIBSVM layout).
@@ -79,6 +82,10 @@ pub struct Workspace {
     kernel: Vec<f64>,
     decision: Vec<f64>,
     votes: Vec<u32>,
+    /// Pairwise probabilities and coupling scratch (k·k, k·k, k); empty without probabilities.
+    pairwise: Vec<f64>,
+    coupling: Vec<f64>,
+    coupling_qp: Vec<f64>,
 }
 
 impl SvmModel {
@@ -124,6 +131,17 @@ impl SvmModel {
                 "{} offsets for {n_pairs} class pairs",
                 parts.rho.len()
             ));
+        }
+        if let Some(sig) = &parts.probability {
+            if sig.a.len() != n_pairs || sig.b.len() != n_pairs {
+                return corrupt(format!(
+                    "{} sigmoids for {n_pairs} class pairs",
+                    sig.a.len()
+                ));
+            }
+            if sig.a.iter().chain(&sig.b).any(|v| !v.is_finite()) {
+                return corrupt("non-finite probability sigmoid".into());
+            }
         }
         let values = parts
             .support_vectors
@@ -200,10 +218,18 @@ impl SvmModel {
 
     /// Scratch memory sized for this model, for the allocation-free `*_with` methods.
     pub fn workspace(&self) -> Workspace {
+        let k2 = if self.has_probability() {
+            self.n_classes() * self.n_classes()
+        } else {
+            0
+        };
         Workspace {
             kernel: vec![0.0; self.n_support()],
             decision: vec![0.0; self.n_pairs()],
             votes: vec![0; self.n_classes()],
+            pairwise: vec![0.0; k2],
+            coupling: vec![0.0; k2],
+            coupling_qp: vec![0.0; if k2 > 0 { self.n_classes() } else { 0 }],
         }
     }
 
@@ -224,6 +250,12 @@ impl SvmModel {
         if ws.kernel.len() != self.n_support()
             || ws.decision.len() != self.n_pairs()
             || ws.votes.len() != self.n_classes()
+            || ws.pairwise.len()
+                != if self.has_probability() {
+                    self.n_classes().pow(2)
+                } else {
+                    0
+                }
         {
             return Err(SvmError::ForeignWorkspace);
         }
@@ -324,6 +356,50 @@ impl SvmModel {
             }
         }
         Ok(self.parts.classes[best])
+    }
+
+    /// Whether the model was trained with [`SvmParams::probability`].
+    pub fn has_probability(&self) -> bool {
+        self.parts.probability.is_some()
+    }
+
+    /// Class probabilities of `x` into `out` (length [`Self::n_classes`], summing to 1) like
+    /// LIBSVM `-b 1` / scikit-learn's `predict_proba`. Their argmax may differ from
+    /// [`Self::predict_with`]'s vote, as in LIBSVM. Fails with [`SvmError::NoProbability`] for a
+    /// model trained without probabilities. No allocation.
+    pub fn predict_proba_with(
+        &self,
+        ws: &mut Workspace,
+        x: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), SvmError> {
+        let sigmoids = self
+            .parts
+            .probability
+            .as_ref()
+            .ok_or(SvmError::NoProbability)?;
+        self.check_sample(ws, x)?;
+        check_buffer("out", self.n_classes(), out.len())?;
+        self.compute_decision(ws, x);
+        let k = self.n_classes();
+        let mut pair = 0;
+        for i in 0..k {
+            for j in i + 1..k {
+                let r = pair_probability(ws.decision[pair], sigmoids.a[pair], sigmoids.b[pair]);
+                ws.pairwise[i * k + j] = r;
+                ws.pairwise[j * k + i] = 1.0 - r;
+                pair += 1;
+            }
+        }
+        // Coupling also for two classes, as the LIBSVM inside scikit-learn does (LIBSVM ≥ 3.3 uses
+        // the pairwise value directly there; the two differ by up to the coupling tolerance).
+        couple(k, &ws.pairwise, &mut ws.coupling, &mut ws.coupling_qp, out);
+        Ok(())
+    }
+
+    /// Class probabilities of `x` into `out`; allocates a workspace.
+    pub fn predict_proba(&self, x: &[f64], out: &mut [f64]) -> Result<(), SvmError> {
+        self.predict_proba_with(&mut self.workspace(), x, out)
     }
 
     /// Predicted label of `x`; allocates a workspace (use [`Self::predict_with`] in loops).

@@ -4,7 +4,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::model::{PairStats, SvmModel};
-use crate::solver::{BinaryProblem, solve};
+use crate::probability::{PairSigmoids, fit_pair_sigmoid};
+use crate::solver::{BinaryProblem, SolverSettings, solve};
 use crate::{Features, SvmError};
 
 /// Hyper-parameters of an RBF C-SVC (the fitted result is a separate [`SvmModel`]).
@@ -30,6 +31,11 @@ pub struct SvmParams {
     /// Per-label weights multiplying `c` (LIBSVM `-wi`). Labels absent from the training data are
     /// ignored, as in LIBSVM, so the same parameters work on every cross-validation fold.
     pub class_weight: Vec<(usize, f64)>,
+    /// Also fit class probabilities like LIBSVM `-b 1` / scikit-learn `probability=True`
+    /// (about six times the training cost; see [`SvmModel::predict_proba_with`]).
+    pub probability: bool,
+    /// Seed of the cross-validation shuffle behind the probabilities.
+    pub probability_seed: u64,
 }
 
 impl SvmParams {
@@ -43,6 +49,8 @@ impl SvmParams {
             shrinking: true,
             max_iterations: None,
             class_weight: Vec::new(),
+            probability: false,
+            probability_seed: 0,
         }
     }
 
@@ -140,28 +148,53 @@ impl SvmParams {
         let cache_bytes = (self.cache_mb * f64::from(1u32 << 20)) as usize;
         let solutions: Vec<_> = pairs
             .par_iter()
-            .map(|&(i, j)| {
-                let samples = members[i].iter().chain(&members[j]);
+            .enumerate()
+            .map(|(pair, &(i, j))| {
                 let l = members[i].len() + members[j].len();
                 let mut xs = Vec::with_capacity(l * d);
-                for &r in samples {
+                for &r in members[i].iter().chain(&members[j]) {
                     xs.extend_from_slice(x.row(r));
                 }
                 let mut ys = vec![1i8; members[i].len()];
                 ys.resize(l, -1);
-                solve(BinaryProblem {
-                    x: xs,
-                    n_features: d,
-                    y: ys,
+                let settings = SolverSettings {
                     c_positive: class_c[i],
                     c_negative: class_c[j],
                     gamma: self.gamma,
                     tolerance: self.tolerance,
                     cache_bytes,
                     shrinking: self.shrinking,
-                    max_iterations: self.max_iterations.unwrap_or(10_000_000.max(100 * l)),
-                })
+                    max_iterations: self.max_iterations,
+                };
+                // Each pair gets its own stream so the result does not depend on scheduling.
+                let seed = self.probability_seed.wrapping_add(pair as u64);
+                let sigmoid = self
+                    .probability
+                    .then(|| fit_pair_sigmoid(&xs, d, &ys, settings, seed));
+                (
+                    solve(BinaryProblem {
+                        x: xs,
+                        n_features: d,
+                        y: ys,
+                        settings,
+                    }),
+                    sigmoid,
+                )
             })
+            .collect();
+        let probability = self.probability.then(|| PairSigmoids {
+            a: solutions
+                .iter()
+                .map(|(_, s)| s.map_or(0.0, |(a, _)| a))
+                .collect(),
+            b: solutions
+                .iter()
+                .map(|(_, s)| s.map_or(0.0, |(_, b)| b))
+                .collect(),
+        });
+        let solutions: Vec<_> = solutions
+            .into_iter()
+            .map(|(solution, _)| solution)
             .collect();
 
         // A sample is a support vector of the model if it is one in any pair; SVs are stored
@@ -231,6 +264,7 @@ impl SvmParams {
             coefficients,
             rho,
             pair_stats: stats,
+            probability,
         })
     }
 }

@@ -19,13 +19,9 @@ enum Bound {
     Free,
 }
 
-/// Input of one binary problem.
-pub(crate) struct BinaryProblem {
-    /// `y.len()` rows, row-major.
-    pub x: Vec<f64>,
-    pub n_features: usize,
-    /// +1 or −1 per row.
-    pub y: Vec<i8>,
+/// Solver settings of one binary problem.
+#[derive(Clone, Copy)]
+pub(crate) struct SolverSettings {
     /// Box bound of positive and of negative samples.
     pub c_positive: f64,
     pub c_negative: f64,
@@ -33,7 +29,18 @@ pub(crate) struct BinaryProblem {
     pub tolerance: f64,
     pub cache_bytes: usize,
     pub shrinking: bool,
-    pub max_iterations: usize,
+    /// `None`: LIBSVM's `max(10⁷, 100·l)`.
+    pub max_iterations: Option<usize>,
+}
+
+/// Input of one binary problem.
+pub(crate) struct BinaryProblem {
+    /// `y.len()` rows, row-major.
+    pub x: Vec<f64>,
+    pub n_features: usize,
+    /// +1 or −1 per row.
+    pub y: Vec<i8>,
+    pub settings: SolverSettings,
 }
 
 /// Result of one binary problem.
@@ -364,12 +371,14 @@ impl Solver {
 /// Solves one binary C-SVC problem from `α = 0`.
 pub(crate) fn solve(problem: BinaryProblem) -> BinarySolution {
     let l = problem.y.len();
+    let settings = problem.settings;
+    let max_iterations = settings.max_iterations.unwrap_or(10_000_000.max(100 * l));
     let q = SignedKernel::new(
         problem.x,
         problem.n_features,
         &problem.y,
-        problem.gamma,
-        problem.cache_bytes,
+        settings.gamma,
+        settings.cache_bytes,
     );
     let mut s = Solver {
         l,
@@ -381,19 +390,19 @@ pub(crate) fn solve(problem: BinaryProblem) -> BinarySolution {
         status: vec![Bound::Lower; l],
         active_set: (0..l).collect(),
         q,
-        c_positive: problem.c_positive,
-        c_negative: problem.c_negative,
-        eps: problem.tolerance,
+        c_positive: settings.c_positive,
+        c_negative: settings.c_negative,
+        eps: settings.tolerance,
         unshrink: false,
     };
 
     let mut iterations = 0;
     let mut counter = l.min(1000) + 1;
-    while iterations < problem.max_iterations {
+    while iterations < max_iterations {
         counter -= 1;
         if counter == 0 {
             counter = l.min(1000);
-            if problem.shrinking {
+            if settings.shrinking {
                 s.do_shrinking();
             }
         }
@@ -415,7 +424,7 @@ pub(crate) fn solve(problem: BinaryProblem) -> BinarySolution {
         iterations += 1;
         s.take_step(i, j);
     }
-    let reached_max_iterations = iterations >= problem.max_iterations;
+    let reached_max_iterations = iterations >= max_iterations;
     if reached_max_iterations && s.active_size < l {
         s.reconstruct_gradient();
         s.active_size = l;

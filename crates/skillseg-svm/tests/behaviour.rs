@@ -374,3 +374,49 @@ fn grid_search_is_deterministic_and_reports_progress() {
         Err(SvmError::InvalidParameter { name: "c", .. })
     ));
 }
+
+#[test]
+fn probabilities_are_distributions_and_deterministic() {
+    let (x, y) = overlapping();
+    let plain = SvmParams::new(10.0, 0.5).fit(&x, &y).unwrap();
+    let mut out = vec![0.0; 3];
+    assert_eq!(
+        plain.predict_proba(&[0.0, 0.0], &mut out),
+        Err(SvmError::NoProbability)
+    );
+
+    let params = SvmParams {
+        probability: true,
+        probability_seed: 11,
+        ..SvmParams::new(10.0, 0.5)
+    };
+    let model = params.fit(&x, &y).unwrap();
+    assert!(model.has_probability());
+    assert_eq!(model.rho(), plain.rho(), "the SVM itself is unchanged");
+    assert_eq!(model, params.fit(&x, &y).unwrap());
+    let mut ws = model.workspace();
+    let mut likely = 0;
+    for i in 0..x.n_samples() {
+        model
+            .predict_proba_with(&mut ws, x.row(i), &mut out)
+            .unwrap();
+        assert!(out.iter().all(|&p| (0.0..=1.0).contains(&p)));
+        assert!((out.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+        let best = (0..3).max_by(|&a, &b| out[a].total_cmp(&out[b])).unwrap();
+        likely += usize::from(model.classes()[best] == label);
+    }
+    assert!(
+        likely > x.n_samples() / 2,
+        "most training samples get their own class as most likely"
+    );
+
+    let back: SvmModel = serde_json::from_str(&serde_json::to_string(&model).unwrap()).unwrap();
+    let mut again = vec![0.0; 3];
+    model.predict_proba(x.row(5), &mut out).unwrap();
+    back.predict_proba(x.row(5), &mut again).unwrap();
+    assert_eq!(out, again);
+    assert_eq!(
+        model.predict_with(&mut plain.workspace(), x.row(0)),
+        Err(SvmError::ForeignWorkspace)
+    );
+}

@@ -2,7 +2,7 @@
 //! `tools/oracle/svm_golden.py`. Labels must be identical and decision values within 1e-3.
 
 use serde::Deserialize;
-use skillseg_svm::{Features, SvmParams};
+use skillseg_svm::{Features, SvmModel, SvmParams};
 
 #[derive(Deserialize)]
 struct Golden {
@@ -20,6 +20,10 @@ struct Golden {
     labels: Vec<usize>,
     ovo: Vec<f64>,
     ovr: Vec<f64>,
+    /// Present for the cases with probabilities: sklearn's `probA_`, `probB_`, `predict_proba`.
+    prob_a: Option<Vec<f64>>,
+    prob_b: Option<Vec<f64>>,
+    proba: Option<Vec<f64>>,
 }
 
 const TOLERANCE: f64 = 1e-3;
@@ -101,6 +105,76 @@ fn check(file: &str) {
         model.predict_all(&test).unwrap(),
         golden.labels,
         "{}: batch labels",
+        golden.name
+    );
+    if let (Some(a), Some(b), Some(proba)) = (&golden.prob_a, &golden.prob_b, &golden.proba) {
+        check_probability(&golden, &params, &model, &test, a, b, proba);
+    }
+}
+
+fn all_proba(model: &SvmModel, test: &Features) -> Vec<f64> {
+    let mut ws = model.workspace();
+    let mut row = vec![0.0; model.n_classes()];
+    (0..test.n_samples())
+        .flat_map(|i| {
+            model
+                .predict_proba_with(&mut ws, test.row(i), &mut row)
+                .unwrap();
+            row.clone()
+        })
+        .collect()
+}
+
+/// With sklearn's sigmoids injected, probabilities must be sklearn's; with our own sigmoids
+/// (fitted on differently shuffled folds) they only need to be close.
+fn check_probability(
+    golden: &Golden,
+    params: &SvmParams,
+    model: &SvmModel,
+    test: &Features,
+    a: &[f64],
+    b: &[f64],
+    proba: &[f64],
+) {
+    let mut value = serde_json::to_value(model).unwrap();
+    value["probability"] = serde_json::json!({ "a": a, "b": b });
+    let injected: SvmModel = serde_json::from_value(value).unwrap();
+    let d_injected = max_abs_diff(&all_proba(&injected, test), proba);
+
+    let x = Features::new(golden.x_train.clone(), golden.n_features).unwrap();
+    let ours = SvmParams {
+        probability: true,
+        ..params.clone()
+    }
+    .fit(&x, &golden.y_train)
+    .unwrap();
+    assert_eq!(
+        ours.rho(),
+        model.rho(),
+        "{}: probabilities must not change the SVM",
+        golden.name
+    );
+    let ours_proba = all_proba(&ours, test);
+    let d_own = max_abs_diff(&ours_proba, proba);
+    let mean_own = ours_proba
+        .iter()
+        .zip(proba)
+        .map(|(x, y)| (x - y).abs())
+        .sum::<f64>()
+        / proba.len() as f64;
+    println!(
+        "{}: probabilities with sklearn's sigmoids max |Δ| = {d_injected:.2e}; \
+         with our own sigmoids max |Δ| = {d_own:.3}, mean |Δ| = {mean_own:.4}",
+        golden.name
+    );
+    assert!(
+        d_injected <= 1e-6,
+        "{}: probabilities differ by {d_injected}",
+        golden.name
+    );
+    assert!(
+        mean_own <= 0.05,
+        "{}: own probabilities differ by {mean_own} on average",
         golden.name
     );
 }
