@@ -396,7 +396,7 @@ fn probabilities_are_distributions_and_deterministic() {
     assert_eq!(model, params.fit(&x, &y).unwrap());
     let mut ws = model.workspace();
     let mut likely = 0;
-    for i in 0..x.n_samples() {
+    for (i, &label) in y.iter().enumerate() {
         model
             .predict_proba_with(&mut ws, x.row(i), &mut out)
             .unwrap();
