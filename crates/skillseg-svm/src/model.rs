@@ -60,6 +60,8 @@ pub struct SvmModel {
     sv_start: Vec<usize>,
     /// Support vectors feature-major (`[f * n_sv + s]`), the layout fast prediction needs.
     sv_by_feature: Vec<f64>,
+    /// Class index pairs `(i, j)`, `i < j`, in pair order.
+    pairs: Vec<(usize, usize)>,
 }
 
 impl From<SvmModel> for ModelParts {
@@ -164,10 +166,14 @@ impl SvmModel {
         let sv_by_feature = (0..d)
             .flat_map(|f| parts.support_vectors.iter().skip(f).step_by(d).copied())
             .collect();
+        let pairs = (0..k)
+            .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+            .collect();
         Ok(Self {
             parts,
             sv_start,
             sv_by_feature,
+            pairs,
         })
     }
 
@@ -262,28 +268,35 @@ impl SvmModel {
         Ok(())
     }
 
-    /// Fills `ws.decision` with the pairwise decision values of `x` (already checked).
-    fn compute_decision(&self, ws: &mut Workspace, x: &[f64]) {
+    /// Checks `x`, the workspace and an output length (`None`: no output buffer), then fills
+    /// `ws.decision` with the pairwise decision values of `x`.
+    fn evaluate(
+        &self,
+        ws: &mut Workspace,
+        x: &[f64],
+        out: Option<(usize, usize)>,
+    ) -> Result<(), SvmError> {
+        self.check_sample(ws, x)?;
+        if let Some((expected, actual)) = out {
+            check_buffer("out", expected, actual)?;
+        }
         let p = &self.parts;
         rbf_row(x, &self.sv_by_feature, p.params.gamma, &mut ws.kernel);
         let n_sv = ws.kernel.len();
-        let k = self.n_classes();
-        let mut pair = 0;
-        for i in 0..k {
-            for j in i + 1..k {
-                let weighted = |row: usize, class: usize| -> f64 {
-                    let range = self.sv_start[class]..self.sv_start[class] + p.sv_counts[class];
-                    let coef = &p.coefficients[row * n_sv..(row + 1) * n_sv];
-                    coef[range.clone()]
-                        .iter()
-                        .zip(&ws.kernel[range])
-                        .map(|(c, kv)| c * kv)
-                        .sum::<f64>()
-                };
-                ws.decision[pair] = weighted(j - 1, i) + weighted(i, j) - p.rho[pair];
-                pair += 1;
-            }
+        let weighted = |kernel: &[f64], row: usize, class: usize| -> f64 {
+            let range = self.sv_start[class]..self.sv_start[class] + p.sv_counts[class];
+            let coef = &p.coefficients[row * n_sv..(row + 1) * n_sv];
+            coef[range.clone()]
+                .iter()
+                .zip(&kernel[range])
+                .map(|(c, kv)| c * kv)
+                .sum::<f64>()
+        };
+        for (pair, &(i, j)) in self.pairs.iter().enumerate() {
+            ws.decision[pair] =
+                weighted(&ws.kernel, j - 1, i) + weighted(&ws.kernel, i, j) - p.rho[pair];
         }
+        Ok(())
     }
 
     /// Pairwise decision values of `x` into `out` (length [`Self::n_pairs`]); no allocation.
@@ -293,9 +306,7 @@ impl SvmModel {
         x: &[f64],
         out: &mut [f64],
     ) -> Result<(), SvmError> {
-        self.check_sample(ws, x)?;
-        check_buffer("out", self.n_pairs(), out.len())?;
-        self.compute_decision(ws, x);
+        self.evaluate(ws, x, Some((self.n_pairs(), out.len())))?;
         out.copy_from_slice(&ws.decision);
         Ok(())
     }
@@ -311,23 +322,15 @@ impl SvmModel {
         x: &[f64],
         out: &mut [f64],
     ) -> Result<(), SvmError> {
-        self.check_sample(ws, x)?;
-        check_buffer("out", self.n_classes(), out.len())?;
-        self.compute_decision(ws, x);
-        let k = self.n_classes();
+        self.evaluate(ws, x, Some((self.n_classes(), out.len())))?;
         let (votes, confidence) = (&mut ws.votes, out);
         votes.fill(0);
         confidence.fill(0.0);
-        let mut pair = 0;
-        for i in 0..k {
-            for j in i + 1..k {
-                let dec = ws.decision[pair];
-                confidence[i] += dec;
-                confidence[j] -= dec;
-                // scikit-learn counts a vote for j only when dec < 0 (LIBSVM's predict differs at 0).
-                votes[if dec < 0.0 { j } else { i }] += 1;
-                pair += 1;
-            }
+        for (&(i, j), &dec) in self.pairs.iter().zip(&ws.decision) {
+            confidence[i] += dec;
+            confidence[j] -= dec;
+            // scikit-learn counts a vote for j only when dec < 0 (LIBSVM's predict differs at 0).
+            votes[if dec < 0.0 { j } else { i }] += 1;
         }
         for (score, &v) in confidence.iter_mut().zip(votes.iter()) {
             *score = f64::from(v) + *score / (3.0 * (score.abs() + 1.0));
@@ -338,16 +341,11 @@ impl SvmModel {
     /// Predicted label of `x` by LIBSVM's one-vs-one vote (a pair votes for its first class when
     /// its decision value is > 0; equal votes go to the lower class index). No allocation.
     pub fn predict_with(&self, ws: &mut Workspace, x: &[f64]) -> Result<usize, SvmError> {
-        self.check_sample(ws, x)?;
-        self.compute_decision(ws, x);
+        self.evaluate(ws, x, None)?;
         let k = self.n_classes();
         ws.votes.fill(0);
-        let mut pair = 0;
-        for i in 0..k {
-            for j in i + 1..k {
-                ws.votes[if ws.decision[pair] > 0.0 { i } else { j }] += 1;
-                pair += 1;
-            }
+        for (&(i, j), &dec) in self.pairs.iter().zip(&ws.decision) {
+            ws.votes[if dec > 0.0 { i } else { j }] += 1;
         }
         let mut best = 0;
         for c in 1..k {
@@ -378,18 +376,12 @@ impl SvmModel {
             .probability
             .as_ref()
             .ok_or(SvmError::NoProbability)?;
-        self.check_sample(ws, x)?;
-        check_buffer("out", self.n_classes(), out.len())?;
-        self.compute_decision(ws, x);
+        self.evaluate(ws, x, Some((self.n_classes(), out.len())))?;
         let k = self.n_classes();
-        let mut pair = 0;
-        for i in 0..k {
-            for j in i + 1..k {
-                let r = pair_probability(ws.decision[pair], sigmoids.a[pair], sigmoids.b[pair]);
-                ws.pairwise[i * k + j] = r;
-                ws.pairwise[j * k + i] = 1.0 - r;
-                pair += 1;
-            }
+        for (pair, &(i, j)) in self.pairs.iter().enumerate() {
+            let r = pair_probability(ws.decision[pair], sigmoids.a[pair], sigmoids.b[pair]);
+            ws.pairwise[i * k + j] = r;
+            ws.pairwise[j * k + i] = 1.0 - r;
         }
         // Coupling also for two classes, as the LIBSVM inside scikit-learn does (LIBSVM ≥ 3.3 uses
         // the pairwise value directly there; the two differ by up to the coupling tolerance).
