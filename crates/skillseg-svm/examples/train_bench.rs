@@ -8,7 +8,8 @@
 //! Generates `N_SAMPLES` (default 20 000) samples × 35 features in 6 overlapping classes
 //! (each a mixture of two Gaussian blobs) deterministically, writes them to
 //! `/tmp/skillseg-svm-bench/` for `svm_bench.py`, trains with C = 100, γ = 0.01 and reports
-//! training time, support vectors and prediction throughput.
+//! training time, support vectors and prediction throughput. It also writes its decision values
+//! of the first samples there, which `svm_bench.py` compares with scikit-learn's.
 
 use std::time::Instant;
 
@@ -58,22 +59,29 @@ fn generate(n: usize) -> (Vec<f64>, Vec<usize>) {
     (x, y)
 }
 
-fn write_for_python(x: &[f64], y: &[usize]) -> std::io::Result<()> {
-    std::fs::create_dir_all(DIR)?;
-    let xb: Vec<u8> = x.iter().flat_map(|v| v.to_le_bytes()).collect();
-    let yb: Vec<u8> = y.iter().flat_map(|&v| (v as u64).to_le_bytes()).collect();
-    std::fs::write(format!("{DIR}/x_f64le.bin"), xb)?;
-    std::fs::write(format!("{DIR}/y_u64le.bin"), yb)?;
-    std::fs::write(
-        format!("{DIR}/shape.txt"),
-        format!("{} {N_FEATURES}\n", y.len()),
-    )
+fn write_f64(name: &str, values: &[f64]) -> std::io::Result<()> {
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(format!("{DIR}/{name}"), bytes)
 }
+
+fn write_u64(name: &str, values: &[usize]) -> std::io::Result<()> {
+    let bytes: Vec<u8> = values
+        .iter()
+        .flat_map(|&v| (v as u64).to_le_bytes())
+        .collect();
+    std::fs::write(format!("{DIR}/{name}"), bytes)
+}
+
+/// Our decision values and labels of the first samples, for `svm_bench.py` to compare.
+const N_CHECK: usize = 1_000;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = std::env::args().nth(1).map_or(Ok(20_000), |a| a.parse())?;
     let (data, y) = generate(n);
-    write_for_python(&data, &y)?;
+    std::fs::create_dir_all(DIR)?;
+    write_f64("x_f64le.bin", &data)?;
+    write_u64("y_u64le.bin", &y)?;
+    std::fs::write(format!("{DIR}/shape.txt"), format!("{n} {N_FEATURES}\n"))?;
     let x = Features::new(data, N_FEATURES)?;
     println!(
         "data: {n} samples x {N_FEATURES} features, {N_CLASSES} classes (written to {DIR}), rayon threads: {}",
@@ -120,5 +128,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "predict_all (parallel batch): {:.0} samples/s; training accuracy {train_acc:.4}",
         n as f64 / batch_s
     );
+
+    let n_check = n.min(N_CHECK);
+    let mut ovo = vec![0.0; n_check * model.n_pairs()];
+    for (i, out) in ovo.chunks_exact_mut(model.n_pairs()).enumerate() {
+        model.decision_function_ovo_with(&mut ws, x.row(i), out)?;
+    }
+    write_f64("ours_ovo_f64le.bin", &ovo)?;
+    write_u64("ours_labels_u64le.bin", &all[..n_check])?;
     Ok(())
 }
