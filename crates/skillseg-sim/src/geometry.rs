@@ -50,12 +50,11 @@ pub(crate) enum Solid {
     },
 }
 
-/// A solid with its material; `object` names the movable object it belongs to, if any.
+/// A fixed solid with its material.
 #[derive(Clone, Debug)]
 pub(crate) struct Shape {
     pub solid: Solid,
     pub material: Material,
-    pub object: Option<usize>,
 }
 
 fn sign(v: f64) -> f64 {

@@ -1,9 +1,367 @@
-//! Physically based, deterministic simulator of kinesthetic demonstrations.
+//! A physically based, deterministic simulator of kinesthetic demonstrations: what a wrist
+//! force-torque sensor and a Robotiq 2F-85 gripper record while a person guides a
+//! gravity-compensated robot arm by hand, with per-sample ground-truth skill labels.
+//!
+//! * **Teacher**: each simulated user has a persistent [`UserStyle`] (speed, force level,
+//!   smoothness, pauses, 8-12 Hz tremor, hand stiffness). The hand is a compliant spring-damper
+//!   pulling the robot towards a minimum-jerk reference through via points; pressing means
+//!   aiming the hand below a surface, so forces come from physics, not from a curve.
+//! * **Contact**: fingertips and held objects touch signed-distance solids (boxes, tilted
+//!   ramps, walls, cylinders, rounded box edges, holes with sub-millimetre clearance) through
+//!   Hunt-Crossley normal forces with damping and Coulomb friction with stick-slip; the sensor
+//!   sees the wrench with the lever arm of every contact point.
+//! * **Sensor**: noise, slow bias drift, spikes, residual gravity compensation of the gripper,
+//!   gripper inertia, and the uncompensated weight and inertia of a held object.
+//! * **Ground truth**: gripper skills on the samples while the fingers move; a contact skill from
+//!   the first to the last sample of physical contact of its interaction; `move` elsewhere.
+//!
+//! The recorded wrench is the one the sensor flange exerts on the tool side: pressing along the
+//! tool axis reads as positive `force_z`; a held object of mass `m` reads `+m·g` upwards in the
+//! base frame. The crate does no I/O; progress is reported through a callback.
+
 mod geometry;
 mod motion;
 mod params;
 mod sim;
+mod skills;
 mod style;
+mod tasks;
 
 pub use params::{MAX_USERS, SimError, SimParams, TaskKind, parse_kinds};
 pub use style::UserStyle;
+pub use tasks::{AssemblyStrategy, StampingStrategy};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use skillseg_core::{DemoMeta, Demonstration, Skill, label_runs};
+use std::ops::Range;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Number of random recordings per user.
+const RANDOM_PER_USER: u32 = 2;
+
+/// The skills recorded in batches, one recording each.
+const BATCH_SKILLS: [Skill; 10] = Skill::CONCRETE;
+
+/// What one recording is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Task {
+    /// Ten repetitions of a skill separated by free motion.
+    Batch(Skill),
+    /// The stamping task with a strategy.
+    Stamping(StampingStrategy),
+    /// The assembly task with a strategy.
+    Assembly(AssemblyStrategy),
+    /// The `n`-th random skill sequence of a user (from 1).
+    Random(u32),
+}
+
+/// One recording to generate: who, what, and its index among the user's recordings of that
+/// kind (part of its seed).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct DemoSpec {
+    /// The user, from 1.
+    pub user: u32,
+    /// The task.
+    pub task: Task,
+}
+
+impl DemoSpec {
+    /// The kind of recording.
+    pub fn kind(&self) -> TaskKind {
+        match self.task {
+            Task::Batch(_) => TaskKind::Batches,
+            Task::Stamping(_) => TaskKind::Stamping,
+            Task::Assembly(_) => TaskKind::Assembly,
+            Task::Random(_) => TaskKind::Random,
+        }
+    }
+
+    /// File stem, e.g. `user3-stamping`, `user1-batch-press`, `user2-random-1`.
+    pub fn name(&self) -> String {
+        match self.task {
+            Task::Batch(skill) => format!("user{}-batch-{}", self.user, skill.name()),
+            Task::Stamping(_) => format!("user{}-stamping", self.user),
+            Task::Assembly(_) => format!("user{}-assembly", self.user),
+            Task::Random(n) => format!("user{}-random-{n}", self.user),
+        }
+    }
+
+    /// The strategy name of a task recording, if any.
+    pub fn strategy(&self) -> Option<&'static str> {
+        match self.task {
+            Task::Stamping(s) => Some(s.name()),
+            Task::Assembly(s) => Some(s.name()),
+            Task::Batch(_) | Task::Random(_) => None,
+        }
+    }
+
+    /// A number for the task within its kind, mixed into the seed.
+    fn index(&self) -> u64 {
+        match self.task {
+            Task::Batch(skill) => BATCH_SKILLS.iter().position(|s| *s == skill).unwrap_or(0) as u64,
+            Task::Stamping(_) | Task::Assembly(_) => 0,
+            Task::Random(n) => u64::from(n),
+        }
+    }
+}
+
+/// What the physics did at one sample: the basis of the labels, exposed for checking them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SampleTruth {
+    /// Whether anything touched the tool (an environment contact or the person's hand).
+    pub contact: bool,
+    /// The scripted interaction in progress, as an index into [`SimulatedDemo::interactions`].
+    pub interaction: Option<u32>,
+    /// Magnitude of the summed normal contact force, N.
+    pub normal_force: f32,
+    /// Magnitude of the summed friction force, N.
+    pub tangential_force: f32,
+    /// Mass hanging in the fingers, kg.
+    pub held_mass: f32,
+}
+
+/// One scripted contact interaction and where its label ended up.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InteractionTruth {
+    /// The skill performed.
+    pub skill: Skill,
+    /// Kinetic friction coefficient of the touched surface (0 for `user`).
+    pub mu_kinetic: f64,
+    /// Samples from its first to its last physical contact, if it touched anything.
+    pub contact: Option<Range<usize>>,
+}
+
+/// A simulated, labelled demonstration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimulatedDemo {
+    /// File stem, e.g. `user3-stamping` or `user1-batch-press`.
+    pub name: String,
+    /// The simulated user, from 1.
+    pub user: u32,
+    /// What kind of recording this is.
+    pub kind: TaskKind,
+    /// The task strategy (Table 3), e.g. `extra_press`.
+    pub strategy: Option<String>,
+    /// Samples with ground-truth labels.
+    pub demonstration: Demonstration,
+    /// Per-sample physical truth, aligned with the samples.
+    pub truth: Vec<SampleTruth>,
+    /// The scripted interactions.
+    pub interactions: Vec<InteractionTruth>,
+}
+
+impl SimulatedDemo {
+    /// The ground-truth skill sequence: labels with consecutive repeats collapsed.
+    pub fn sequence(&self) -> Vec<Skill> {
+        self.demonstration
+            .labels()
+            .map(|labels| label_runs(labels).into_iter().map(|r| r.label).collect())
+            .unwrap_or_default()
+    }
+}
+
+/// The recordings `params` asks for, in a fixed order: per kind, per user.
+pub fn plan(params: &SimParams) -> Result<Vec<DemoSpec>, SimError> {
+    params.check()?;
+    let mut specs = Vec::new();
+    for &kind in &params.kinds {
+        for user in 1..=params.users {
+            match kind {
+                TaskKind::Batches => specs.extend(BATCH_SKILLS.iter().map(|&skill| DemoSpec {
+                    user,
+                    task: Task::Batch(skill),
+                })),
+                TaskKind::Stamping => specs.push(DemoSpec {
+                    user,
+                    task: Task::Stamping(StampingStrategy::for_user(user)),
+                }),
+                TaskKind::Assembly => specs.push(DemoSpec {
+                    user,
+                    task: Task::Assembly(AssemblyStrategy::for_user(user)),
+                }),
+                TaskKind::Random => specs.extend((1..=RANDOM_PER_USER).map(|n| DemoSpec {
+                    user,
+                    task: Task::Random(n),
+                })),
+            }
+        }
+    }
+    Ok(specs)
+}
+
+/// Simulates one recording. Deterministic: the result depends only on `params.seed`,
+/// `params.rate_hz` and `spec`.
+pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDemo, SimError> {
+    params.check()?;
+    params.check_user(spec.user)?;
+    let kind = spec.kind();
+    let seed = style::derive_seed(&[params.seed, u64::from(spec.user), kind.seed_tag(), spec.index()]);
+    let user_style = UserStyle::draw(params.seed, spec.user);
+    let (start, rotation) = tasks::start_pose();
+    let mut world = sim::Sim::new(seed, user_style, params.rate_hz, start, rotation);
+    match spec.task {
+        Task::Batch(skill) => tasks::batch(&mut world, skill),
+        Task::Stamping(strategy) => tasks::stamping(&mut world, strategy),
+        Task::Assembly(strategy) => tasks::assembly(&mut world, strategy),
+        Task::Random(_) => tasks::random(&mut world),
+    }
+    let recording = world.finish();
+    let truth: Vec<SampleTruth> = recording
+        .info
+        .iter()
+        .map(|i| SampleTruth {
+            contact: i.contact,
+            interaction: i.interaction,
+            normal_force: i.normal_force,
+            tangential_force: i.tangential_force,
+            held_mass: i.held_mass,
+        })
+        .collect();
+    let interactions = recording
+        .interactions
+        .iter()
+        .enumerate()
+        .map(|(id, record)| {
+            let mut hits = truth
+                .iter()
+                .enumerate()
+                .filter(|(_, t)| t.contact && t.interaction == Some(id as u32))
+                .map(|(i, _)| i);
+            let first = hits.next();
+            let last = hits.last().or(first);
+            InteractionTruth {
+                skill: record.skill,
+                mu_kinetic: record.mu_kinetic,
+                contact: first.zip(last).map(|(a, b)| a..b + 1),
+            }
+        })
+        .collect();
+    let name = spec.name();
+    let meta = DemoMeta {
+        source: format!("sim:{name}/seed{}", params.seed),
+        nominal_rate_hz: Some(params.rate_hz),
+    };
+    // The engine writes strictly increasing, finite samples; a failure here is a bug, reported
+    // as the simulator producing nothing rather than a panic.
+    let demonstration = Demonstration::new(meta.clone(), recording.samples, Some(recording.labels))
+        .unwrap_or_else(|_| Demonstration::new(meta, Vec::new(), Some(Vec::new())).unwrap_or_default());
+    Ok(SimulatedDemo {
+        name,
+        user: spec.user,
+        kind,
+        strategy: spec.strategy().map(str::to_owned),
+        demonstration,
+        truth,
+        interactions,
+    })
+}
+
+/// Simulates every recording `params` asks for, in parallel but bit-for-bit deterministic.
+/// `progress(done, total)` is called after each recording (from worker threads).
+pub fn simulate(
+    params: &SimParams,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<SimulatedDemo>, SimError> {
+    let specs = plan(params)?;
+    let total = specs.len();
+    let done = AtomicUsize::new(0);
+    specs
+        .par_iter()
+        .map(|spec| {
+            let demo = simulate_spec(params, spec);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            demo
+        })
+        .collect()
+}
+
+/// The stamping task for one user, with that user's Table 3 strategy unless one is given.
+pub fn simulate_stamping(
+    params: &SimParams,
+    user: u32,
+    strategy: Option<StampingStrategy>,
+) -> Result<SimulatedDemo, SimError> {
+    let strategy = strategy.unwrap_or_else(|| StampingStrategy::for_user(user));
+    simulate_spec(params, &DemoSpec {
+        user,
+        task: Task::Stamping(strategy),
+    })
+}
+
+/// The assembly task for one user, with that user's Table 3 strategy unless one is given.
+pub fn simulate_assembly(
+    params: &SimParams,
+    user: u32,
+    strategy: Option<AssemblyStrategy>,
+) -> Result<SimulatedDemo, SimError> {
+    let strategy = strategy.unwrap_or_else(|| AssemblyStrategy::for_user(user));
+    simulate_spec(params, &DemoSpec {
+        user,
+        task: Task::Assembly(strategy),
+    })
+}
+
+/// One file of a simulated dataset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ManifestEntry {
+    /// File name as written, e.g. `user3-stamping.csv`.
+    pub file: String,
+    /// The simulated user.
+    pub user: u32,
+    /// The kind of recording.
+    pub kind: TaskKind,
+    /// The task strategy, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub strategy: Option<String>,
+    /// Ground-truth skill sequence.
+    pub sequence: Vec<Skill>,
+    /// Number of samples.
+    pub samples: usize,
+    /// Duration, s.
+    pub duration_s: f64,
+}
+
+/// `manifest.json` of a simulated dataset.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// Master seed.
+    pub seed: u64,
+    /// Sampling rate, Hz.
+    pub rate_hz: f64,
+    /// Number of users.
+    pub users: u32,
+    /// Kinds generated.
+    pub kinds: Vec<TaskKind>,
+    /// One entry per file.
+    pub files: Vec<ManifestEntry>,
+}
+
+impl Manifest {
+    /// A manifest for `demos`, each written to the file `file_name(demo)`.
+    pub fn new(
+        params: &SimParams,
+        demos: &[SimulatedDemo],
+        file_name: impl Fn(&SimulatedDemo) -> String,
+    ) -> Self {
+        Manifest {
+            seed: params.seed,
+            rate_hz: params.rate_hz,
+            users: params.users,
+            kinds: params.kinds.clone(),
+            files: demos
+                .iter()
+                .map(|demo| ManifestEntry {
+                    file: file_name(demo),
+                    user: demo.user,
+                    kind: demo.kind,
+                    strategy: demo.strategy.clone(),
+                    sequence: demo.sequence(),
+                    samples: demo.demonstration.len(),
+                    duration_s: demo.demonstration.end_time()
+                        - demo.demonstration.samples().first().map_or(0.0, |s| s.time),
+                })
+                .collect(),
+        }
+    }
+}

@@ -27,6 +27,8 @@ const GRIPPER_COM_Z: f64 = 0.065;
 const FINGER_PAD: f64 = 0.004;
 /// Radius of the rounded fingertip, m.
 const FINGERTIP_RADIUS: f64 = 0.005;
+/// How far the fingertip surface reaches beyond the fingertip centre (the TCP), m.
+pub(crate) const FINGERTIP_REACH: f64 = FINGERTIP_RADIUS;
 /// Hunt-Crossley stiffness of a silicone finger pad with the finger's own compliance.
 const FINGERTIP_STIFFNESS: f64 = 1.5e6;
 
@@ -423,14 +425,38 @@ impl Sim {
         self.x
     }
 
+    /// The gripper's opening width, m.
+    pub(crate) fn gripper_width(&self) -> f64 {
+        self.gripper.width
+    }
+
+    /// Starts with the fingers closed on nothing.
+    pub(crate) fn start_closed(&mut self) {
+        self.gripper.width = 0.0004;
+        self.gripper.from = self.gripper.width;
+        self.gripper.to = self.gripper.width;
+    }
+
+    /// Starts with `object` already in the fingers, `grasp_height` above its bottom.
+    pub(crate) fn start_holding(&mut self, object: usize, grasp_height: f64) {
+        let yaw = {
+            let x = self.rot * Vector3::x();
+            x.y.atan2(x.x)
+        };
+        let o = &mut self.objects[object];
+        o.center = self.x + Vector3::z() * (o.size.z / 2.0 - grasp_height);
+        o.rotation = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw - std::f64::consts::FRAC_PI_2);
+        o.between_fingers = true;
+        self.gripper.width = o.grip_width() - 0.0008;
+        self.gripper.from = self.gripper.width;
+        self.gripper.to = self.gripper.width;
+        self.gripper.state = GripperState::Holding;
+        self.attach(object);
+    }
+
     /// The gripper's reported state.
     pub(crate) fn gripper_state(&self) -> GripperState {
         self.gripper.state
-    }
-
-    /// Whether the tool touches anything this step (for scripts that react to contact).
-    pub(crate) fn in_contact(&self) -> bool {
-        self.contact_now
     }
 
     /// Distance of the lowest point of the tool (held object or fingertips) below the
@@ -498,6 +524,12 @@ impl Sim {
     pub(crate) fn hold(&mut self, duration: f64) {
         let cmd = Command::at(self.reference.position, self.reference.rotation);
         self.run(duration, |_, _| cmd);
+    }
+
+    /// Holds still for a random time between `low` and `high` seconds.
+    pub(crate) fn rest(&mut self, low: f64, high: f64) {
+        let duration = self.rng.random_range(low..high);
+        self.hold(duration);
     }
 
     /// Follows a planned free motion to its end.

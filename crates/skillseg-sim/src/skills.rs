@@ -1,0 +1,681 @@
+//! How a person performs each skill with the robot in hand: the hand's reference motion and
+//! force intent, fed to the physics in [`crate::sim`]. Labels come from what physically happens.
+
+use crate::geometry::Solid;
+use crate::motion::{Path, Quintic, min_jerk};
+use crate::sim::{Command, GRIPPER_OPEN, Sim};
+use nalgebra::{UnitQuaternion, Vector2, Vector3};
+use rand::RngExt;
+use skillseg_core::{GripperState, Skill};
+use std::f64::consts::{PI, TAU};
+
+/// The tool pointing straight down, turned by `yaw` about the vertical.
+pub(crate) fn tool_down(yaw: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
+        * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI)
+}
+
+/// The tool pointing into a surface with outward `normal`, turned by `yaw`.
+pub(crate) fn tool_into(normal: &Vector3<f64>, yaw: f64) -> UnitQuaternion<f64> {
+    let align = UnitQuaternion::rotation_between(&Vector3::z(), normal)
+        .unwrap_or_else(UnitQuaternion::identity);
+    align * tool_down(yaw)
+}
+
+/// The yaw (about base z) of the tool's current reference orientation.
+fn current_yaw(sim: &Sim) -> f64 {
+    let x = sim.reference().rotation * Vector3::x();
+    x.y.atan2(x.x)
+}
+
+/// A pause of the user's typical length.
+pub(crate) fn pause(sim: &mut Sim) {
+    let mean = sim.style.pause;
+    let t = sim.rng.random_range(0.3..1.7) * mean;
+    sim.hold(t);
+}
+
+/// A free motion of the hand to `target` with `rotation`, through a lifted via point for long
+/// moves and, for less smooth users, an irregular extra via point.
+pub(crate) fn move_to(sim: &mut Sim, target: Vector3<f64>, rotation: UnitQuaternion<f64>) {
+    let start = sim.reference();
+    let distance = (target - start.position).norm();
+    let mut points = vec![start.position];
+    if distance > 0.06 {
+        let lift = sim.rng.random_range(0.02..0.07);
+        let mid = (start.position + target) / 2.0;
+        let top = start.position.z.max(target.z) + lift;
+        let jitter = (1.0 - sim.style.smoothness) * 0.03;
+        let dx = sim.rng.random_range(-1.0..1.0) * jitter;
+        let dy = sim.rng.random_range(-1.0..1.0) * jitter;
+        points.push(Vector3::new(mid.x + dx, mid.y + dy, top));
+    }
+    points.push(target);
+    let speed = (sim.style.speed * sim.rng.random_range(0.7..1.3)).clamp(0.05, 0.4);
+    // Short approach moves are slower than long transfers.
+    let speed = speed * (distance / 0.15).clamp(0.35, 1.0);
+    let path = Path::through(&points, speed.max(0.05), start.rotation, rotation, 0.3);
+    sim.follow(&path);
+}
+
+/// A free move to `target` with a wrist turn of the user's habitual size around the current
+/// orientation.
+pub(crate) fn wander_to(sim: &mut Sim, target: Vector3<f64>) {
+    let turn = sim.style.wrist_turn;
+    let yaw = current_yaw(sim) + sim.rng.random_range(-turn..turn);
+    let tilt_axis = Vector3::new(sim.rng.random_range(-1.0..1.0), sim.rng.random_range(-1.0..1.0), 0.0);
+    let tilt = UnitQuaternion::from_scaled_axis(tilt_axis * (turn * 0.15));
+    move_to(sim, target, tilt * tool_down(yaw));
+}
+
+/// Runs a quintic from the current reference to `to`, arriving with velocity `v1`, keeping
+/// the orientation.
+fn glide(sim: &mut Sim, to: Vector3<f64>, v1: Vector3<f64>, duration: f64) {
+    let start = sim.reference();
+    let segment = Quintic::new(start.position, Vector3::zeros(), to, v1, duration);
+    let rotation = start.rotation;
+    sim.run(duration, |t, _| Command::at(segment.at(t), rotation));
+}
+
+/// How far below the surface the hand aims so that its stiffness produces `force`.
+fn depth_for(sim: &Sim, force: f64) -> f64 {
+    force / sim.style.hand_stiffness
+}
+
+/// Parameters of one contact with a surface.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Surface {
+    /// A point on the surface, base frame.
+    pub point: Vector3<f64>,
+    /// Outward unit normal.
+    pub normal: Vector3<f64>,
+    /// Kinetic friction coefficient (recorded with the interaction).
+    pub mu: f64,
+}
+
+/// Where the TCP is when the tool's lowest point touches `surface` at its point.
+fn touch_point(sim: &Sim, surface: &Surface) -> Vector3<f64> {
+    surface.point + surface.normal * sim.tool_extension()
+}
+
+/// Brings the tool from free space into contact and loads it to `force` over `rise` seconds.
+/// Returns the TCP touch point.
+fn make_contact(sim: &mut Sim, surface: &Surface, force: f64, rise: f64, contact_speed: f64) {
+    let touch = touch_point(sim, surface);
+    let n = surface.normal;
+    // Human estimate of where the surface is: a millimetre or two off.
+    let guess = sim.rng.random_range(-0.0015..0.0015);
+    let near = touch + n * (0.004 + guess);
+    let approach_time = ((sim.reference().position - near).norm() / 0.04).max(0.3);
+    glide(sim, near, -n * contact_speed, approach_time);
+    let start = sim.reference().position;
+    let depth = depth_for(sim, force);
+    let target = touch - n * (depth - guess);
+    let segment = Quintic::new(start, -n * contact_speed, target, Vector3::zeros(), rise);
+    let rotation = sim.reference().rotation;
+    sim.run(rise, |t, _| Command::at(segment.at(t), rotation));
+}
+
+/// Unloads and lifts off to `lift` above the touch point over `fall` seconds.
+fn break_contact(sim: &mut Sim, surface: &Surface, lift: f64, fall: f64) {
+    let to = touch_point(sim, surface) + surface.normal * lift;
+    glide(sim, to, Vector3::zeros(), fall);
+}
+
+/// Holds a pressing force for `duration` with the slow force fluctuation of a human arm.
+fn hold_force(sim: &mut Sim, normal: &Vector3<f64>, duration: f64, fluctuation: f64) {
+    let base = sim.reference();
+    let f = sim.rng.random_range(0.5..1.5);
+    let phase = sim.rng.random_range(0.0..TAU);
+    let amp = fluctuation / sim.style.hand_stiffness;
+    let n = *normal;
+    sim.run(duration, |t, _| {
+        let wave = (TAU * f * t + phase).sin() * min_jerk(t / 0.3);
+        Command::at(base.position - n * (amp * wave), base.rotation)
+    });
+}
+
+/// Rise time of a deliberate force ramp for this user, s.
+fn ramp_time(sim: &mut Sim, low: f64, high: f64) -> f64 {
+    (sim.rng.random_range(low..high) * sim.style.care).clamp(0.05, 2.0)
+}
+
+/// A nominal pressing force of this user, scaled into the 5-45 N press range.
+pub(crate) fn press_force(sim: &mut Sim) -> f64 {
+    (sim.rng.random_range(9.0..28.0) * sim.style.force).clamp(7.0, 36.0)
+}
+
+/// `press`: approach, load over ~0.3-2 s, hold, unload, lift off. With `release` the gripper
+/// opens while still pressing (press-then-place): the contact ends because the fingers let go.
+pub(crate) fn press(sim: &mut Sim, surface: &Surface, force: f64, release: bool) {
+    let rotation = tool_into(&surface.normal, current_yaw(sim));
+    let above = touch_point(sim, surface) + surface.normal * sim.rng.random_range(0.025..0.05);
+    move_to(sim, above, rotation);
+    sim.rest(0.1, 0.4);
+    sim.begin(Skill::Press, surface.mu);
+    let rise = ramp_time(sim, 0.3, 0.9);
+    let speed = sim.rng.random_range(0.004..0.015);
+    make_contact(sim, surface, force, rise, speed);
+    let hold = sim.rng.random_range(0.3..1.4);
+    hold_force(sim, &surface.normal, hold, force * 0.08);
+    if release {
+        release_in_contact(sim, surface.normal);
+    } else {
+        let fall = ramp_time(sim, 0.2, 0.7);
+        let lift = sim.rng.random_range(0.02..0.05);
+        break_contact(sim, surface, lift, fall);
+        sim.end();
+    }
+}
+
+/// Opens the gripper while the tool is loaded: the person starts to ease off as they press the
+/// button; the interaction ends when the fingers start to move (the gripper skill takes over).
+pub(crate) fn release_in_contact(sim: &mut Sim, normal: Vector3<f64>) {
+    sim.open_gripper(GRIPPER_OPEN);
+    let start = sim.reference();
+    let ease = sim.rng.random_range(0.25..0.5);
+    let lift = sim.rng.random_range(0.03..0.06);
+    let segment = Quintic::new(
+        start.position,
+        Vector3::zeros(),
+        start.position + normal * lift,
+        Vector3::zeros(),
+        ease + 0.6,
+    );
+    let rotation = start.rotation;
+    let mut elapsed = 0.0;
+    elapsed += sim.run_until(
+        2.0,
+        |t, _| Command::at(segment.at(t), rotation),
+        |s| s.gripper_state() == GripperState::Moving,
+    );
+    sim.end();
+    let offset = elapsed;
+    let done = sim.run_until(
+        3.0,
+        |t, _| Command::at(segment.at(t + offset), rotation),
+        |s| s.gripper_state() != GripperState::Moving,
+    );
+    let rest = (ease + 0.6 - offset - done).max(0.0);
+    let offset = offset + done;
+    sim.run(rest, |t, _| Command::at(segment.at(t + offset), rotation));
+}
+
+/// `slide`: load to a moderate force, travel `length` along `direction` (tangent to the
+/// surface, possibly curving), unload.
+pub(crate) fn slide(
+    sim: &mut Sim,
+    surface: &Surface,
+    direction: Vector3<f64>,
+    length: f64,
+    force: f64,
+) {
+    let rotation = tool_into(&surface.normal, current_yaw(sim));
+    let above = touch_point(sim, surface) + surface.normal * sim.rng.random_range(0.02..0.04);
+    move_to(sim, above, rotation);
+    sim.rest(0.1, 0.3);
+    sim.begin(Skill::Slide, surface.mu);
+    let rise = ramp_time(sim, 0.2, 0.6);
+    let speed = sim.rng.random_range(0.005..0.02);
+    make_contact(sim, surface, force, rise, speed);
+    sim.rest(0.1, 0.4);
+    let n = surface.normal;
+    let along = (direction - n * n.dot(&direction)).normalize();
+    let side = n.cross(&along);
+    let curve = sim.rng.random_range(-0.25..0.25) * length;
+    let peak = sim.rng.random_range(0.03..0.12) * (sim.style.speed / 0.2);
+    let duration = (1.875 * length / peak.clamp(0.02, 0.2)).max(0.8);
+    let base = sim.reference();
+    let f = sim.rng.random_range(0.5..1.2);
+    let wave_amp = force * 0.1 / sim.style.hand_stiffness;
+    sim.run(duration, |t, _| {
+        let s = min_jerk(t / duration);
+        let bend = (s * PI).sin() * curve;
+        let wave = (TAU * f * t).sin() * wave_amp;
+        Command::at(
+            base.position + along * (s * length) + side * bend - n * wave,
+            base.rotation,
+        )
+    });
+    sim.rest(0.05, 0.3);
+    let fall = ramp_time(sim, 0.15, 0.5);
+    // Lift straight up from wherever the slide ended.
+    let lift_from = sim.reference().position;
+    let lift = lift_from + n * (depth_for(sim, force) + sim.rng.random_range(0.02..0.04));
+    glide(sim, lift, Vector3::zeros(), fall);
+    sim.end();
+}
+
+/// Point and outward normal on the outline of a rounded rectangle (half extents `half`,
+/// corner radius `radius`) at arc length `s` from the middle of its +x side, counter-clockwise.
+fn outline_point(half: Vector2<f64>, radius: f64, s: f64) -> (Vector2<f64>, Vector2<f64>) {
+    let sides = [half.y * 2.0, half.x * 2.0, half.y * 2.0, half.x * 2.0];
+    let arc = radius * PI / 2.0;
+    let perimeter: f64 = sides.iter().sum::<f64>() + 4.0 * arc;
+    let mut rest = (s + half.y).rem_euclid(perimeter.max(1e-9));
+    let corners = [
+        Vector2::new(half.x, half.y),
+        Vector2::new(-half.x, half.y),
+        Vector2::new(-half.x, -half.y),
+        Vector2::new(half.x, -half.y),
+    ];
+    for (i, side) in sides.iter().enumerate() {
+        let angle0 = i as f64 * PI / 2.0;
+        let dir = Vector2::new(-(angle0.sin()), angle0.cos());
+        let normal = Vector2::new(angle0.cos(), angle0.sin());
+        if rest <= *side {
+            let start = corners[(i + 3) % 4];
+            return (start + normal * radius + dir * rest, normal);
+        }
+        rest -= side;
+        if rest <= arc {
+            let a = angle0 + rest / radius.max(1e-9);
+            let normal = Vector2::new(a.cos(), a.sin());
+            return (corners[i] + normal * radius, normal);
+        }
+        rest -= arc;
+    }
+    (Vector2::new(half.x + radius, 0.0), Vector2::new(1.0, 0.0))
+}
+
+/// The outline of a vertical prism at the height the contour is followed (`center.z`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Outline {
+    pub center: Vector3<f64>,
+    pub yaw: f64,
+    pub half: Vector2<f64>,
+    pub radius: f64,
+    /// Friction of its side (recorded with the interaction).
+    pub mu: f64,
+}
+
+/// `contour`: bring the fingertip against the side of a cylinder or a rounded box edge,
+/// follow the outline with lateral force for `length` of arc, the tool turning with it.
+pub(crate) fn contour(sim: &mut Sim, outline: &Outline, start: f64, length: f64, force: f64) {
+    let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), outline.yaw);
+    let at = |s: f64| {
+        let (p, n) = outline_point(outline.half, outline.radius, s);
+        let p = outline.center + turn * Vector3::new(p.x, p.y, 0.0);
+        let n = turn * Vector3::new(n.x, n.y, 0.0);
+        (p, n)
+    };
+    let (p0, n0) = at(start);
+    let yaw_of = |n: &Vector3<f64>| n.y.atan2(n.x) + PI / 2.0;
+    let yaw_offset = sim.rng.random_range(-0.3..0.3);
+    let reach = crate::sim::FINGERTIP_REACH;
+    let rotation = tool_down(yaw_of(&n0) + yaw_offset);
+    let above = p0 + n0 * (reach + 0.03) + Vector3::z() * 0.04;
+    move_to(sim, above, rotation);
+    glide(sim, p0 + n0 * (reach + 0.03), Vector3::zeros(), 0.6);
+    sim.begin(Skill::Contour, outline.mu);
+    let depth = depth_for(sim, force);
+    let speed = sim.rng.random_range(0.005..0.02);
+    // Lateral contact: the fingertip's side touches, so the "extension" is its radius.
+    let near = p0 + n0 * (reach + 0.003);
+    glide(sim, near, -n0 * speed, 0.6);
+    let rise = ramp_time(sim, 0.2, 0.6);
+    let from = sim.reference().position;
+    let seg = Quintic::new(from, -n0 * speed, p0 + n0 * (reach - depth), Vector3::zeros(), rise);
+    sim.run(rise, |t, _| Command::at(seg.at(t), rotation));
+    let peak = sim.rng.random_range(0.03..0.1) * (sim.style.speed / 0.2);
+    let duration = (1.875 * length / peak.clamp(0.02, 0.15)).max(1.0);
+    let z = sim.reference().position.z;
+    sim.run(duration, |t, _| {
+        let s = start + length * min_jerk(t / duration);
+        let (p, n) = at(s);
+        let mut target = p + n * (reach - depth);
+        target.z = z;
+        Command::at(target, tool_down(yaw_of(&n) + yaw_offset))
+    });
+    let (p1, n1) = at(start + length);
+    let fall = ramp_time(sim, 0.15, 0.5);
+    let mut away = p1 + n1 * (reach + sim.rng.random_range(0.02..0.04));
+    away.z = z;
+    glide(sim, away, Vector3::zeros(), fall);
+    sim.end();
+}
+
+/// How the user looks for a hole.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Search {
+    /// Touch down off-centre and spiral until the peg drops in.
+    Spiral,
+    /// Tilt the peg, land its leading edge inside the rim, then rotate it upright.
+    Tilt,
+}
+
+/// A hole to insert a held peg into.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Hole {
+    /// Centre of the hole's mouth.
+    pub top: Vector3<f64>,
+    pub radius: f64,
+    pub depth: f64,
+    pub mu: f64,
+}
+
+/// `peg_in_hole` with the held peg: search, insert (possibly jamming and wiggling free), then
+/// pull out, or let go of it in the hole (`release`).
+pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: bool) {
+    let ext = sim.tool_extension();
+    let yaw = current_yaw(sim);
+    let upright = tool_down(yaw);
+    let tcp_for = |bottom: Vector3<f64>, rotation: &UnitQuaternion<f64>| {
+        bottom - rotation * Vector3::z() * ext
+    };
+    let azimuth = sim.rng.random_range(0.0..TAU);
+    let u = Vector3::new(azimuth.cos(), azimuth.sin(), 0.0);
+    let force = (sim.rng.random_range(4.0..10.0) * sim.style.force).clamp(3.0, 14.0);
+    let depth = depth_for(sim, force);
+    match search {
+        Search::Spiral => {
+            let miss = sim.rng.random_range(0.0015..0.004);
+            let first = hole.top + u * (hole.radius + miss * 0.5);
+            move_to(sim, tcp_for(first + Vector3::z() * 0.03, &upright), upright);
+            sim.begin(Skill::PegInHole, hole.mu);
+            let surface = Surface {
+                point: first,
+                normal: Vector3::z(),
+                mu: hole.mu,
+            };
+            let speed = sim.rng.random_range(0.005..0.015);
+            let rise = ramp_time(sim, 0.2, 0.5);
+            make_contact(sim, &surface, force, rise, speed);
+            let base = sim.reference().position;
+            let turn_time = sim.rng.random_range(0.8..1.6);
+            let pitch = sim.rng.random_range(0.0008..0.0015);
+            let top = hole.top;
+            let radius = hole.radius;
+            sim.run_until(
+                14.0,
+                |t, _| {
+                    let angle = TAU * t / turn_time;
+                    let r = pitch * angle / TAU;
+                    let offset = Vector3::new(angle.cos(), angle.sin(), 0.0) * r;
+                    // Drift towards the centre the user can see.
+                    let pull = (top - first) * (t / 10.0).min(1.0);
+                    Command::at(base + offset + Vector3::new(pull.x, pull.y, 0.0), upright)
+                },
+                |s| {
+                    let tip = s.tcp_position() + upright * Vector3::z() * ext;
+                    let lateral = (tip - top).xy().norm();
+                    lateral < radius && tip.z < top.z - 0.002
+                },
+            );
+        }
+        Search::Tilt => {
+            let tilt = sim.rng.random_range(0.12..0.3);
+            let axis = Vector3::z().cross(&u).normalize();
+            // Lower the side facing the hole centre: rotate about the axis so that the peg's
+            // bottom edge towards -u dips.
+            let tilted = UnitQuaternion::from_scaled_axis(axis * tilt) * upright;
+            let peg_r = sim
+                .held_object()
+                .map(|i| sim.objects[i].size.x / 2.0)
+                .unwrap_or(0.005);
+            let land = hole.top + u * (peg_r * tilt.cos() - hole.radius * 0.6) + Vector3::z() * (peg_r * tilt.sin());
+            move_to(sim, tcp_for(land + Vector3::z() * 0.03, &tilted), tilted);
+            sim.begin(Skill::PegInHole, hole.mu);
+            let surface = Surface {
+                point: land,
+                normal: Vector3::z(),
+                mu: hole.mu,
+            };
+            let speed = sim.rng.random_range(0.005..0.015);
+            let rise = ramp_time(sim, 0.2, 0.5);
+            make_contact(sim, &surface, force * 0.7, rise, speed);
+            // Rotate upright about the landed edge while sliding towards the centre.
+            let upright_time = ramp_time(sim, 0.8, 1.8);
+            let start = sim.reference().position;
+            let goal = tcp_for(hole.top - Vector3::z() * 0.003, &upright) - Vector3::z() * depth;
+            sim.run(upright_time, |t, _| {
+                let s = min_jerk(t / upright_time);
+                let rotation = tilted.slerp(&upright, s);
+                Command::at(start + (goal - start) * s, rotation)
+            });
+        }
+    }
+    // Insertion: push down to depth, with a small residual tilt that may jam.
+    let insert = (hole.depth - 0.003).clamp(0.008, 0.03) * sim.rng.random_range(0.7..1.0);
+    let residual = sim.rng.random_range(0.0..0.03) * (1.0 - sim.style.smoothness * 0.5);
+    let axis = Vector3::new(sim.rng.random_range(-1.0..1.0), sim.rng.random_range(-1.0..1.0), 0.0);
+    let axis = if axis.norm() > 1e-6 { axis.normalize() } else { Vector3::x() };
+    let skewed = UnitQuaternion::from_scaled_axis(axis * residual) * upright;
+    let push = (force * sim.rng.random_range(1.2..2.5)).min(35.0);
+    let goal = tcp_for(hole.top - Vector3::z() * insert, &upright) - Vector3::z() * depth_for(sim, push);
+    let start = sim.reference();
+    let duration = ramp_time(sim, 1.0, 2.5);
+    let top = hole.top;
+    let mut last_z = f64::INFINITY;
+    let mut stalled = 0.0;
+    let dt_check = 0.01;
+    let mut wiggles = 0;
+    let mut t0 = 0.0;
+    while t0 < duration + 3.0 {
+        let from = t0;
+        sim.run(dt_check, |t, _| {
+            let s = min_jerk((from + t) / duration);
+            Command::at(
+                start.position + (goal - start.position) * s,
+                start.rotation.slerp(&skewed, s),
+            )
+        });
+        t0 += dt_check;
+        let tip_z = sim.tcp_position().z - ext;
+        if (last_z - tip_z) < 0.00002 && t0 > 0.5 {
+            stalled += dt_check;
+        } else {
+            stalled = 0.0;
+        }
+        last_z = tip_z;
+        if stalled > 0.4 && wiggles < 3 && tip_z > top.z - insert + 0.002 {
+            // Jammed: wiggle the wrist while keeping the push, then straighten.
+            wiggles += 1;
+            let base = sim.reference();
+            let wiggle_time = sim.rng.random_range(0.6..1.4);
+            let f = sim.rng.random_range(1.5..3.0);
+            let amp = sim.rng.random_range(0.01..0.03);
+            sim.run(wiggle_time, |t, _| {
+                let angle = (TAU * f * t).sin() * amp;
+                let w = UnitQuaternion::from_scaled_axis(axis * angle);
+                Command::at(base.position, w * upright.slerp(&base.rotation, 1.0 - t / wiggle_time))
+            });
+            stalled = 0.0;
+        }
+        if tip_z <= top.z - insert + 0.0005 && t0 > duration {
+            break;
+        }
+    }
+    sim.rest(0.2, 0.8);
+    if release {
+        release_in_contact(sim, Vector3::z());
+        return;
+    }
+    // Pull out straight up past the rim, then a little further.
+    let out = sim.reference().position + Vector3::z() * (insert + depth_for(sim, push) + 0.03);
+    let duration = ramp_time(sim, 0.8, 1.6);
+    glide(sim, out, Vector3::zeros(), duration);
+    sim.end();
+}
+
+/// Ways a person interacts with the robot body.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Touch {
+    Push,
+    Tap,
+    Pull,
+}
+
+/// Raised-cosine pulse of `width` seconds starting at 0: smooth, non-negative, zero outside.
+fn pulse(t: f64, width: f64) -> f64 {
+    if t <= 0.0 || t >= width {
+        0.0
+    } else {
+        0.5 - 0.5 * (TAU * t / width).cos()
+    }
+}
+
+/// `user`: the robot is held still (the holding hand stiffens) while the person's other hand
+/// pushes, taps or pulls the gripper body.
+pub(crate) fn user_touch(sim: &mut Sim, touch: Touch) {
+    let firmness = sim.rng.random_range(3.0..6.0);
+    sim.set_hand_firmness(firmness);
+    sim.rest(0.4, 0.8);
+    let tcp = sim.tcp;
+    let side = if sim.rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let (point, direction_local) = match touch {
+        Touch::Push | Touch::Tap => (
+            Vector3::new(0.045 * side, sim.rng.random_range(-0.02..0.02), sim.rng.random_range(0.04..0.1)),
+            Vector3::new(-side, sim.rng.random_range(-0.4..0.4), sim.rng.random_range(-0.3..0.3)),
+        ),
+        Touch::Pull => (
+            Vector3::new(sim.rng.random_range(-0.02..0.02), 0.0, tcp - 0.02),
+            Vector3::new(sim.rng.random_range(-0.6..0.6), sim.rng.random_range(-0.6..0.6), 1.0),
+        ),
+    };
+    let rotation = sim.reference().rotation;
+    let direction = rotation * direction_local.normalize();
+    let magnitude = (sim.rng.random_range(6.0..22.0) * sim.style.force).clamp(5.0, 30.0);
+    let base = sim.reference();
+    sim.begin(Skill::User, 0.0);
+    match touch {
+        Touch::Push | Touch::Pull => {
+            let rise = ramp_time(sim, 0.2, 0.6);
+            let hold = sim.rng.random_range(0.3..1.2);
+            let total = 2.0 * rise + hold;
+            sim.run(total, |t, _| {
+                let level = if t < rise {
+                    min_jerk(t / rise)
+                } else if t < rise + hold {
+                    1.0 + 0.06 * (TAU * 1.3 * t).sin()
+                } else {
+                    1.0 - min_jerk((t - rise - hold) / rise)
+                };
+                Command {
+                    user_force: Some((point, direction * (magnitude * level))),
+                    ..base
+                }
+            });
+        }
+        Touch::Tap => {
+            let taps = sim.rng.random_range(1..=3);
+            for i in 0..taps {
+                let width = sim.rng.random_range(0.02..0.06);
+                let gap = if i + 1 < taps {
+                    sim.rng.random_range(0.15..0.4)
+                } else {
+                    0.0
+                };
+                let strength = magnitude * sim.rng.random_range(0.7..1.0);
+                sim.run(width + gap, |t, _| Command {
+                    user_force: Some((point, direction * (strength * pulse(t, width)))),
+                    ..base
+                });
+            }
+        }
+    }
+    sim.end();
+    sim.rest(0.2, 0.5);
+    sim.set_hand_firmness(1.0);
+}
+
+/// `pick`: move over `object`, descend around it, close the fingers, lift it off.
+pub(crate) fn pick(sim: &mut Sim, object: usize) {
+    if sim.gripper_state() != GripperState::NoObject {
+        return;
+    }
+    let o = &sim.objects[object];
+    let (_, _, object_yaw) = o.rotation.euler_angles();
+    let bottom = o.center.z - o.size.z / 2.0;
+    let grasp_height = (o.size.z * sim.rng.random_range(0.5..0.8)).max(0.008);
+    let yaw = object_yaw + PI / 2.0;
+    let xy = o.center;
+    let grasp = Vector3::new(xy.x, xy.y, bottom + grasp_height);
+    let above = grasp + Vector3::z() * (o.size.z - grasp_height + sim.rng.random_range(0.03..0.06));
+    move_to(sim, above, tool_down(yaw));
+    let descent = sim.rng.random_range(0.6..1.2);
+    glide(sim, grasp, Vector3::zeros(), descent);
+    sim.rest(0.15, 0.4);
+    sim.close_gripper(Some(object));
+    sim.wait_gripper(4.0);
+    sim.rest(0.1, 0.3);
+    let lift = grasp + Vector3::z() * sim.rng.random_range(0.04..0.08);
+    let lift_time = sim.rng.random_range(0.6..1.1);
+    glide(sim, lift, Vector3::zeros(), lift_time);
+}
+
+/// `place`: carry the held object over `spot` (a point on the supporting surface), set it
+/// down gently, open the fingers, retreat.
+pub(crate) fn place(sim: &mut Sim, spot: Vector3<f64>) {
+    if sim.gripper_state() != GripperState::Holding {
+        return;
+    }
+    let ext = sim.tool_extension();
+    let rotation = tool_down(current_yaw(sim));
+    let down = spot + Vector3::z() * (ext + 0.0005);
+    let hover = sim.rng.random_range(0.03..0.06);
+    move_to(sim, down + Vector3::z() * hover, rotation);
+    let descent = sim.rng.random_range(0.7..1.4);
+    // Setting down gently: aim a little below the surface so the table takes the weight.
+    let settle = down - Vector3::z() * sim.rng.random_range(0.0005..0.002);
+    glide(sim, settle, Vector3::zeros(), descent);
+    sim.rest(0.15, 0.4);
+    let width = sim.rng.random_range(0.065..GRIPPER_OPEN);
+    sim.open_gripper(width);
+    sim.wait_gripper(4.0);
+    sim.rest(0.1, 0.3);
+    let up = sim.reference().position + Vector3::z() * sim.rng.random_range(0.05..0.09);
+    let duration = sim.rng.random_range(0.6..1.0);
+    glide(sim, up, Vector3::zeros(), duration);
+}
+
+/// `close_gripper` without an object, robot held still.
+pub(crate) fn close_empty(sim: &mut Sim) {
+    sim.close_gripper(None);
+    sim.wait_gripper(4.0);
+}
+
+/// `open_gripper` without an object, robot held still.
+pub(crate) fn open_empty(sim: &mut Sim) {
+    sim.open_gripper(GRIPPER_OPEN);
+    sim.wait_gripper(4.0);
+}
+
+/// Closes the empty fingers while lowering them onto `surface`, so the press begins before
+/// the fingers have stopped (Table 3, subject 3: `close_gripper, press, open_gripper`).
+pub(crate) fn close_onto_and_press(sim: &mut Sim, surface: &Surface, object_width: f64, force: f64) {
+    let rotation = tool_into(&surface.normal, current_yaw(sim));
+    let touch = surface.point + surface.normal * crate::sim::FINGERTIP_REACH;
+    move_to(sim, touch + surface.normal * 0.012, rotation);
+    sim.rest(0.2, 0.4);
+    sim.close_gripper(None);
+    sim.begin(Skill::Press, surface.mu);
+    let hover = sim.reference();
+    sim.run_until(
+        3.0,
+        |_, _| hover,
+        |s| s.gripper_width() < object_width - 0.014,
+    );
+    let rise = ramp_time(sim, 0.3, 0.8);
+    let from = sim.reference().position;
+    let target = touch - surface.normal * depth_for(sim, force);
+    let approach = 0.1;
+    let mid = touch + surface.normal * 0.001;
+    let a = Quintic::new(from, Vector3::zeros(), mid, -surface.normal * 0.03, approach);
+    sim.run(approach, |t, _| Command::at(a.at(t), rotation));
+    let b = Quintic::new(mid, -surface.normal * 0.03, target, Vector3::zeros(), rise);
+    sim.run(rise, |t, _| Command::at(b.at(t), rotation));
+    let hold = sim.rng.random_range(0.4..1.0);
+    hold_force(sim, &surface.normal, hold, force * 0.08);
+    release_in_contact(sim, surface.normal);
+}
+
+/// The solid a press or slide site is made of, for scenes.
+pub(crate) fn top_of(solid: &Solid) -> Option<Vector3<f64>> {
+    match solid {
+        Solid::Prism { pose, half_z, .. } => {
+            Some(pose.translation.vector + pose.rotation * Vector3::z() * *half_z)
+        }
+        Solid::Holed { frame, .. } => Some(frame.translation.vector),
+    }
+}
