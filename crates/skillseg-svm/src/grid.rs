@@ -61,7 +61,11 @@ impl GridSearch {
     }
 
     /// Cross-validates every cell (cells × folds fits run in parallel with rayon) and calls
-    /// `progress(done, total)` after each fit, from whichever thread finished it.
+    /// `progress(done, total)` once with `done = 0` and after each fit, from whichever thread
+    /// finished it.
+    ///
+    /// Fails like [`SvmParams::fit`] on bad data or parameters (any cell), if `folds` is not in
+    /// `2..=n_samples`, or if some training fold holds a single class.
     pub fn run(
         &self,
         x: &Features,

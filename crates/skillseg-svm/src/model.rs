@@ -427,6 +427,13 @@ impl SvmModel {
     }
 }
 
+/// Class index pairs `(i, j)`, `i < j`, in LIBSVM's order (0,1), (0,2), …, (1,2), ….
+pub(crate) fn class_pairs(k: usize) -> Vec<(usize, usize)> {
+    (0..k)
+        .flat_map(|i| (i + 1..k).map(move |j| (i, j)))
+        .collect()
+}
+
 fn check_buffer(name: &'static str, expected: usize, actual: usize) -> Result<(), SvmError> {
     if expected == actual {
         Ok(())

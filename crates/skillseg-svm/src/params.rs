@@ -3,7 +3,7 @@
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::model::{PairStats, SvmModel};
+use crate::model::{PairStats, SvmModel, class_pairs};
 use crate::probability::{PairSigmoids, fit_pair_sigmoid};
 use crate::solver::{BinaryProblem, SolverSettings, solve};
 use crate::{Features, SvmError};
@@ -141,9 +141,7 @@ impl SvmParams {
             })
             .collect();
 
-        let pairs: Vec<(usize, usize)> = (0..classes.len())
-            .flat_map(|i| (i + 1..classes.len()).map(move |j| (i, j)))
-            .collect();
+        let pairs = class_pairs(classes.len());
         let d = x.n_features();
         let cache_bytes = (self.cache_mb * f64::from(1u32 << 20)) as usize;
         let solutions: Vec<_> = pairs
