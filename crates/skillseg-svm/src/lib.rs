@@ -20,6 +20,8 @@
 //! # Ok::<(), skillseg_svm::SvmError>(())
 //! ```
 
+#![warn(missing_docs)]
+
 mod error;
 mod features;
 mod grid;
