@@ -61,6 +61,12 @@ pub enum ReadErrorKind {
     /// A header line but no samples after it.
     #[error("the file has a header but no samples")]
     NoSamples,
+    /// A line longer than any v1 line can be: most likely not a CSV file at all.
+    #[error("the line is longer than {limit} bytes; is this a demonstration CSV?")]
+    LineTooLong {
+        /// The longest line accepted, bytes.
+        limit: usize,
+    },
     /// A line is not valid UTF-8.
     #[error("the line is not valid UTF-8 text")]
     NotUtf8,

@@ -12,11 +12,15 @@ use flate2::read::MultiGzDecoder;
 use skillseg_core::nalgebra::{Quaternion, Vector3};
 use skillseg_core::{DemoMeta, Demonstration, GripperState, Sample, Skill};
 use std::fs::File;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 
 /// Read buffer size: large enough that a multi-gigabyte file is read in few system calls.
 const BUFFER_BYTES: usize = 1 << 16;
+
+/// The longest line accepted. A v1 line is a few hundred bytes; the cap keeps a file without
+/// line breaks (binary data, a wrong file) from being loaded whole into the line buffer.
+pub const MAX_LINE_BYTES: usize = 1 << 16;
 
 /// One sample of a file, with the line it came from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -139,14 +143,20 @@ impl<R: BufRead> DemoReader<R> {
     /// Reads the next line into the buffer without its line ending; `false` at end of input.
     fn next_line(&mut self) -> Result<bool, ReadError> {
         self.buffer.clear();
-        let read = self
-            .input
+        let read = (&mut self.input)
+            .take(MAX_LINE_BYTES as u64)
             .read_until(b'\n', &mut self.buffer)
             .map_err(|err| self.error(Some(self.line + 1), (None, ReadErrorKind::Io(err))))?;
         if read == 0 {
             return Ok(false);
         }
         self.line += 1;
+        if read == MAX_LINE_BYTES && self.buffer.last() != Some(&b'\n') {
+            let kind = ReadErrorKind::LineTooLong {
+                limit: MAX_LINE_BYTES,
+            };
+            return Err(self.error(Some(self.line), (None, kind)));
+        }
         if self.buffer.last() == Some(&b'\n') {
             self.buffer.pop();
         }

@@ -439,6 +439,18 @@ fn rejects_unknown_labels_listing_the_valid_ones() {
 }
 
 #[test]
+fn rejects_a_line_too_long_to_be_csv_without_reading_it_whole() {
+    let long_line = "7".repeat(3 * skillseg_io::MAX_LINE_BYTES);
+    rejected(
+        &format!("{HEADER}\n{LINE_2}\n{long_line}\n"),
+        Some(3),
+        None,
+        &["longer than 65536 bytes"],
+    );
+    rejected(&long_line, Some(1), None, &["longer than"]);
+}
+
+#[test]
 fn rejects_text_that_is_not_utf8() {
     let mut bytes = format!("{HEADER}\n{LINE_2}\n").into_bytes();
     bytes.extend_from_slice(b"0.005,\xff\n");
