@@ -2,10 +2,23 @@
 //!
 //! The pieces are kept apart the way the paper's pipeline is drawn (Fig. 3): the [`pool`] of
 //! candidate segments, what a candidate [`scoring`] is worth, how candidates are [`search`]ed,
-//! and the [`postprocess`]ing that folds short segments. No I/O; deterministic.
+//! and the [`postprocess`]ing that folds short segments. [`RecognizerParams::fit`] trains a
+//! [`RecognizerModel`]; [`RecognizerModel::recognize`] runs offline and [`OnlineRecognizer`]
+//! online, on the same code. No I/O; deterministic.
 
+pub mod classifier;
+pub mod combine;
+pub mod model;
 pub mod pool;
 pub mod postprocess;
+pub mod recognizer;
 pub mod scoring;
 pub mod search;
 pub mod task;
+
+pub use classifier::{ScoreKind, SkillClassifier};
+pub use model::{
+    RecognizerModel, RecognizerParams, SearchMode, TrainError, TrainStep, TrainingSet,
+};
+pub use recognizer::{OnlineEvent, OnlineRecognizer, Recognition, expand};
+pub use task::{Stage, TaskProgram, TaskSegment};

@@ -4,7 +4,7 @@ use std::fmt;
 /// Hyper-parameters of the symbolic recogniser. All durations are in seconds, so the same values
 /// work at any sample rate. Check them once with [`SymbolicParams::check`] (the recogniser's
 /// constructor does).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SymbolicParams {
     /// Contact threshold on the force deviation `|Δf|`, newtons (paper: 5 N).
     pub force_threshold_n: f64,

@@ -1,0 +1,424 @@
+//! Hyper-parameters of the recogniser, training, and the fitted model.
+
+use crate::classifier::{ClassifierError, ScoreKind, SkillClassifier, class_index};
+use crate::pool::PoolParams;
+use crate::scoring::SegmentValue;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use skillseg_core::{Demonstration, Skill, label_runs};
+use skillseg_features::{
+    FEATURE_COUNT, SlidingWindow, WindowConfig, derive_kinematics, segment_features,
+};
+use skillseg_svm::SvmParams;
+use skillseg_symbolic::SymbolicParams;
+use std::fmt;
+use std::ops::Range;
+
+/// How the combined recognition scores and searches the segments pool.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum SearchMode {
+    /// The paper as written (§2.4.2): SVM decision scores, pairs joined in the pool, greedy
+    /// search by the highest score.
+    Paper,
+    /// Calibrated class probabilities, valued by duration-weighted log-probability with a cost
+    /// per segment, and the exact best tiling of the pool (dynamic programming).
+    Exact {
+        /// Cost of each segment in the tiling, seconds × nats; larger merges more.
+        segment_penalty: f64,
+        /// Longest run of same-source segments joined into one pool candidate.
+        max_concatenated: usize,
+    },
+}
+
+impl SearchMode {
+    /// The default mode: exact search over calibrated probabilities.
+    pub const DEFAULT_EXACT: SearchMode = SearchMode::Exact {
+        segment_penalty: 0.5,
+        max_concatenated: 4,
+    };
+
+    /// The pool construction this mode uses.
+    pub fn pool(&self) -> PoolParams {
+        match *self {
+            SearchMode::Paper => PoolParams::default(),
+            SearchMode::Exact {
+                max_concatenated, ..
+            } => PoolParams { max_concatenated },
+        }
+    }
+
+    /// The score kind and segment value this mode uses.
+    pub fn value(&self) -> (ScoreKind, SegmentValue) {
+        match *self {
+            SearchMode::Paper => (ScoreKind::Decision, SegmentValue::MaxScore),
+            SearchMode::Exact {
+                segment_penalty, ..
+            } => (
+                ScoreKind::Probability,
+                SegmentValue::DurationLogProbability { segment_penalty },
+            ),
+        }
+    }
+}
+
+/// Everything that configures training and recognition. Defaults follow the paper's Table 2.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecognizerParams {
+    /// The sliding window (paper: W = 0.4 s).
+    pub window: WindowConfig,
+    /// Spacing of the sub-windows cut from each training skill, seconds.
+    pub training_stride_s: f64,
+    /// At most this many sub-windows per skill class (evenly thinned beyond), which bounds the
+    /// window SVM's training time and support-vector count.
+    pub max_windows_per_class: usize,
+    /// Segments shorter than this are folded into their neighbours, seconds (paper: 0.4 s).
+    pub min_skill_s: f64,
+    /// The window SVM (paper: RBF, C = 100, γ = 0.01).
+    pub window_svm: SvmParams,
+    /// The full-segment SVM (paper: RBF, C = 100, γ = 0.01).
+    pub segment_svm: SvmParams,
+    /// Symbolic recognition (paper: 5 N and 2 Nm).
+    pub symbolic: SymbolicParams,
+    /// How the pool is scored and searched.
+    pub mode: SearchMode,
+}
+
+impl Default for RecognizerParams {
+    fn default() -> Self {
+        let mut window_svm = SvmParams::new(100.0, 0.01);
+        window_svm.probability = false;
+        let mut segment_svm = SvmParams::new(100.0, 0.01);
+        segment_svm.probability = true;
+        RecognizerParams {
+            window: WindowConfig::default(),
+            training_stride_s: 0.1,
+            max_windows_per_class: 3000,
+            min_skill_s: 0.4,
+            window_svm,
+            segment_svm,
+            symbolic: SymbolicParams::default(),
+            mode: SearchMode::DEFAULT_EXACT,
+        }
+    }
+}
+
+/// Why the parameters or the training data are unusable.
+#[derive(Debug)]
+pub enum TrainError {
+    /// A parameter is out of range.
+    Params(String),
+    /// A training demonstration has no labels.
+    Unlabelled {
+        /// The demonstration's source.
+        source: String,
+    },
+    /// A classifier could not be trained.
+    Classifier {
+        /// Which one: "window" or "segment".
+        which: &'static str,
+        /// Why.
+        error: ClassifierError,
+    },
+}
+
+impl fmt::Display for TrainError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TrainError::Params(why) => write!(f, "invalid parameters: {why}"),
+            TrainError::Unlabelled { source } => {
+                write!(f, "{source}: training needs a `label` column")
+            }
+            TrainError::Classifier { which, error } => {
+                write!(f, "training the {which} classifier: {error}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for TrainError {}
+
+/// A step of training, for progress display.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TrainStep {
+    /// Features of demonstration `done` of `total` extracted.
+    Features,
+    /// The SVMs are being trained (`done` of `total` finished).
+    Svms,
+}
+
+/// Examples extracted from labelled demonstrations.
+#[derive(Clone, Debug, Default)]
+pub struct TrainingSet {
+    /// Feature rows of sliding windows and whole skills, for the window SVM.
+    pub windows: Vec<[f64; FEATURE_COUNT]>,
+    /// Their skills.
+    pub window_labels: Vec<Skill>,
+    /// Feature rows of whole skills, for the segment SVM.
+    pub segments: Vec<[f64; FEATURE_COUNT]>,
+    /// Their skills.
+    pub segment_labels: Vec<Skill>,
+}
+
+impl TrainingSet {
+    fn append(&mut self, mut other: TrainingSet) {
+        self.windows.append(&mut other.windows);
+        self.window_labels.append(&mut other.window_labels);
+        self.segments.append(&mut other.segments);
+        self.segment_labels.append(&mut other.segment_labels);
+    }
+
+    /// Number of examples per classified skill: (windows, segments).
+    pub fn counts(&self) -> Vec<(Skill, usize, usize)> {
+        Skill::CLASSIFIED
+            .iter()
+            .map(|&skill| {
+                let count = |labels: &[Skill]| labels.iter().filter(|&&s| s == skill).count();
+                (
+                    skill,
+                    count(&self.window_labels),
+                    count(&self.segment_labels),
+                )
+            })
+            .collect()
+    }
+}
+
+/// Evenly keeps at most `limit` of the rows of each class, in their original order.
+fn thin_per_class(rows: &mut Vec<[f64; FEATURE_COUNT]>, labels: &mut Vec<Skill>, limit: usize) {
+    let mut keep = vec![true; rows.len()];
+    for skill in Skill::CLASSIFIED {
+        let members: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == skill).collect();
+        if members.len() > limit {
+            keep_evenly(&members, limit, &mut keep);
+        }
+    }
+    let mut index = 0;
+    rows.retain(|_| {
+        index += 1;
+        keep[index - 1]
+    });
+    let mut index = 0;
+    labels.retain(|_| {
+        index += 1;
+        keep[index - 1]
+    });
+}
+
+fn keep_evenly(members: &[usize], limit: usize, keep: &mut [bool]) {
+    for &i in members {
+        keep[i] = false;
+    }
+    for k in 0..limit {
+        keep[members[k * members.len() / limit]] = true;
+    }
+}
+
+impl RecognizerParams {
+    /// Checks every parameter once.
+    pub fn check(&self) -> Result<(), TrainError> {
+        let bad = |why: String| Err(TrainError::Params(why));
+        if !(self.training_stride_s > 0.0 && self.training_stride_s.is_finite()) {
+            return bad(format!("training_stride_s = {}", self.training_stride_s));
+        }
+        if !(self.min_skill_s >= 0.0 && self.min_skill_s.is_finite()) {
+            return bad(format!("min_skill_s = {}", self.min_skill_s));
+        }
+        if self.max_windows_per_class == 0 {
+            return bad("max_windows_per_class = 0".into());
+        }
+        if let SearchMode::Exact {
+            segment_penalty,
+            max_concatenated,
+        } = self.mode
+        {
+            if !(segment_penalty >= 0.0 && segment_penalty.is_finite()) {
+                return bad(format!("segment_penalty = {segment_penalty}"));
+            }
+            if max_concatenated < 1 {
+                return bad("max_concatenated must be at least 1".into());
+            }
+            if !self.segment_svm.probability {
+                return bad("the exact search needs segment_svm.probability = true".into());
+            }
+        }
+        for (which, svm) in [("window", &self.window_svm), ("segment", &self.segment_svm)] {
+            svm.check()
+                .map_err(|err| TrainError::Params(format!("{which} SVM: {err}")))?;
+        }
+        self.symbolic
+            .check()
+            .map_err(|err| TrainError::Params(format!("symbolic: {err}")))
+    }
+
+    /// Extracts the training examples of one labelled demonstration: every run of a classified
+    /// skill gives one whole-skill example to both SVMs, and its sub-windows of length W,
+    /// spaced by the stride, to the window SVM.
+    pub fn examples(&self, demo: &Demonstration) -> Result<TrainingSet, TrainError> {
+        let labels = demo.labels().ok_or_else(|| TrainError::Unlabelled {
+            source: demo.meta.source.clone(),
+        })?;
+        let derived = derive_kinematics(demo.samples());
+        let mut set = TrainingSet::default();
+        let mut window = SlidingWindow::new(&self.window);
+        let mut features = [0.0; FEATURE_COUNT];
+        for run in label_runs(labels) {
+            if class_index(run.label).is_none() || run.range.len() < 2 {
+                continue;
+            }
+            segment_features(&derived[run.range.clone()], &mut features);
+            set.segments.push(features);
+            set.segment_labels.push(run.label);
+            set.windows.push(features);
+            set.window_labels.push(run.label);
+            self.push_sub_windows(&derived, run.range, run.label, &mut window, &mut set);
+        }
+        Ok(set)
+    }
+
+    fn push_sub_windows(
+        &self,
+        derived: &[skillseg_features::DerivedSample],
+        range: Range<usize>,
+        label: Skill,
+        window: &mut SlidingWindow,
+        set: &mut TrainingSet,
+    ) {
+        let start_time = derived[range.start].time;
+        // A window counts once it spans (almost) W inside the run: one sample period short
+        // of W is what a full window of evenly spaced samples spans.
+        let full = self.window.length_s() * 0.9;
+        let mut next_take = start_time + full;
+        window.reset();
+        for sample in &derived[range] {
+            let features = window.push(*sample);
+            if sample.time + 1e-9 >= next_take {
+                set.windows.push(*features);
+                set.window_labels.push(label);
+                next_take = sample.time + self.training_stride_s;
+            }
+        }
+    }
+
+    /// Trains both classifiers on labelled demonstrations. `progress(step, done, total)` is
+    /// called as work finishes.
+    pub fn fit(
+        &self,
+        demos: &[Demonstration],
+        progress: &(dyn Fn(TrainStep, usize, usize) + Sync),
+    ) -> Result<RecognizerModel, TrainError> {
+        self.check()?;
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let sets = demos
+            .par_iter()
+            .map(|demo| {
+                let set = self.examples(demo);
+                let finished = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                progress(TrainStep::Features, finished, demos.len());
+                set
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut set = TrainingSet::default();
+        for part in sets {
+            set.append(part);
+        }
+        thin_per_class(
+            &mut set.windows,
+            &mut set.window_labels,
+            self.max_windows_per_class,
+        );
+        self.fit_set(&set, progress)
+    }
+
+    /// Trains both classifiers on extracted examples.
+    pub fn fit_set(
+        &self,
+        set: &TrainingSet,
+        progress: &(dyn Fn(TrainStep, usize, usize) + Sync),
+    ) -> Result<RecognizerModel, TrainError> {
+        self.check()?;
+        progress(TrainStep::Svms, 0, 2);
+        let svms_done = std::sync::atomic::AtomicUsize::new(0);
+        let fit = |which: &'static str, rows: &[[f64; FEATURE_COUNT]], labels: &[Skill], params| {
+            let classifier = SkillClassifier::fit(rows, labels, params)
+                .map_err(|error| TrainError::Classifier { which, error });
+            let finished = svms_done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            progress(TrainStep::Svms, finished, 2);
+            classifier
+        };
+        let (window, segment) = rayon::join(
+            || fit("window", &set.windows, &set.window_labels, &self.window_svm),
+            || {
+                fit(
+                    "segment",
+                    &set.segments,
+                    &set.segment_labels,
+                    &self.segment_svm,
+                )
+            },
+        );
+        Ok(RecognizerModel {
+            params: self.clone(),
+            window: window?,
+            segment: segment?,
+        })
+    }
+}
+
+/// A trained recogniser: its parameters and both classifiers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RecognizerModel {
+    /// The parameters it was trained with (and recognises with).
+    pub params: RecognizerParams,
+    /// Classifies sliding windows (§2.3).
+    pub window: SkillClassifier,
+    /// Classifies whole candidate segments (§2.4.2).
+    pub segment: SkillClassifier,
+}
+
+impl RecognizerModel {
+    /// The same model recognising with another search mode. Switching to an exact mode needs a
+    /// segment classifier trained with probabilities.
+    pub fn with_mode(mut self, mode: SearchMode) -> Result<RecognizerModel, TrainError> {
+        if matches!(mode, SearchMode::Exact { .. }) && !self.segment.has_probability() {
+            return Err(TrainError::Params(
+                "this model's segment SVM has no probabilities; retrain for the exact search"
+                    .into(),
+            ));
+        }
+        self.params.mode = mode;
+        self.params.check()?;
+        Ok(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thinning_keeps_an_even_spread_per_class() {
+        let mut rows = vec![[0.0; FEATURE_COUNT]; 10];
+        for (i, row) in rows.iter_mut().enumerate() {
+            row[0] = i as f64;
+        }
+        let mut labels = vec![Skill::Move; 8];
+        labels.extend([Skill::Press, Skill::Press]);
+        thin_per_class(&mut rows, &mut labels, 4);
+        let kept: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+        assert_eq!(kept, vec![0.0, 2.0, 4.0, 6.0, 8.0, 9.0]);
+        assert_eq!(labels.len(), 6);
+    }
+
+    #[test]
+    fn parameters_are_checked() {
+        let mut params = RecognizerParams::default();
+        assert!(params.check().is_ok());
+        params.segment_svm.probability = false;
+        assert!(params.check().is_err(), "exact search needs probabilities");
+        params.mode = SearchMode::Paper;
+        assert!(params.check().is_ok());
+        params.training_stride_s = 0.0;
+        assert!(params.check().is_err());
+    }
+}

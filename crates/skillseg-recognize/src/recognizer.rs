@@ -1,0 +1,553 @@
+//! Offline and online recognition (§2.4-2.5, Algorithm 3).
+//!
+//! Both run the same per-sample front end (kinematics, sliding window and window SVM, symbolic
+//! recogniser) and the same [`combine_region`] on each region between gripper skills. Offline
+//! combines every region once all samples are in; online combines a region as soon as the
+//! gripper skill closing it is done, and the rest at [`OnlineRecognizer::finish`].
+
+use crate::classifier::ClassifierWorkspace;
+use crate::combine::{ClassifierScorer, Stretch, combine_region, top_scores};
+use crate::model::RecognizerModel;
+use crate::pool::free_regions;
+use crate::task::{Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, skill_parameters};
+use skillseg_core::{LabelRun, Sample, Skill, label_runs};
+use skillseg_features::{DerivedSample, KinematicsTracker, SlidingWindow};
+use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer, SymbolicSegment};
+use std::ops::Range;
+use std::sync::Arc;
+
+/// How many alternative labels a task segment lists.
+const TOP_SCORES: usize = 3;
+
+/// The per-sample front end shared by offline and online recognition.
+struct FrontEnd {
+    kinematics: KinematicsTracker,
+    window: SlidingWindow,
+    symbolic: SymbolicRecognizer,
+    window_workspace: ClassifierWorkspace,
+}
+
+impl FrontEnd {
+    fn new(model: &RecognizerModel) -> FrontEnd {
+        FrontEnd {
+            kinematics: KinematicsTracker::new(),
+            window: SlidingWindow::new(&model.params.window),
+            symbolic: SymbolicRecognizer::new(model.params.symbolic.clone())
+                .expect("parameters were checked when the model was built"),
+            window_workspace: model.window.workspace(),
+        }
+    }
+
+    /// Feeds one sample. A sample the symbolic recogniser rejects (non-finite, time not
+    /// increasing, zero quaternion) leaves every part unchanged.
+    fn push(
+        &mut self,
+        model: &RecognizerModel,
+        sample: &Sample,
+    ) -> Result<(DerivedSample, Skill, Events), InputError> {
+        let events = self.symbolic.push(sample)?;
+        let derived = self.kinematics.push(sample);
+        let features = self.window.push(derived);
+        // A window the SVM cannot classify (only possible with non-finite features) is
+        // free motion until evidence says otherwise.
+        let label = model
+            .window
+            .predict(&mut self.window_workspace, features)
+            .unwrap_or(Skill::Move);
+        Ok((derived, label, events))
+    }
+}
+
+/// Appends one label per sample to a list of runs.
+fn extend_runs(runs: &mut Vec<LabelRun>, index: usize, label: Skill) {
+    match runs.last_mut() {
+        Some(run) if run.label == label && run.range.end == index => run.range.end = index + 1,
+        _ => runs.push(LabelRun {
+            label,
+            range: index..index + 1,
+        }),
+    }
+}
+
+/// Task segments for runs over a stretch, with scores for the classified ones.
+fn task_segments(
+    model: &RecognizerModel,
+    workspace: &mut ClassifierWorkspace,
+    stretch: Stretch<'_>,
+    samples: &[Sample],
+    runs: &[LabelRun],
+    stage: Stage,
+) -> Vec<TaskSegment> {
+    let (kind, _) = model.params.mode.value();
+    let mut scorer = ClassifierScorer {
+        classifier: &model.segment,
+        workspace,
+        stretch,
+        kind,
+    };
+    runs.iter()
+        .map(|run| {
+            let local = run.range.start - stretch.base..run.range.end - stretch.base;
+            let end = stretch.time(run.range.end);
+            TaskSegment {
+                label: run.label,
+                start: stretch.time(run.range.start),
+                end,
+                start_index: run.range.start,
+                end_index: run.range.end,
+                stage,
+                scores: if run.label.is_gripper() {
+                    Vec::new()
+                } else {
+                    top_scores(&mut scorer, run.range.clone(), TOP_SCORES)
+                },
+                parameters: skill_parameters(&samples[local], end),
+            }
+        })
+        .collect()
+}
+
+/// Everything the offline recogniser found in a demonstration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Recognition {
+    /// Symbolic recognition alone (stage 1a): `move`, `contact` and gripper skills.
+    pub symbolic: Vec<LabelRun>,
+    /// The window SVM alone (stage 1b), one prediction per sample.
+    pub window: Vec<LabelRun>,
+    /// The combined recognition (stage 4).
+    pub combined: Vec<LabelRun>,
+    /// The combined recognition as a task program.
+    pub task: TaskProgram,
+}
+
+impl Recognition {
+    /// The window SVM's labels with the gripper skills of the symbolic recogniser written over
+    /// them: the data-driven recogniser as the paper compares it (Fig. 7), which cannot see
+    /// gripper skills by itself.
+    pub fn window_with_gripper(&self) -> Vec<LabelRun> {
+        let mut labels = expand(&self.window);
+        for run in self.symbolic.iter().filter(|run| run.label.is_gripper()) {
+            labels[run.range.clone()].fill(run.label);
+        }
+        label_runs(&labels)
+    }
+}
+
+/// Per-sample labels of runs that tile `0..n`.
+pub fn expand(runs: &[LabelRun]) -> Vec<Skill> {
+    let mut labels = Vec::with_capacity(runs.last().map_or(0, |run| run.range.end));
+    for run in runs {
+        labels.extend(std::iter::repeat_n(run.label, run.range.len()));
+    }
+    labels
+}
+
+/// Combines the regions of `range` (absolute indices) given the symbolic runs over it: the
+/// gripper runs are kept, every region between them is combined.
+fn combine_all(
+    model: &RecognizerModel,
+    workspace: &mut ClassifierWorkspace,
+    stretch: Stretch<'_>,
+    range: Range<usize>,
+    symbolic: &[LabelRun],
+    window: &[LabelRun],
+) -> Vec<LabelRun> {
+    let relative: Vec<LabelRun> = symbolic
+        .iter()
+        .map(|run| LabelRun {
+            label: run.label,
+            range: run.range.start - range.start..run.range.end - range.start,
+        })
+        .collect();
+    let mut regions = free_regions(&relative, range.len())
+        .into_iter()
+        .map(|region| region.start + range.start..region.end + range.start);
+    let mut grippers = symbolic
+        .iter()
+        .filter(|run| run.label.is_gripper())
+        .peekable();
+    let mut next_region = regions.next();
+    let mut combined = Vec::new();
+    loop {
+        let region_first = match (&next_region, grippers.peek()) {
+            (Some(region), Some(gripper)) => region.start < gripper.range.start,
+            (Some(_), None) => true,
+            (None, Some(_)) => false,
+            (None, None) => break,
+        };
+        if region_first {
+            let region = next_region.take().expect("checked above");
+            combined.extend(combine_region(
+                model, workspace, stretch, region, symbolic, window,
+            ));
+            next_region = regions.next();
+        } else {
+            combined.push(grippers.next().expect("checked above").clone());
+        }
+    }
+    combined
+}
+
+impl RecognizerModel {
+    /// Recognises a whole demonstration offline: symbolic, window and combined results.
+    pub fn recognize(&self, samples: &[Sample]) -> Result<Recognition, InputError> {
+        let mut front = FrontEnd::new(self);
+        let mut derived = Vec::with_capacity(samples.len());
+        let mut window = Vec::new();
+        let mut symbolic: Vec<SymbolicSegment> = Vec::new();
+        let collect = |events: &Events, symbolic: &mut Vec<SymbolicSegment>| {
+            symbolic.extend(events.iter().filter_map(|event| match event {
+                SymbolicEvent::SkillDone(segment) => Some(*segment),
+                _ => None,
+            }));
+        };
+        for (index, sample) in samples.iter().enumerate() {
+            let (sample_derived, label, events) = front.push(self, sample)?;
+            derived.push(sample_derived);
+            extend_runs(&mut window, index, label);
+            collect(&events, &mut symbolic);
+        }
+        collect(&front.symbolic.finish(), &mut symbolic);
+        let end_time = symbolic.last().map_or(0.0, |segment| segment.end_time);
+        let stretch = Stretch {
+            base: 0,
+            derived: &derived,
+            end_time,
+        };
+        let symbolic: Vec<LabelRun> = symbolic.iter().map(SymbolicSegment::to_label_run).collect();
+        let mut workspace = self.segment.workspace();
+        let combined = combine_all(
+            self,
+            &mut workspace,
+            stretch,
+            0..samples.len(),
+            &symbolic,
+            &window,
+        );
+        let task = TaskProgram {
+            schema_version: TASK_SCHEMA_VERSION,
+            segments: task_segments(
+                self,
+                &mut workspace,
+                stretch,
+                samples,
+                &combined,
+                Stage::Final,
+            ),
+        };
+        Ok(Recognition {
+            symbolic,
+            window,
+            combined,
+            task,
+        })
+    }
+}
+
+/// What one pushed sample changed in the online task representation.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OnlineEvent {
+    /// The sample was rejected and ignored; recognition goes on with the next one.
+    Rejected {
+        /// Position of the sample among everything pushed (0-based), accepted or not.
+        input_index: usize,
+        /// Why.
+        reason: InputError,
+    },
+    /// A contact is open and the window SVM currently sees this skill in it (Fig. 4, yellow).
+    /// Emitted when the contact is confirmed and whenever the prediction changes.
+    Predicting {
+        /// First sample of the contact.
+        start: usize,
+        /// Its time, seconds.
+        start_time: f64,
+        /// The window SVM's current label.
+        label: Skill,
+    },
+    /// The fingers started moving: a gripper skill is under way.
+    GripperMoving {
+        /// First moving sample.
+        start: usize,
+        /// Its time, seconds.
+        start_time: f64,
+    },
+    /// A part is finished and recognised preliminarily (Fig. 4, green): the segment is
+    /// [`OnlineRecognizer::preliminary`]`()[index]`.
+    Preliminary {
+        /// Index into the preliminary segments.
+        index: usize,
+    },
+    /// Segments became final (Fig. 4, turquoise): [`OnlineRecognizer::finalized`]`()[first..
+    /// first + count]`. The preliminary segments they replace are gone.
+    Finalized {
+        /// Index of the first new final segment.
+        first: usize,
+        /// Number of new final segments.
+        count: usize,
+    },
+}
+
+/// The online recogniser: a push-style state machine (Algorithm 3). `push` does not allocate
+/// once its buffers have grown to the length of the longest stretch between gripper skills.
+pub struct OnlineRecognizer {
+    model: Arc<RecognizerModel>,
+    front: FrontEnd,
+    segment_workspace: ClassifierWorkspace,
+    pushed: usize,
+    accepted: usize,
+    /// Absolute index of the first buffered sample: everything before is final.
+    base: usize,
+    samples: Vec<Sample>,
+    derived: Vec<DerivedSample>,
+    window: Vec<LabelRun>,
+    symbolic: Vec<LabelRun>,
+    last_end_time: f64,
+    open_contact: Option<(usize, f64, Skill)>,
+    preliminary: Vec<TaskSegment>,
+    finalized: Vec<TaskSegment>,
+    events: Vec<OnlineEvent>,
+}
+
+impl OnlineRecognizer {
+    /// A recogniser for a new demonstration.
+    pub fn new(model: Arc<RecognizerModel>) -> OnlineRecognizer {
+        let front = FrontEnd::new(&model);
+        let segment_workspace = model.segment.workspace();
+        OnlineRecognizer {
+            model,
+            front,
+            segment_workspace,
+            pushed: 0,
+            accepted: 0,
+            base: 0,
+            samples: Vec::new(),
+            derived: Vec::new(),
+            window: Vec::new(),
+            symbolic: Vec::new(),
+            last_end_time: 0.0,
+            open_contact: None,
+            preliminary: Vec::new(),
+            finalized: Vec::new(),
+            events: Vec::with_capacity(8),
+        }
+    }
+
+    /// The model in use.
+    pub fn model(&self) -> &Arc<RecognizerModel> {
+        &self.model
+    }
+
+    /// Number of samples accepted so far.
+    pub fn accepted(&self) -> usize {
+        self.accepted
+    }
+
+    /// Final segments, in order; they never change.
+    pub fn finalized(&self) -> &[TaskSegment] {
+        &self.finalized
+    }
+
+    /// Preliminary segments after the last final one, in order.
+    pub fn preliminary(&self) -> &[TaskSegment] {
+        &self.preliminary
+    }
+
+    /// Feeds one sample and returns what it changed.
+    pub fn push(&mut self, sample: &Sample) -> &[OnlineEvent] {
+        self.events.clear();
+        let input_index = self.pushed;
+        self.pushed += 1;
+        let (derived, label, symbolic_events) = match self.front.push(&self.model, sample) {
+            Ok(step) => step,
+            Err(reason) => {
+                self.events.push(OnlineEvent::Rejected {
+                    input_index,
+                    reason,
+                });
+                return &self.events;
+            }
+        };
+        let index = self.accepted;
+        self.accepted += 1;
+        self.samples.push(*sample);
+        self.derived.push(derived);
+        extend_runs(&mut self.window, index, label);
+        for event in symbolic_events.iter() {
+            self.on_symbolic(*event);
+        }
+        if let Some((start, start_time, shown)) = self.open_contact
+            && shown != label
+        {
+            self.open_contact = Some((start, start_time, label));
+            self.events.push(OnlineEvent::Predicting {
+                start,
+                start_time,
+                label,
+            });
+        }
+        &self.events
+    }
+
+    /// Ends the demonstration: everything not yet final is combined and becomes final.
+    pub fn finish(&mut self) -> &[OnlineEvent] {
+        self.events.clear();
+        let events = self.front.symbolic.finish();
+        for event in events.iter() {
+            self.on_symbolic(*event);
+        }
+        if self.accepted > self.base {
+            self.finalize_until(self.accepted);
+        }
+        self.open_contact = None;
+        &self.events
+    }
+
+    /// The current task representation: final, then preliminary segments, then the open
+    /// contact being predicted, if any.
+    pub fn task(&self) -> TaskProgram {
+        let mut segments: Vec<TaskSegment> = self
+            .finalized
+            .iter()
+            .chain(&self.preliminary)
+            .cloned()
+            .collect();
+        if let Some((start, start_time, label)) = self.open_contact
+            && start >= self.base
+            && self.accepted > start
+        {
+            let samples = &self.samples[start - self.base..];
+            let end = samples.last().map_or(start_time, |s| s.time);
+            segments.push(TaskSegment {
+                label,
+                start: start_time,
+                end,
+                start_index: start,
+                end_index: self.accepted,
+                stage: Stage::Predicting,
+                scores: Vec::new(),
+                parameters: skill_parameters(samples, end),
+            });
+        }
+        TaskProgram {
+            schema_version: TASK_SCHEMA_VERSION,
+            segments,
+        }
+    }
+
+    fn on_symbolic(&mut self, event: SymbolicEvent) {
+        match event {
+            SymbolicEvent::ContactStarted {
+                start, start_time, ..
+            } => {
+                let label = self.window.last().map_or(Skill::Move, |run| run.label);
+                self.open_contact = Some((start, start_time, label));
+                self.events.push(OnlineEvent::Predicting {
+                    start,
+                    start_time,
+                    label,
+                });
+            }
+            SymbolicEvent::GripperStarted { index, time } => {
+                self.events.push(OnlineEvent::GripperMoving {
+                    start: index,
+                    start_time: time,
+                });
+            }
+            SymbolicEvent::SkillDone(segment) => {
+                self.last_end_time = segment.end_time;
+                self.symbolic.push(segment.to_label_run());
+                if segment.skill == Skill::Contact {
+                    self.open_contact = None;
+                }
+                if segment.skill.is_gripper() {
+                    self.finalize_until(segment.end);
+                } else {
+                    self.add_preliminary(segment);
+                }
+            }
+        }
+    }
+
+    /// A finished symbolic part, labelled by the segment classifier if it is a contact.
+    fn add_preliminary(&mut self, segment: SymbolicSegment) {
+        let run = segment.to_label_run();
+        let model = Arc::clone(&self.model);
+        let stretch = Stretch {
+            base: self.base,
+            derived: &self.derived,
+            end_time: segment.end_time,
+        };
+        let mut segments = task_segments(
+            &model,
+            &mut self.segment_workspace,
+            stretch,
+            &self.samples,
+            std::slice::from_ref(&run),
+            Stage::Preliminary,
+        );
+        if run.label == Skill::Contact
+            && let Some(best) = segments[0].scores.first()
+        {
+            segments[0].label = best.label;
+        }
+        self.preliminary.append(&mut segments);
+        self.events.push(OnlineEvent::Preliminary {
+            index: self.preliminary.len() - 1,
+        });
+    }
+
+    /// Combines everything buffered before `end` (absolute), makes it final, and drops it
+    /// from the buffers.
+    fn finalize_until(&mut self, end: usize) {
+        let model = Arc::clone(&self.model);
+        let range = self.base..end;
+        let symbolic: Vec<LabelRun> = self
+            .symbolic
+            .iter()
+            .filter(|run| run.range.end <= end)
+            .cloned()
+            .collect();
+        let stretch = Stretch {
+            base: self.base,
+            derived: &self.derived,
+            end_time: self.last_end_time,
+        };
+        let combined = combine_all(
+            &model,
+            &mut self.segment_workspace,
+            stretch,
+            range,
+            &symbolic,
+            &self.window,
+        );
+        let local_samples = &self.samples[..];
+        let stretch = Stretch {
+            base: self.base,
+            derived: &self.derived,
+            end_time: self.last_end_time,
+        };
+        let mut segments = task_segments(
+            &model,
+            &mut self.segment_workspace,
+            stretch,
+            local_samples,
+            &combined,
+            Stage::Final,
+        );
+        let first = self.finalized.len();
+        let count = segments.len();
+        self.finalized.append(&mut segments);
+        self.preliminary.clear();
+        self.events.push(OnlineEvent::Finalized { first, count });
+
+        let drop = end - self.base;
+        self.samples.drain(..drop);
+        self.derived.drain(..drop);
+        self.base = end;
+        self.symbolic.retain(|run| run.range.start >= end);
+        self.window.retain_mut(|run| {
+            run.range.start = run.range.start.max(end);
+            run.range.start < run.range.end
+        });
+    }
+}
