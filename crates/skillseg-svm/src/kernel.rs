@@ -6,7 +6,7 @@
 //! byte budget is exhausted.
 
 /// Dot product with four independent accumulators so the compiler can vectorise the loop.
-#[inline]
+#[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
     let tail: f64 = ca
@@ -32,25 +32,8 @@ const BLOCK: usize = 256;
 ///
 /// The inner loop runs over support vectors, so it vectorises while each distance is still summed
 /// feature by feature in order, exactly like LIBSVM's prediction kernel.
-pub(crate) fn rbf_row(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2, the only feature `rbf_row_avx2` is compiled for.
-        return unsafe { rbf_row_avx2(x, sv_by_feature, gamma, out) };
-    }
-    rbf_row_portable(x, sv_by_feature, gamma, out);
-}
-
-/// [`rbf_row`] compiled for 256-bit vectors. Rust never fuses multiply-adds on its own, so the
-/// results are bit-identical to the portable build, only faster.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn rbf_row_avx2(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
-    rbf_row_portable(x, sv_by_feature, gamma, out);
-}
-
 #[inline(always)]
-fn rbf_row_portable(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
+pub(crate) fn rbf_row(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
     let n = out.len();
     for start in (0..n).step_by(BLOCK) {
         let block = &mut out[start..(start + BLOCK).min(n)];
@@ -63,8 +46,9 @@ fn rbf_row_portable(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64
         while f + 4 <= x.len() {
             let (c0, c1, c2, c3) = (column(f), column(f + 1), column(f + 2), column(f + 3));
             let (x0, x1, x2, x3) = (x[f], x[f + 1], x[f + 2], x[f + 3]);
-            for (s, acc) in block.iter_mut().enumerate() {
-                let (d0, d1, d2, d3) = (x0 - c0[s], x1 - c1[s], x2 - c2[s], x3 - c3[s]);
+            let columns = c0.iter().zip(c1).zip(c2).zip(c3);
+            for (acc, (((v0, v1), v2), v3)) in block.iter_mut().zip(columns) {
+                let (d0, d1, d2, d3) = (x0 - v0, x1 - v1, x2 - v2, x3 - v3);
                 *acc = (((*acc + d0 * d0) + d1 * d1) + d2 * d2) + d3 * d3;
             }
             f += 4;

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::kernel::rbf_row;
+use crate::kernel::{dot, rbf_row};
 use crate::probability::{PairSigmoids, couple, pair_probability};
 use crate::{Features, SvmError, SvmParams};
 
@@ -280,23 +280,43 @@ impl SvmModel {
         if let Some((expected, actual)) = out {
             check_buffer("out", expected, actual)?;
         }
+        self.fill_decision(ws, x);
+        Ok(())
+    }
+
+    /// `ws.decision` for a checked `x`, on the widest vectors the CPU has (the kernel row and the
+    /// coefficient sums are the whole cost of prediction).
+    fn fill_decision(&self, ws: &mut Workspace, x: &[f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, the only feature `fill_decision_avx2` is built for.
+            return unsafe { self.fill_decision_avx2(ws, x) };
+        }
+        self.fill_decision_portable(ws, x);
+    }
+
+    /// [`Self::fill_decision_portable`] compiled for 256-bit vectors. Rust never fuses
+    /// multiply-adds on its own, so the results are bit-identical to the portable build.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_decision_avx2(&self, ws: &mut Workspace, x: &[f64]) {
+        self.fill_decision_portable(ws, x);
+    }
+
+    #[inline(always)]
+    fn fill_decision_portable(&self, ws: &mut Workspace, x: &[f64]) {
         let p = &self.parts;
         rbf_row(x, &self.sv_by_feature, p.params.gamma, &mut ws.kernel);
         let n_sv = ws.kernel.len();
         let weighted = |kernel: &[f64], row: usize, class: usize| -> f64 {
             let range = self.sv_start[class]..self.sv_start[class] + p.sv_counts[class];
             let coef = &p.coefficients[row * n_sv..(row + 1) * n_sv];
-            coef[range.clone()]
-                .iter()
-                .zip(&kernel[range])
-                .map(|(c, kv)| c * kv)
-                .sum::<f64>()
+            dot(&coef[range.clone()], &kernel[range])
         };
         for (pair, &(i, j)) in self.pairs.iter().enumerate() {
             ws.decision[pair] =
                 weighted(&ws.kernel, j - 1, i) + weighted(&ws.kernel, i, j) - p.rho[pair];
         }
-        Ok(())
     }
 
     /// Pairwise decision values of `x` into `out` (length [`Self::n_pairs`]); no allocation.
