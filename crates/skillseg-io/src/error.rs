@@ -108,7 +108,11 @@ pub enum ReadErrorKind {
     /// A data line with too few or too many fields.
     #[error(
         "expected {expected} fields as in the header, found {found} ({})",
-        if .found < .expected { "the line ends before this column" } else { "too many" }
+        if .found < .expected {
+            "the line ends before this column"
+        } else {
+            "too many; a decimal comma?"
+        }
     )]
     FieldCount {
         /// Fields the header announces.
