@@ -465,3 +465,27 @@ fn check_buffer(name: &'static str, expected: usize, actual: usize) -> Result<()
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vector_paths_agree_bit_for_bit() {
+        let rows: Vec<[f64; 7]> = (0..90)
+            .map(|i| {
+                std::array::from_fn(|f| ((i * 31 + f * 17) % 23) as f64 / 7.0 + (i % 3) as f64)
+            })
+            .collect();
+        let y: Vec<usize> = (0..90).map(|i| i % 3).collect();
+        let model = SvmParams::new(10.0, 0.3)
+            .fit(&Features::from_rows(&rows).unwrap(), &y)
+            .unwrap();
+        let (mut portable, mut dispatched) = (model.workspace(), model.workspace());
+        for row in &rows {
+            model.fill_decision_portable(&mut portable, row);
+            model.fill_decision(&mut dispatched, row);
+            assert_eq!(portable.decision, dispatched.decision);
+        }
+    }
+}
