@@ -44,6 +44,13 @@ def rings(rng, n, n_classes):
     return np.column_stack([radius * np.cos(angle), radius * np.sin(angle)]), y
 
 
+def duplicated(rng, n):
+    """Coarsely rounded overlapping classes: many exact duplicates, some with conflicting labels,
+    so the solver meets zero curvature (K_ij = 1)."""
+    x, y = blobs(rng, n, 3, 2, 0.5, 1.0)
+    return np.round(x, 0), y
+
+
 def case(name, seed, c, gamma, make, n_train, n_test, probability=False):
     rng = np.random.default_rng(seed)
     x, y = make(rng, n_train + n_test)
@@ -99,3 +106,4 @@ case("six_classes_35", 4, 100.0, 0.01,
      lambda r, n: blobs(r, n, 6, 35, 0.5, 1.0), 300, 60, probability=True)
 case("six_overlap_hard_35", 5, 100.0, 0.05,
      lambda r, n: blobs(r, n, 6, 35, 0.25, 1.0, labels=[10, 11, 12, 20, 21, 30]), 360, 60)
+case("duplicates_conflicting", 6, 1000.0, 5.0, duplicated, 200, 40)

@@ -203,3 +203,8 @@ fn six_classes_35_features_match_libsvm() {
 fn six_overlapping_classes_match_libsvm() {
     check("six_overlap_hard_35");
 }
+
+#[test]
+fn duplicated_conflicting_samples_match_libsvm() {
+    check("duplicates_conflicting");
+}
