@@ -51,13 +51,13 @@ def duplicated(rng, n):
     return np.round(x, 0), y
 
 
-def case(name, seed, c, gamma, make, n_train, n_test, probability=False):
+def case(name, seed, c, gamma, make, n_train, n_test, probability=False, class_weight=None):
     rng = np.random.default_rng(seed)
     x, y = make(rng, n_train + n_test)
     x = np.round(x, 4)
     x_train, y_train, x_test = x[:n_train], y[:n_train], x[n_train:]
-    clf = SVC(kernel="rbf", C=c, gamma=gamma, tol=1e-3, shrinking=True,
-              cache_size=200, decision_function_shape="ovo").fit(x_train, y_train)
+    clf = SVC(kernel="rbf", C=c, gamma=gamma, tol=1e-3, shrinking=True, cache_size=200,
+              class_weight=class_weight, decision_function_shape="ovo").fit(x_train, y_train)
     k = len(clf.classes_)
     ovo = clf.decision_function(x_test).reshape(len(x_test), -1)
     if k == 2:
@@ -73,6 +73,7 @@ def case(name, seed, c, gamma, make, n_train, n_test, probability=False):
         "c": c,
         "gamma": gamma,
         "tolerance": 1e-3,
+        "class_weight": sorted((class_weight or {}).items()),
         "n_features": x.shape[1],
         "x_train": x_train.ravel().tolist(),
         "y_train": [int(v) for v in y_train],
@@ -107,3 +108,5 @@ case("six_classes_35", 4, 100.0, 0.01,
 case("six_overlap_hard_35", 5, 100.0, 0.05,
      lambda r, n: blobs(r, n, 6, 35, 0.25, 1.0, labels=[10, 11, 12, 20, 21, 30]), 360, 60)
 case("duplicates_conflicting", 6, 1000.0, 5.0, duplicated, 200, 40)
+case("weighted_three", 7, 10.0, 0.1, lambda r, n: blobs(r, n, 3, 4, 0.5, 1.0), 240, 60,
+     class_weight={0: 5.0, 2: 0.5})

@@ -10,6 +10,8 @@ struct Golden {
     c: f64,
     gamma: f64,
     tolerance: f64,
+    /// sklearn's `class_weight` as (label, weight) pairs.
+    class_weight: Vec<(usize, f64)>,
     n_features: usize,
     x_train: Vec<f64>,
     y_train: Vec<usize>,
@@ -42,6 +44,7 @@ fn check(file: &str) {
     let x = Features::new(golden.x_train.clone(), golden.n_features).unwrap();
     let params = SvmParams {
         tolerance: golden.tolerance,
+        class_weight: golden.class_weight.clone(),
         ..SvmParams::new(golden.c, golden.gamma)
     };
     let model = params.fit(&x, &golden.y_train).unwrap();
@@ -207,4 +210,9 @@ fn six_overlapping_classes_match_libsvm() {
 #[test]
 fn duplicated_conflicting_samples_match_libsvm() {
     check("duplicates_conflicting");
+}
+
+#[test]
+fn class_weights_match_libsvm() {
+    check("weighted_three");
 }
