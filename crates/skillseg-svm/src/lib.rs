@@ -14,9 +14,16 @@
 //!
 //! ```
 //! use skillseg_svm::{Features, SvmParams};
-//! let x = Features::new(vec![0.0, 0.0, 0.1, 0.0, 5.0, 5.0, 5.1, 5.0], 2)?;
-//! let model = SvmParams::new(100.0, 0.1).fit(&x, &[3, 3, 8, 8])?;
+//! let x = Features::new(vec![0.0, 0.0, 0.1, 0.0, 5.0, 5.0, 5.1, 5.0, 0.0, 5.0, 0.1, 5.1], 2)?;
+//! let model = SvmParams::new(100.0, 0.1).fit(&x, &[3, 3, 8, 8, 4, 4])?;
 //! assert_eq!(model.predict(&[4.9, 5.2])?, 8);
+//!
+//! // Online use: one workspace and one score buffer, reused for every sample (no allocation).
+//! let mut ws = model.workspace();
+//! let mut scores = vec![0.0; model.n_classes()];
+//! model.decision_function_ovr_with(&mut ws, &[0.2, 4.8], &mut scores)?;
+//! let best = (0..scores.len()).max_by(|&a, &b| scores[a].total_cmp(&scores[b])).unwrap();
+//! assert_eq!(model.classes()[best], 4); // classes() is sorted: [3, 4, 8]
 //! # Ok::<(), skillseg_svm::SvmError>(())
 //! ```
 
