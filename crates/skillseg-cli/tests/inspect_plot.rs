@@ -132,3 +132,28 @@ fn plot_of_a_bad_file_fails_and_writes_nothing() {
     let entries = std::fs::read_dir(&directory).unwrap().count();
     assert_eq!(entries, 1, "only the input, no temporary file");
 }
+
+#[test]
+fn inspect_exits_2_on_every_bad_corpus_file_and_0_on_the_good_ones() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("../skillseg-io/tests/corpus");
+    let mut checked = 0;
+    for entry in std::fs::read_dir(&corpus).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        if name.starts_with('.') {
+            continue;
+        }
+        let output = skillseg(&["inspect", path.to_str().unwrap()]);
+        let stderr = text(&output.stderr);
+        if name.starts_with("ok_") {
+            assert!(output.status.success(), "{name}: {stderr}");
+        } else {
+            assert_eq!(output.status.code(), Some(2), "{name}: {stderr}");
+            let expected = format!("error: {}", path.display());
+            assert!(stderr.starts_with(&expected), "{name}: {stderr}");
+            assert!(!stderr.contains("panicked"), "{name}: {stderr}");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 20, "{checked} corpus files");
+}
