@@ -1,10 +1,10 @@
 //! A compact description of a demonstration: timing, labels and signal ranges.
 
 use crate::{Demonstration, GripperState, Sample, Skill};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The smallest and largest value of a signal.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ValueRange {
     /// Smallest value.
     pub min: f64,
@@ -23,7 +23,7 @@ impl ValueRange {
 }
 
 /// How regularly the samples are spaced. Needs at least two samples.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Timing {
     /// Samples per second over the whole recording: `(n - 1) / (last - first time)`.
     pub mean_rate_hz: f64,
@@ -40,7 +40,7 @@ pub struct Timing {
 }
 
 /// One maximal run of equal ground-truth labels.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunSummary {
     /// The label of the run.
     pub label: Skill,
@@ -55,7 +55,7 @@ pub struct RunSummary {
 }
 
 /// How many samples have each gripper state.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct GripperStateCounts {
     /// `h = -1`.
     pub no_object: usize,
@@ -66,7 +66,7 @@ pub struct GripperStateCounts {
 }
 
 /// Ranges of the wrench signals, sensor frame.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WrenchRanges {
     /// Force x, y, z, newtons.
     pub force: [ValueRange; 3],
@@ -79,7 +79,7 @@ pub struct WrenchRanges {
 }
 
 /// What `skillseg inspect` reports about a demonstration.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DemoSummary {
     /// Number of samples.
     pub samples: usize,
@@ -442,6 +442,15 @@ mod tests {
                 assert!((run.duration - segment.duration()).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn summary_round_trips_through_json() {
+        let summary =
+            DemoSummary::of(&demo(&[0.0, 0.1, 0.25], Some(vec![Move, Pick, Pick]))).unwrap();
+        let json = serde_json::to_string(&summary).unwrap();
+        assert!(json.contains("\"label\":\"pick\""), "{json}");
+        assert_eq!(serde_json::from_str::<DemoSummary>(&json).unwrap(), summary);
     }
 
     #[test]
