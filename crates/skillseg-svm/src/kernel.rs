@@ -226,6 +226,8 @@ pub(crate) struct SignedKernel {
     /// Diagonal `Q_ii`, kept in `f64` like LIBSVM's `QD`.
     diagonal: Vec<f64>,
     cache: ColumnCache,
+    /// Exponents of the column being computed, so that the exponentials run as one vector loop.
+    exponents: Vec<f64>,
 }
 
 impl SignedKernel {
@@ -247,6 +249,7 @@ impl SignedKernel {
             y: y.to_vec(),
             diagonal: Vec::new(),
             cache: ColumnCache::new(l, cache_bytes),
+            exponents: Vec::new(),
         };
         kernel.diagonal = (0..l).map(|i| kernel.kernel(i, i)).collect();
         kernel
@@ -269,12 +272,50 @@ impl SignedKernel {
     pub(crate) fn ensure(&mut self, i: usize, len: usize) {
         let start = self.cache.request(i, len);
         if start < len {
-            let yi = f64::from(self.y[i]);
             let mut column = std::mem::take(&mut self.cache.columns[i]);
-            for (j, q) in column.iter_mut().enumerate().take(len).skip(start) {
-                *q = (yi * f64::from(self.y[j]) * self.kernel(i, j)) as f32;
-            }
+            let mut exponents = std::mem::take(&mut self.exponents);
+            exponents.resize(len - start, 0.0);
+            self.fill_column(i, start, &mut exponents, &mut column[start..len]);
             self.cache.columns[i] = column;
+            self.exponents = exponents;
+        }
+    }
+
+    /// `out[k] = y_i y_j K(x_i, x_j)` for `j = start + k`, on the widest vectors the CPU has
+    /// (kernel columns are most of the training time).
+    fn fill_column(&self, i: usize, start: usize, exponents: &mut [f64], out: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, the only feature `fill_column_avx2` is built for.
+            return unsafe { self.fill_column_avx2(i, start, exponents, out) };
+        }
+        self.fill_column_portable(i, start, exponents, out);
+    }
+
+    /// [`Self::fill_column_portable`] compiled for 256-bit vectors, bit-identical results.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_column_avx2(
+        &self,
+        i: usize,
+        start: usize,
+        exponents: &mut [f64],
+        out: &mut [f32],
+    ) {
+        self.fill_column_portable(i, start, exponents, out);
+    }
+
+    #[inline(always)]
+    fn fill_column_portable(&self, i: usize, start: usize, exponents: &mut [f64], out: &mut [f32]) {
+        let (xi, sq_i) = (self.row(i), self.x_sq[i]);
+        let rows = self.x[start * self.n_features..].chunks_exact(self.n_features);
+        for ((e, xj), &sq_j) in exponents.iter_mut().zip(rows).zip(&self.x_sq[start..]) {
+            *e = -self.gamma * (sq_i + sq_j - 2.0 * dot(xi, xj));
+        }
+        let yi = f64::from(self.y[i]);
+        for ((q, &e), &yj) in out.iter_mut().zip(exponents.iter()).zip(&self.y[start..]) {
+            // Rounded to f32 like LIBSVM's Qfloat; the fast exp's last-bit differences vanish there.
+            *q = (yi * f64::from(yj) * exp_non_positive(e)) as f32;
         }
     }
 
