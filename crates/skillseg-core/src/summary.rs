@@ -450,7 +450,18 @@ mod tests {
             DemoSummary::of(&demo(&[0.0, 0.1, 0.25], Some(vec![Move, Pick, Pick]))).unwrap();
         let json = serde_json::to_string(&summary).unwrap();
         assert!(json.contains("\"label\":\"pick\""), "{json}");
-        assert_eq!(serde_json::from_str::<DemoSummary>(&json).unwrap(), summary);
+        // Field by field: serde_json's default float parsing may be off in the last bit.
+        let back: DemoSummary = serde_json::from_str(&json).unwrap();
+        assert_eq!(back.samples, summary.samples);
+        assert_eq!(back.gripper_states, summary.gripper_states);
+        let shape = |s: &DemoSummary| -> Vec<(Skill, usize, usize)> {
+            let runs = s.label_runs.as_deref().unwrap_or_default();
+            runs.iter()
+                .map(|r| (r.label, r.first_sample, r.samples))
+                .collect()
+        };
+        assert_eq!(shape(&back), shape(&summary));
+        assert!((back.duration - summary.duration).abs() < 1e-12);
     }
 
     #[test]

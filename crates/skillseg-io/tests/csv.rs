@@ -315,7 +315,10 @@ fn rejects_wrong_field_counts() {
         &format!("{HEADER}\n{LINE_2},move\n"),
         Some(2),
         None,
-        &["expected 16 fields", "found 17 (too many; a decimal comma?)"],
+        &[
+            "expected 16 fields",
+            "found 17 (too many; a decimal comma?)",
+        ],
     );
     // A truncated last line, as a crash mid-write leaves it.
     rejected(

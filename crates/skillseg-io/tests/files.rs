@@ -61,6 +61,21 @@ fn json_round_trips_and_parse_errors_give_the_position() {
 }
 
 #[test]
+fn json_floats_round_trip_bit_exactly() {
+    let directory = tempfile::tempdir().unwrap();
+    let path = directory.path().join("floats.json");
+    // Values whose shortest form has 16-17 digits, where fast float parsing can be a bit off.
+    let values: Vec<f64> = (1..2000)
+        .map(|i| (f64::from(i) * 0.1).sqrt() / 7.0 - 0.024_999_999_999_999_99 * f64::from(i))
+        .collect();
+    write_json(&path, &values).unwrap();
+    let back: Vec<f64> = read_json(&path).unwrap();
+    for (a, b) in values.iter().zip(&back) {
+        assert_eq!(a.to_bits(), b.to_bits(), "{a} read back as {b}");
+    }
+}
+
+#[test]
 fn listing_finds_csv_and_csv_gz_in_order() {
     let directory = tempfile::tempdir().unwrap();
     for name in [
