@@ -120,10 +120,16 @@ pub fn demonstration_figure(
     options: &FigureOptions,
 ) -> Result<String, PlotError> {
     let samples = demo.samples();
-    let (Some(first), Some(_)) = (samples.first(), samples.last()) else {
+    let Some(first) = samples.first() else {
         return Err(PlotError::NoSamples);
     };
-    let span = first.time..demo.end_time().max(first.time + f64::EPSILON);
+    // A single sample has no period, hence no time span: give it one second.
+    let end = demo.end_time();
+    let span = first.time..if end > first.time {
+        end
+    } else {
+        first.time + 1.0
+    };
     let truth = demo.segments();
     let all_rows: Vec<BandRow<'_>> = truth
         .as_deref()

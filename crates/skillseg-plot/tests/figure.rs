@@ -134,6 +134,16 @@ fn unlabelled_and_empty_demonstrations() {
     let unlabelled = Demonstration::new(meta, samples, None).unwrap();
     let svg = demonstration_figure(&unlabelled, &[], &FigureOptions::default()).unwrap();
     assert!(!texts(&svg).contains(&"truth"));
+    // One sample and no nominal rate: no period, so no time span of its own.
+    let (mut meta, samples, labels) = pressing_demo(1).into_parts();
+    meta.nominal_rate_hz = None;
+    let single = Demonstration::new(meta, samples, labels).unwrap();
+    let svg = demonstration_figure(&single, &[], &FigureOptions::default()).unwrap();
+    assert!(
+        !svg.contains("NaN"),
+        "a single sample still maps to finite coordinates"
+    );
+    assert!(texts(&svg).contains(&"move"));
     assert!(matches!(
         demonstration_figure(&Demonstration::default(), &[], &FigureOptions::default()),
         Err(PlotError::NoSamples)
