@@ -75,6 +75,17 @@ fn write_u64(name: &str, values: &[usize]) -> std::io::Result<()> {
 /// Our decision values and labels of the first samples, for `svm_bench.py` to compare.
 const N_CHECK: usize = 1_000;
 
+/// CPU time of this process (all threads) in seconds, from Linux's `/proc/self/stat` (in units of
+/// USER_HZ = 100 per second); `None` elsewhere. The machine is shared, so wall time alone misleads.
+fn process_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let mut fields = stat.rsplit_once(')')?.1.split_whitespace().skip(11);
+    let utime: f64 = fields.next()?.parse().ok()?;
+    let stime: f64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let n: usize = std::env::args().nth(1).map_or(Ok(20_000), |a| a.parse())?;
     let (data, y) = generate(n);
@@ -89,12 +100,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     let params = SvmParams::new(100.0, 0.01);
-    let start = Instant::now();
+    let (start, cpu_start) = (Instant::now(), process_cpu_seconds());
     let model = params.fit(&x, &y)?;
     let train_s = start.elapsed().as_secs_f64();
+    let train_cpu = process_cpu_seconds()
+        .zip(cpu_start)
+        .map(|(end, start)| end - start);
     let iterations: usize = model.pair_stats().iter().map(|s| s.iterations).sum();
     println!(
-        "train: {train_s:.2} s, {} support vectors {:?}, {iterations} SMO iterations over {} pairs",
+        "train: {train_s:.2} s ({} CPU), {} support vectors {:?}, {iterations} SMO iterations over {} pairs",
+        train_cpu.map_or("unknown".to_string(), |s| format!("{s:.2} s")),
         model.n_support(),
         model.n_support_per_class(),
         model.n_pairs()
