@@ -2,6 +2,7 @@
 //! demonstrations.
 
 mod commands;
+mod progress;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -20,6 +21,8 @@ enum Command {
     Inspect(commands::inspect::Args),
     /// Draw position z and force over time with coloured skill bands (SVG), like the paper's Fig. 9.
     Plot(commands::plot::Args),
+    /// Write simulated, labelled kinesthetic demonstrations and a manifest.json.
+    Simulate(commands::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -27,6 +30,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Plot(args) => commands::plot::run(args),
+        Command::Simulate(args) => commands::simulate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
