@@ -690,6 +690,7 @@ impl Sim {
         p: &Vector3<f64>,
         radius: f64,
         fingers: bool,
+        held: Option<usize>,
     ) -> Option<(f64, Vector3<f64>, Material)> {
         let mut best: Option<(f64, Vector3<f64>, Material)> = None;
         let mut consider = |d: f64, n: Vector3<f64>, m: Material| {
@@ -702,7 +703,6 @@ impl Sim {
             let (d, n) = shape.solid.distance(p);
             consider(d, n, shape.material);
         }
-        let held = self.held_object();
         for (i, object) in self.objects.iter().enumerate() {
             if Some(i) == held || (fingers && object.between_fingers) {
                 continue;
@@ -732,7 +732,7 @@ impl Sim {
         let mut finger_slots = self.finger_slots;
         for (slot, local) in finger_slots.iter_mut().zip(self.fingertips()) {
             let p = s + self.rot * local;
-            match self.nearest(&p, FINGERTIP_RADIUS, true) {
+            match self.nearest(&p, FINGERTIP_RADIUS, true, self.held_object()) {
                 Some((depth, n, material)) => {
                     let vel = self.v + omega.cross(&(p - self.x));
                     let pf = point_force(
@@ -759,7 +759,7 @@ impl Sim {
             let per_probe = material.stiffness / n_probes.sqrt();
             for (slot, local) in held.slots.iter_mut().zip(&held.probes) {
                 let p = s + self.rot * local;
-                match self.nearest(&p, 0.0005, false) {
+                match self.nearest(&p, 0.0005, false, Some(held.object)) {
                     Some((depth, n, surface)) => {
                         let vel = self.v + omega.cross(&(p - self.x));
                         let pf = point_force(
@@ -779,7 +779,7 @@ impl Sim {
             }
             if object.shape == ObjectShape::Peg {
                 match self.peg_side_point(&held, object) {
-                    Some(p) => match self.nearest(&p, 0.0, false) {
+                    Some(p) => match self.nearest(&p, 0.0, false, Some(held.object)) {
                         Some((depth, n, surface)) => {
                             let vel = self.v + omega.cross(&(p - self.x));
                             let pf = point_force(
@@ -808,14 +808,16 @@ impl Sim {
     /// hole's rim: where a tilted or off-centre peg touches the rim.
     fn peg_side_point(&self, held: &Held, object: &Object) -> Option<Vector3<f64>> {
         let s = self.sensor_origin();
+        // The peg's own axis, pointing from its bottom towards the fingers.
         let axis = self.rot * (held.rotation * Vector3::z());
-        let bottom = s + self.rot * (held.center - held.rotation * Vector3::z() * object.size.z / 2.0);
+        let bottom =
+            s + self.rot * (held.center - held.rotation * Vector3::z() * object.size.z / 2.0);
         let radius = object.size.x / 2.0;
         for shape in &self.fixed {
             if let Solid::Holed { frame, .. } = &shape.solid {
                 let top = frame.translation.vector;
                 let up = frame.rotation * Vector3::z();
-                let along = -axis.dot(&up);
+                let along = axis.dot(&up);
                 if along < 0.5 {
                     continue;
                 }
@@ -824,7 +826,7 @@ impl Sim {
                 if height <= 0.0 || height >= object.size.z {
                     continue;
                 }
-                let at_rim = bottom - axis * height;
+                let at_rim = bottom + axis * height;
                 let offset = at_rim - top;
                 let lateral = offset - up * up.dot(&offset);
                 if lateral.norm() < 1e-6 {
@@ -871,7 +873,7 @@ impl Sim {
         for _ in 0..3 {
             let bottom = center - Vector3::z() * half;
             let support = self
-                .nearest(&bottom, 1.0, false)
+                .nearest(&bottom, 1.0, false, Some(held.object))
                 .map(|(depth, _, _)| 1.0 - depth)
                 .unwrap_or(0.0);
             center.z -= support.clamp(-0.01, 0.3);
@@ -920,19 +922,17 @@ impl Sim {
         let mass = self.mass + held_mass;
         let stiffness = self.style.hand_stiffness * self.hand_scale;
         let damping = 2.0 * self.style.hand_damping_ratio * (stiffness * mass).sqrt();
-        // A force that moves the free robot by `tremor`, whatever the hand's impedance.
-        let tremor_gain = ((stiffness - mass * tw * tw).powi(2) + (damping * tw).powi(2)).sqrt();
 
         let rot_old = self.rot;
-        let wrist = UnitQuaternion::from_scaled_axis(tremor * 5.0);
+        let wrist = UnitQuaternion::from_scaled_axis(tremor * 2.0);
         self.rot = cmd.rotation * wrist;
         let omega = (self.rot * rot_old.inverse()).scaled_axis() / dt;
 
         let wrench = self.contacts(&omega);
         let user = cmd.user_force.map(|(_, f)| f).unwrap_or_else(Vector3::zeros);
-        let hand = (cmd.position + self.wobble - self.x) * stiffness
-            + (self.ref_velocity - self.v) * damping
-            + tremor * tremor_gain;
+        // Tremor and wobble displace the hand; the arm's inertia filters what reaches the tool.
+        let hand = (cmd.position + self.wobble + tremor - self.x) * stiffness
+            + (self.ref_velocity - self.v) * damping;
         // Gravity-compensated arm with joint friction; the held object's weight is not
         // compensated.
         let total = hand + wrench.force + user + GRAVITY * held_mass - self.v * 8.0;

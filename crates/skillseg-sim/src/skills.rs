@@ -354,6 +354,41 @@ pub(crate) struct Hole {
     pub mu: f64,
 }
 
+/// Runs up to `max` seconds with the hand steering the tool's lowest point to `plan(t)`
+/// (target point, orientation). Laterally the hand adds integral action, as a person leans
+/// into the motion until friction gives way; vertically it aims where the plan says.
+fn steer_tip(
+    sim: &mut Sim,
+    max: f64,
+    ext: f64,
+    mut plan: impl FnMut(f64) -> (Vector3<f64>, UnitQuaternion<f64>),
+    stop: impl FnMut(&Sim) -> bool,
+) -> f64 {
+    // Start from where the hand already is, so the reference never jumps.
+    let (first, rotation) = plan(0.0);
+    let current = sim.reference().position + rotation * Vector3::z() * ext;
+    let mut integral = current - first;
+    integral.z = 0.0;
+    let mut last = 0.0;
+    sim.run_until(
+        max,
+        |t, s| {
+            let (desired, rotation) = plan(t);
+            let down = rotation * Vector3::z();
+            let tip = s.tcp_position() + down * ext;
+            let mut error = desired - tip;
+            error.z = 0.0;
+            integral += error * (4.0 * (t - last));
+            last = t;
+            if integral.norm() > 0.01 {
+                integral *= 0.01 / integral.norm();
+            }
+            Command::at(desired + integral - down * ext, rotation)
+        },
+        stop,
+    )
+}
+
 /// `peg_in_hole` with the held peg: search, insert (possibly jamming and wiggling free), then
 /// pull out, or let go of it in the hole (`release`).
 pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: bool) {
@@ -365,12 +400,24 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
     };
     let azimuth = sim.rng.random_range(0.0..TAU);
     let u = Vector3::new(azimuth.cos(), azimuth.sin(), 0.0);
-    let force = (sim.rng.random_range(4.0..10.0) * sim.style.force).clamp(3.0, 14.0);
+    let force = (sim.rng.random_range(3.0..7.0) * sim.style.force).clamp(2.5, 9.0);
     let depth = depth_for(sim, force);
+    let top = hole.top;
+    let radius = hole.radius;
+    let inside = move |s: &Sim| {
+        let tip = s.tcp_position() - Vector3::z() * ext;
+        (tip - top).xy().norm() < radius && tip.z < top.z - 0.002
+    };
+    // Where the user believes the hole is: within a millimetre.
+    let belief = top + Vector3::new(
+        sim.rng.random_range(-0.0008..0.0008),
+        sim.rng.random_range(-0.0008..0.0008),
+        0.0,
+    );
     match search {
         Search::Spiral => {
             let miss = sim.rng.random_range(0.0015..0.004);
-            let first = hole.top + u * (hole.radius + miss * 0.5);
+            let first = belief + u * miss;
             move_to(sim, tcp_for(first + Vector3::z() * 0.03, &upright), upright);
             sim.begin(Skill::PegInHole, hole.mu);
             let surface = Surface {
@@ -381,39 +428,31 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             let speed = sim.rng.random_range(0.005..0.015);
             let rise = ramp_time(sim, 0.2, 0.5);
             make_contact(sim, &surface, force, rise, speed);
-            let base = sim.reference().position;
             let turn_time = sim.rng.random_range(0.8..1.6);
-            let pitch = sim.rng.random_range(0.0008..0.0015);
-            let top = hole.top;
-            let radius = hole.radius;
-            sim.run_until(
-                14.0,
-                |t, _| {
-                    let angle = TAU * t / turn_time;
-                    let r = pitch * angle / TAU;
-                    let offset = Vector3::new(angle.cos(), angle.sin(), 0.0) * r;
-                    // Drift towards the centre the user can see.
-                    let pull = (top - first) * (t / 10.0).min(1.0);
-                    Command::at(base + offset + Vector3::new(pull.x, pull.y, 0.0), upright)
+            let shrink = sim.rng.random_range(4.0..8.0);
+            steer_tip(
+                sim,
+                12.0,
+                ext,
+                |t| {
+                    let angle = azimuth + TAU * t / turn_time;
+                    let r = miss * (1.0 - 0.9 * (t / shrink).min(1.0));
+                    let p = belief + Vector3::new(angle.cos(), angle.sin(), 0.0) * r;
+                    (p - Vector3::z() * depth, upright)
                 },
-                |s| {
-                    let tip = s.tcp_position() + upright * Vector3::z() * ext;
-                    let lateral = (tip - top).xy().norm();
-                    lateral < radius && tip.z < top.z - 0.002
-                },
+                inside,
             );
         }
         Search::Tilt => {
             let tilt = sim.rng.random_range(0.12..0.3);
             let axis = Vector3::z().cross(&u).normalize();
-            // Lower the side facing the hole centre: rotate about the axis so that the peg's
-            // bottom edge towards -u dips.
+            // Tilted so that the peg's edge on the hole's side (-u) is the lowest point.
             let tilted = UnitQuaternion::from_scaled_axis(axis * tilt) * upright;
             let peg_r = sim
                 .held_object()
                 .map(|i| sim.objects[i].size.x / 2.0)
                 .unwrap_or(0.005);
-            let land = hole.top + u * (peg_r * tilt.cos() - hole.radius * 0.6) + Vector3::z() * (peg_r * tilt.sin());
+            let land = belief + u * (peg_r * tilt.cos() - radius * 0.5) + Vector3::z() * (peg_r * tilt.sin());
             move_to(sim, tcp_for(land + Vector3::z() * 0.03, &tilted), tilted);
             sim.begin(Skill::PegInHole, hole.mu);
             let surface = Surface {
@@ -424,15 +463,20 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             let speed = sim.rng.random_range(0.005..0.015);
             let rise = ramp_time(sim, 0.2, 0.5);
             make_contact(sim, &surface, force * 0.7, rise, speed);
-            // Rotate upright about the landed edge while sliding towards the centre.
+            // Rotate upright about the caught edge while moving over the centre.
             let upright_time = ramp_time(sim, 0.8, 1.8);
-            let start = sim.reference().position;
-            let goal = tcp_for(hole.top - Vector3::z() * 0.003, &upright) - Vector3::z() * depth;
-            sim.run(upright_time, |t, _| {
-                let s = min_jerk(t / upright_time);
-                let rotation = tilted.slerp(&upright, s);
-                Command::at(start + (goal - start) * s, rotation)
-            });
+            let start = sim.tcp_position() + tilted * Vector3::z() * ext;
+            let goal = belief - Vector3::z() * (0.003 + depth);
+            steer_tip(
+                sim,
+                upright_time + 2.0,
+                ext,
+                |t| {
+                    let s = min_jerk(t / upright_time);
+                    (start + (goal - start) * s, tilted.slerp(&upright, s))
+                },
+                |s| inside(s) && s.time() > 0.0,
+            );
         }
     }
     // Insertion: push down to depth, with a small residual tilt that may jam.
@@ -441,58 +485,62 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
     let axis = Vector3::new(sim.rng.random_range(-1.0..1.0), sim.rng.random_range(-1.0..1.0), 0.0);
     let axis = if axis.norm() > 1e-6 { axis.normalize() } else { Vector3::x() };
     let skewed = UnitQuaternion::from_scaled_axis(axis * residual) * upright;
-    let push = (force * sim.rng.random_range(1.2..2.5)).min(35.0);
-    let goal = tcp_for(hole.top - Vector3::z() * insert, &upright) - Vector3::z() * depth_for(sim, push);
-    let start = sim.reference();
+    let push = (force * sim.rng.random_range(1.5..3.0)).min(25.0);
+    let push_depth = depth_for(sim, push);
+    let start_rotation = sim.reference().rotation;
+    let start = sim.tcp_position() + start_rotation * Vector3::z() * ext;
+    let goal = belief - Vector3::z() * (insert + push_depth);
     let duration = ramp_time(sim, 1.0, 2.5);
-    let top = hole.top;
+    let wiggle_f = sim.rng.random_range(1.5..3.0);
+    let wiggle_amp = sim.rng.random_range(0.01..0.03);
+    let floor = top.z - insert + 0.0005;
     let mut last_z = f64::INFINITY;
     let mut stalled = 0.0;
-    let dt_check = 0.01;
-    let mut wiggles = 0;
-    let mut t0 = 0.0;
-    while t0 < duration + 3.0 {
-        let from = t0;
-        sim.run(dt_check, |t, _| {
-            let s = min_jerk((from + t) / duration);
-            Command::at(
-                start.position + (goal - start.position) * s,
-                start.rotation.slerp(&skewed, s),
-            )
-        });
-        t0 += dt_check;
-        let tip_z = sim.tcp_position().z - ext;
-        if (last_z - tip_z) < 0.00002 && t0 > 0.5 {
-            stalled += dt_check;
-        } else {
-            stalled = 0.0;
-        }
-        last_z = tip_z;
-        if stalled > 0.4 && wiggles < 3 && tip_z > top.z - insert + 0.002 {
-            // Jammed: wiggle the wrist while keeping the push, then straighten.
-            wiggles += 1;
-            let base = sim.reference();
-            let wiggle_time = sim.rng.random_range(0.6..1.4);
-            let f = sim.rng.random_range(1.5..3.0);
-            let amp = sim.rng.random_range(0.01..0.03);
-            sim.run(wiggle_time, |t, _| {
-                let angle = (TAU * f * t).sin() * amp;
-                let w = UnitQuaternion::from_scaled_axis(axis * angle);
-                Command::at(base.position, w * upright.slerp(&base.rotation, 1.0 - t / wiggle_time))
-            });
-            stalled = 0.0;
-        }
-        if tip_z <= top.z - insert + 0.0005 && t0 > duration {
-            break;
-        }
-    }
+    // Relative time until which the user wiggles the wrist to free a jammed peg.
+    let wiggle_until = std::cell::Cell::new(0.0);
+    let wiggle_time = sim.rng.random_range(0.6..1.4);
+    let t_start = sim.time();
+    let mut last_t = t_start;
+    steer_tip(
+        sim,
+        duration + 4.0,
+        ext,
+        |t| {
+            let s = min_jerk(t / duration);
+            let mut rotation = start_rotation.slerp(&skewed, s);
+            let since = t - (wiggle_until.get() - wiggle_time);
+            if since > 0.0 && since < wiggle_time {
+                // Jammed: wiggle the wrist while keeping the push, fading in and out.
+                let envelope = pulse(since, wiggle_time);
+                let angle = (TAU * wiggle_f * since).sin() * wiggle_amp * envelope;
+                rotation = UnitQuaternion::from_scaled_axis(axis * angle) * rotation;
+            }
+            (start + (goal - start) * s, rotation)
+        },
+        |s| {
+            let tip_z = s.tcp_position().z - ext;
+            let t = s.time();
+            if last_z - tip_z < 0.00002 {
+                stalled += t - last_t;
+            } else {
+                stalled = 0.0;
+            }
+            if stalled > 0.4 && tip_z > floor + 0.002 && t - t_start > wiggle_until.get() {
+                wiggle_until.set(t - t_start + wiggle_time);
+                stalled = 0.0;
+            }
+            last_z = tip_z;
+            last_t = t;
+            tip_z <= floor
+        },
+    );
     sim.rest(0.2, 0.8);
     if release {
         release_in_contact(sim, Vector3::z());
         return;
     }
     // Pull out straight up past the rim, then a little further.
-    let out = sim.reference().position + Vector3::z() * (insert + depth_for(sim, push) + 0.03);
+    let out = sim.reference().position + Vector3::z() * (insert + push_depth + 0.03);
     let duration = ramp_time(sim, 0.8, 1.6);
     glide(sim, out, Vector3::zeros(), duration);
     sim.end();

@@ -27,7 +27,7 @@ pub struct UserStyle {
     pub smoothness: f64,
     /// Mean pause between actions, s (0.2-1.5).
     pub pause: f64,
-    /// Physiological tremor amplitude at the robot, m (1e-4 to 4e-4).
+    /// Physiological tremor amplitude of the hand, m (1e-4 to 4e-4).
     pub tremor_amplitude: f64,
     /// Tremor centre frequency, Hz (8-12).
     pub tremor_frequency: f64,

@@ -338,10 +338,10 @@ fn start_and_end_rest(sim: &mut Sim) {
 /// counterpart in between (a pick batch also places, a close batch also opens).
 pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
     table(sim);
-    start_and_end_rest(sim);
     match skill {
         Skill::Press | Skill::Slide => {
             let sites = add_sites(sim);
+            start_and_end_rest(sim);
             for _ in 0..10 {
                 if skill == Skill::Press {
                     press_anywhere(sim, &sites, false);
@@ -354,6 +354,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
         Skill::Contour => {
             let outlines = add_outlines(sim);
             sim.start_closed();
+            start_and_end_rest(sim);
             for _ in 0..10 {
                 contour_anywhere(sim, &outlines);
                 free_motion(sim);
@@ -363,6 +364,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
             let (hole, peg) = add_hole_and_peg(sim, Vector2::new(0.3, 0.2));
             let grasp = sim.rng.random_range(0.02..0.035);
             sim.start_holding(peg, grasp);
+            start_and_end_rest(sim);
             let tilt_share = sim.rng.random_range(0.0..1.0);
             for _ in 0..10 {
                 let search = if sim.rng.random_bool(tilt_share) {
@@ -375,6 +377,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
             }
         }
         Skill::User => {
+            start_and_end_rest(sim);
             for i in 0..10 {
                 let touch = [Touch::Push, Touch::Tap, Touch::Pull][(i + sim.rng.random_range(0..3)) % 3];
                 free_motion(sim);
@@ -394,6 +397,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
                 .map(|&xy| add_block_object(sim, xy))
                 .collect();
             let mut free = vec![spots[2], spots[3]];
+            start_and_end_rest(sim);
             for i in 0..10 {
                 let object = objects[i % 2];
                 let from = sim.objects[object].center.xy();
@@ -406,6 +410,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
             }
         }
         Skill::CloseGripper | Skill::OpenGripper => {
+            start_and_end_rest(sim);
             for _ in 0..10 {
                 free_motion(sim);
                 close_empty(sim);
@@ -416,6 +421,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
             }
         }
         Skill::Move | Skill::Contact => {
+            start_and_end_rest(sim);
             for _ in 0..10 {
                 free_motion(sim);
             }
