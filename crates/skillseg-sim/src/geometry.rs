@@ -7,8 +7,9 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 pub(crate) struct Material {
     /// Hunt-Crossley stiffness `k` in `F = k·δ^1.5`, N/m^1.5.
     pub stiffness: f64,
-    /// Damping ratio of the contact's linearised spring-mass system.
-    pub damping_ratio: f64,
+    /// Hunt-Crossley dissipation `α` in `F = k·δ^1.5·(1 + 1.5·α·δ̇)`, s/m. High for the lossy
+    /// silicone finger pads and hand-held tools.
+    pub dissipation: f64,
     /// Kinetic Coulomb friction coefficient.
     pub mu_kinetic: f64,
     /// Static friction coefficient (≥ kinetic): breaking loose takes more than sliding.
@@ -19,7 +20,7 @@ impl Material {
     pub(crate) fn new(stiffness: f64, mu_kinetic: f64, static_ratio: f64) -> Self {
         Material {
             stiffness,
-            damping_ratio: 0.6,
+            dissipation: 10.0,
             mu_kinetic,
             mu_static: mu_kinetic * static_ratio,
         }

@@ -26,6 +26,8 @@ mod sim;
 mod skills;
 mod style;
 mod tasks;
+#[cfg(test)]
+mod tests;
 
 pub use params::{MAX_USERS, SimError, SimParams, TaskKind, parse_kinds};
 pub use style::UserStyle;
@@ -196,7 +198,12 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
     params.check()?;
     params.check_user(spec.user)?;
     let kind = spec.kind();
-    let seed = style::derive_seed(&[params.seed, u64::from(spec.user), kind.seed_tag(), spec.index()]);
+    let seed = style::derive_seed(&[
+        params.seed,
+        u64::from(spec.user),
+        kind.seed_tag(),
+        spec.index(),
+    ]);
     let user_style = UserStyle::draw(params.seed, spec.user);
     let (start, rotation) = tasks::start_pose();
     let mut world = sim::Sim::new(seed, user_style, params.rate_hz, start, rotation);
@@ -229,7 +236,7 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
                 .filter(|(_, t)| t.contact && t.interaction == Some(id as u32))
                 .map(|(i, _)| i);
             let first = hits.next();
-            let last = hits.last().or(first);
+            let last = hits.next_back().or(first);
             InteractionTruth {
                 skill: record.skill,
                 mu_kinetic: record.mu_kinetic,
@@ -245,7 +252,9 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
     // The engine writes strictly increasing, finite samples; a failure here is a bug, reported
     // as the simulator producing nothing rather than a panic.
     let demonstration = Demonstration::new(meta.clone(), recording.samples, Some(recording.labels))
-        .unwrap_or_else(|_| Demonstration::new(meta, Vec::new(), Some(Vec::new())).unwrap_or_default());
+        .unwrap_or_else(|_| {
+            Demonstration::new(meta, Vec::new(), Some(Vec::new())).unwrap_or_default()
+        });
     Ok(SimulatedDemo {
         name,
         user: spec.user,
@@ -283,10 +292,13 @@ pub fn simulate_stamping(
     strategy: Option<StampingStrategy>,
 ) -> Result<SimulatedDemo, SimError> {
     let strategy = strategy.unwrap_or_else(|| StampingStrategy::for_user(user));
-    simulate_spec(params, &DemoSpec {
-        user,
-        task: Task::Stamping(strategy),
-    })
+    simulate_spec(
+        params,
+        &DemoSpec {
+            user,
+            task: Task::Stamping(strategy),
+        },
+    )
 }
 
 /// The assembly task for one user, with that user's Table 3 strategy unless one is given.
@@ -296,10 +308,13 @@ pub fn simulate_assembly(
     strategy: Option<AssemblyStrategy>,
 ) -> Result<SimulatedDemo, SimError> {
     let strategy = strategy.unwrap_or_else(|| AssemblyStrategy::for_user(user));
-    simulate_spec(params, &DemoSpec {
-        user,
-        task: Task::Assembly(strategy),
-    })
+    simulate_spec(
+        params,
+        &DemoSpec {
+            user,
+            task: Task::Assembly(strategy),
+        },
+    )
 }
 
 /// One file of a simulated dataset.

@@ -122,7 +122,11 @@ impl fmt::Display for SimError {
             }
             SimError::NoKinds => write!(f, "no kinds given (expected some of: {})", kind_list()),
             SimError::UnknownKind(name) => {
-                write!(f, "unknown kind {name:?} (expected one of: {})", kind_list())
+                write!(
+                    f,
+                    "unknown kind {name:?} (expected one of: {})",
+                    kind_list()
+                )
             }
             SimError::UserOutOfRange { user, users } => {
                 write!(f, "user {user} is outside 1..={users}")

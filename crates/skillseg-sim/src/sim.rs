@@ -115,7 +115,11 @@ impl Object {
                 ]
             }
             ObjectShape::Disk | ObjectShape::Peg => {
-                let n = if self.shape == ObjectShape::Peg { 24 } else { 6 };
+                let n = if self.shape == ObjectShape::Peg {
+                    24
+                } else {
+                    6
+                };
                 let r = self.size.x / 2.0;
                 let mut points: Vec<Vector3<f64>> = (0..n)
                     .map(|i| {
@@ -425,6 +429,18 @@ impl Sim {
         self.x
     }
 
+    /// Number of samples recorded so far.
+    #[cfg(test)]
+    pub(crate) fn recorded(&self) -> usize {
+        self.samples.len()
+    }
+
+    /// The samples recorded so far.
+    #[cfg(test)]
+    pub(crate) fn samples(&self) -> &[Sample] {
+        &self.samples
+    }
+
     /// The gripper's opening width, m.
     pub(crate) fn gripper_width(&self) -> f64 {
         self.gripper.width
@@ -485,7 +501,8 @@ impl Sim {
 
     /// Starts a scripted contact interaction; its label covers its physical contact.
     pub(crate) fn begin(&mut self, skill: Skill, mu_kinetic: f64) {
-        self.interactions.push(InteractionRecord { skill, mu_kinetic });
+        self.interactions
+            .push(InteractionRecord { skill, mu_kinetic });
         self.current = Some(self.interactions.len() as u32 - 1);
     }
 
@@ -596,10 +613,9 @@ impl Sim {
     }
 }
 
-/// One contact point's force: compliant Hunt-Crossley normal force with damping that vanishes
-/// at zero penetration (so forces rise from zero, never step), and Coulomb friction through an
+/// One contact point's force: Hunt-Crossley normal force whose damping scales with the
+/// elastic force (so forces rise from zero, never step), and Coulomb friction through an
 /// elastic stick anchor that breaks loose above `μs·Fn` and slides at `μk·Fn` (stick-slip).
-#[allow(clippy::too_many_arguments)]
 fn point_force(
     slot: &mut Slot,
     p: &Vector3<f64>,
@@ -608,13 +624,12 @@ fn point_force(
     n: &Vector3<f64>,
     material: &Material,
     probe_stiffness: f64,
-    mass_share: f64,
 ) -> PointForce {
     let k = series(material.stiffness, probe_stiffness);
     let root = depth.sqrt();
     let elastic = k * depth * root;
     let k_lin = 1.5 * k * root;
-    let damping = 2.0 * material.damping_ratio * (k_lin * mass_share).sqrt();
+    let damping = 1.5 * material.dissipation * elastic;
     let approach = -n.dot(vel);
     let normal = (elastic + damping * approach).max(0.0);
     let anchor = slot.anchor.get_or_insert(*p);
@@ -735,16 +750,7 @@ impl Sim {
             match self.nearest(&p, FINGERTIP_RADIUS, true, self.held_object()) {
                 Some((depth, n, material)) => {
                     let vel = self.v + omega.cross(&(p - self.x));
-                    let pf = point_force(
-                        slot,
-                        &p,
-                        &vel,
-                        depth,
-                        &n,
-                        &material,
-                        FINGERTIP_STIFFNESS,
-                        self.mass,
-                    );
+                    let pf = point_force(slot, &p, &vel, depth, &n, &material, FINGERTIP_STIFFNESS);
                     wrench.add(&pf, &(p - s), 1.0);
                 }
                 None => *slot = Slot::default(),
@@ -762,16 +768,7 @@ impl Sim {
                 match self.nearest(&p, 0.0005, false, Some(held.object)) {
                     Some((depth, n, surface)) => {
                         let vel = self.v + omega.cross(&(p - self.x));
-                        let pf = point_force(
-                            slot,
-                            &p,
-                            &vel,
-                            depth,
-                            &n,
-                            &surface,
-                            per_probe,
-                            self.mass / n_probes,
-                        );
+                        let pf = point_force(slot, &p, &vel, depth, &n, &surface, per_probe);
                         wrench.add(&pf, &(p - s), share);
                     }
                     None => *slot = Slot::default(),
@@ -790,7 +787,6 @@ impl Sim {
                                 &n,
                                 &surface,
                                 material.stiffness,
-                                self.mass,
                             );
                             wrench.add(&pf, &(p - s), share);
                         }
@@ -898,7 +894,8 @@ impl Sim {
         let w = std::f64::consts::TAU * 1.2;
         let sigma = amplitude * (4.0 * 0.7 * w * w * w).sqrt();
         let noise = gaussian3(&mut self.rng) * (sigma * dt.sqrt());
-        self.wobble_rate += (-self.wobble * (w * w) - self.wobble_rate * (2.0 * 0.7 * w)) * dt + noise;
+        self.wobble_rate +=
+            (-self.wobble * (w * w) - self.wobble_rate * (2.0 * 0.7 * w)) * dt + noise;
         self.wobble += self.wobble_rate * dt;
 
         // Tremor: narrow-band 8-12 Hz with slowly wandering amplitude.
@@ -929,7 +926,10 @@ impl Sim {
         let omega = (self.rot * rot_old.inverse()).scaled_axis() / dt;
 
         let wrench = self.contacts(&omega);
-        let user = cmd.user_force.map(|(_, f)| f).unwrap_or_else(Vector3::zeros);
+        let user = cmd
+            .user_force
+            .map(|(_, f)| f)
+            .unwrap_or_else(Vector3::zeros);
         // Tremor and wobble displace the hand; the arm's inertia filters what reaches the tool.
         let hand = (cmd.position + self.wobble + tremor - self.x) * stiffness
             + (self.ref_velocity - self.v) * damping;
@@ -989,8 +989,8 @@ impl Sim {
         let r = self.rot;
         let a = self.acc;
         let mut force = -wrench.force + a * GRIPPER_MASS + (a - GRAVITY) * held_mass;
-        let mut torque = -wrench.torque
-            + (r * Vector3::new(0.0, 0.0, GRIPPER_COM_Z)).cross(&(a * GRIPPER_MASS));
+        let mut torque =
+            -wrench.torque + (r * Vector3::new(0.0, 0.0, GRIPPER_COM_Z)).cross(&(a * GRIPPER_MASS));
         if let Some(held) = &self.held {
             torque += (r * held.center).cross(&((a - GRAVITY) * held_mass));
         }
@@ -1012,13 +1012,18 @@ impl Sim {
         let drift = self.sensor.drift * (2.0 * period / tau).sqrt();
         let db = gaussian3(&mut self.rng) * drift - self.sensor.force_bias * (period / tau);
         self.sensor.force_bias += db;
-        let dq = gaussian3(&mut self.rng) * (drift * 0.05) - self.sensor.torque_bias * (period / tau);
+        let dq =
+            gaussian3(&mut self.rng) * (drift * 0.05) - self.sensor.torque_bias * (period / tau);
         self.sensor.torque_bias += dq;
         force += self.sensor.force_bias + gaussian3(&mut self.rng) * self.sensor.force_noise;
         torque += self.sensor.torque_bias + gaussian3(&mut self.rng) * self.sensor.torque_noise;
-        if self.rng.random_bool((self.sensor.spike_rate * period).min(1.0)) {
+        if self
+            .rng
+            .random_bool((self.sensor.spike_rate * period).min(1.0))
+        {
             let axis = self.rng.random_range(0..3);
-            let size = self.rng.random_range(0.5..3.0) * if self.rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let size = self.rng.random_range(0.5..3.0)
+                * if self.rng.random_bool(0.5) { 1.0 } else { -1.0 };
             force[axis] += size;
             torque[(axis + 1) % 3] += size * 0.02;
         }

@@ -63,7 +63,11 @@ pub(crate) fn move_to(sim: &mut Sim, target: Vector3<f64>, rotation: UnitQuatern
 pub(crate) fn wander_to(sim: &mut Sim, target: Vector3<f64>) {
     let turn = sim.style.wrist_turn;
     let yaw = current_yaw(sim) + sim.rng.random_range(-turn..turn);
-    let tilt_axis = Vector3::new(sim.rng.random_range(-1.0..1.0), sim.rng.random_range(-1.0..1.0), 0.0);
+    let tilt_axis = Vector3::new(
+        sim.rng.random_range(-1.0..1.0),
+        sim.rng.random_range(-1.0..1.0),
+        0.0,
+    );
     let tilt = UnitQuaternion::from_scaled_axis(tilt_axis * (turn * 0.15));
     move_to(sim, target, tilt * tool_down(yaw));
 }
@@ -315,7 +319,13 @@ pub(crate) fn contour(sim: &mut Sim, outline: &Outline, start: f64, length: f64,
     glide(sim, near, -n0 * speed, 0.6);
     let rise = ramp_time(sim, 0.2, 0.6);
     let from = sim.reference().position;
-    let seg = Quintic::new(from, -n0 * speed, p0 + n0 * (reach - depth), Vector3::zeros(), rise);
+    let seg = Quintic::new(
+        from,
+        -n0 * speed,
+        p0 + n0 * (reach - depth),
+        Vector3::zeros(),
+        rise,
+    );
     sim.run(rise, |t, _| Command::at(seg.at(t), rotation));
     let peak = sim.rng.random_range(0.03..0.1) * (sim.style.speed / 0.2);
     let duration = (1.875 * length / peak.clamp(0.02, 0.15)).max(1.0);
@@ -409,11 +419,12 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
         (tip - top).xy().norm() < radius && tip.z < top.z - 0.002
     };
     // Where the user believes the hole is: within a millimetre.
-    let belief = top + Vector3::new(
-        sim.rng.random_range(-0.0008..0.0008),
-        sim.rng.random_range(-0.0008..0.0008),
-        0.0,
-    );
+    let belief = top
+        + Vector3::new(
+            sim.rng.random_range(-0.0008..0.0008),
+            sim.rng.random_range(-0.0008..0.0008),
+            0.0,
+        );
     match search {
         Search::Spiral => {
             let miss = sim.rng.random_range(0.0015..0.004);
@@ -452,7 +463,9 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
                 .held_object()
                 .map(|i| sim.objects[i].size.x / 2.0)
                 .unwrap_or(0.005);
-            let land = belief + u * (peg_r * tilt.cos() - radius * 0.5) + Vector3::z() * (peg_r * tilt.sin());
+            let land = belief
+                + u * (peg_r * tilt.cos() - radius * 0.5)
+                + Vector3::z() * (peg_r * tilt.sin());
             move_to(sim, tcp_for(land + Vector3::z() * 0.03, &tilted), tilted);
             sim.begin(Skill::PegInHole, hole.mu);
             let surface = Surface {
@@ -482,8 +495,16 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
     // Insertion: push down to depth, with a small residual tilt that may jam.
     let insert = (hole.depth - 0.003).clamp(0.008, 0.03) * sim.rng.random_range(0.7..1.0);
     let residual = sim.rng.random_range(0.0..0.03) * (1.0 - sim.style.smoothness * 0.5);
-    let axis = Vector3::new(sim.rng.random_range(-1.0..1.0), sim.rng.random_range(-1.0..1.0), 0.0);
-    let axis = if axis.norm() > 1e-6 { axis.normalize() } else { Vector3::x() };
+    let axis = Vector3::new(
+        sim.rng.random_range(-1.0..1.0),
+        sim.rng.random_range(-1.0..1.0),
+        0.0,
+    );
+    let axis = if axis.norm() > 1e-6 {
+        axis.normalize()
+    } else {
+        Vector3::x()
+    };
     let skewed = UnitQuaternion::from_scaled_axis(axis * residual) * upright;
     let push = (force * sim.rng.random_range(1.5..3.0)).min(25.0);
     let push_depth = depth_for(sim, push);
@@ -573,12 +594,24 @@ pub(crate) fn user_touch(sim: &mut Sim, touch: Touch) {
     let side = if sim.rng.random_bool(0.5) { 1.0 } else { -1.0 };
     let (point, direction_local) = match touch {
         Touch::Push | Touch::Tap => (
-            Vector3::new(0.045 * side, sim.rng.random_range(-0.02..0.02), sim.rng.random_range(0.04..0.1)),
-            Vector3::new(-side, sim.rng.random_range(-0.4..0.4), sim.rng.random_range(-0.3..0.3)),
+            Vector3::new(
+                0.045 * side,
+                sim.rng.random_range(-0.02..0.02),
+                sim.rng.random_range(0.04..0.1),
+            ),
+            Vector3::new(
+                -side,
+                sim.rng.random_range(-0.4..0.4),
+                sim.rng.random_range(-0.3..0.3),
+            ),
         ),
         Touch::Pull => (
             Vector3::new(sim.rng.random_range(-0.02..0.02), 0.0, tcp - 0.02),
-            Vector3::new(sim.rng.random_range(-0.6..0.6), sim.rng.random_range(-0.6..0.6), 1.0),
+            Vector3::new(
+                sim.rng.random_range(-0.6..0.6),
+                sim.rng.random_range(-0.6..0.6),
+                1.0,
+            ),
         ),
     };
     let rotation = sim.reference().rotation;
@@ -691,7 +724,12 @@ pub(crate) fn open_empty(sim: &mut Sim) {
 
 /// Closes the empty fingers while lowering them onto `surface`, so the press begins before
 /// the fingers have stopped (Table 3, subject 3: `close_gripper, press, open_gripper`).
-pub(crate) fn close_onto_and_press(sim: &mut Sim, surface: &Surface, object_width: f64, force: f64) {
+pub(crate) fn close_onto_and_press(
+    sim: &mut Sim,
+    surface: &Surface,
+    object_width: f64,
+    force: f64,
+) {
     let rotation = tool_into(&surface.normal, current_yaw(sim));
     let touch = surface.point + surface.normal * crate::sim::FINGERTIP_REACH;
     move_to(sim, touch + surface.normal * 0.012, rotation);
@@ -709,7 +747,13 @@ pub(crate) fn close_onto_and_press(sim: &mut Sim, surface: &Surface, object_widt
     let target = touch - surface.normal * depth_for(sim, force);
     let approach = 0.1;
     let mid = touch + surface.normal * 0.001;
-    let a = Quintic::new(from, Vector3::zeros(), mid, -surface.normal * 0.03, approach);
+    let a = Quintic::new(
+        from,
+        Vector3::zeros(),
+        mid,
+        -surface.normal * 0.03,
+        approach,
+    );
     sim.run(approach, |t, _| Command::at(a.at(t), rotation));
     let b = Quintic::new(mid, -surface.normal * 0.03, target, Vector3::zeros(), rise);
     sim.run(rise, |t, _| Command::at(b.at(t), rotation));

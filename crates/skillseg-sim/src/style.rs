@@ -44,7 +44,7 @@ pub struct UserStyle {
 impl UserStyle {
     /// Draws the style of `user` from the master seed.
     pub fn draw(seed: u64, user: u32) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(&[seed, 0x5717_1E, u64::from(user)]));
+        let mut rng = ChaCha8Rng::seed_from_u64(derive_seed(&[seed, 0x0057_171E, u64::from(user)]));
         UserStyle {
             speed: rng.random_range(0.1..0.3),
             force: rng.random_range(0.6..1.4),

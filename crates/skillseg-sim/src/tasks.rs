@@ -212,17 +212,18 @@ fn slide_anywhere(sim: &mut Sim, sites: &Sites) {
     };
     let axis = pose.rotation * Vector3::x();
     let sign = if sim.rng.random_bool(0.5) { 1.0 } else { -1.0 };
-    let length = sim.rng.random_range(0.05..(half_xy.x * 2.0 - 0.07).max(0.06));
+    let length = sim
+        .rng
+        .random_range(0.05..(half_xy.x * 2.0 - 0.07).max(0.06));
     let center = pose.translation.vector + pose.rotation * Vector3::new(0.0, 0.0, half_z);
     let lateral = (surface.point - center).dot(&(pose.rotation * Vector3::y()));
     surface.point =
         center - axis * (sign * length / 2.0) + pose.rotation * Vector3::y() * (lateral * 0.5);
     let angle = sim.rng.random_range(-0.3..0.3);
-    let direction = UnitQuaternion::from_axis_angle(
-        &nalgebra::Unit::new_normalize(surface.normal),
-        angle,
-    ) * axis
-        * sign;
+    let direction =
+        UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(surface.normal), angle)
+            * axis
+            * sign;
     let force = (sim.rng.random_range(5.0..18.0) * sim.style.force).clamp(4.0, 25.0);
     slide(sim, &surface, direction, length, force);
 }
@@ -260,7 +261,7 @@ fn add_outlines(sim: &mut Sim) -> Vec<Outline> {
                 half_z: height / 2.0,
             },
             material: Material::new(3e6, mu, 1.3),
-            });
+        });
         outlines.push(Outline {
             center: Vector3::new(xy.x, xy.y, height * sim.rng.random_range(0.35..0.65)),
             yaw,
@@ -327,7 +328,14 @@ fn add_block_object(sim: &mut Sim, xy: Vector2<f64>) -> usize {
     );
     let mass = sim.rng.random_range(0.03..0.5);
     let mu = sim.rng.random_range(0.3..0.6);
-    add_object(sim, xy, size, ObjectShape::Block, mass, Material::new(3e6, mu, 1.25))
+    add_object(
+        sim,
+        xy,
+        size,
+        ObjectShape::Block,
+        mass,
+        Material::new(3e6, mu, 1.25),
+    )
 }
 
 fn start_and_end_rest(sim: &mut Sim) {
@@ -379,7 +387,8 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
         Skill::User => {
             start_and_end_rest(sim);
             for i in 0..10 {
-                let touch = [Touch::Push, Touch::Tap, Touch::Pull][(i + sim.rng.random_range(0..3)) % 3];
+                let touch =
+                    [Touch::Push, Touch::Tap, Touch::Pull][(i + sim.rng.random_range(0..3)) % 3];
                 free_motion(sim);
                 user_touch(sim, touch);
             }
@@ -482,7 +491,9 @@ impl StampingStrategy {
                 vec![Move, Pick, Move, Press, Move, Press, Move, Place, Move]
             }
             StampingStrategy::ExtraPress => {
-                vec![Move, Pick, Move, Press, Move, Press, Move, Press, Place, Move]
+                vec![
+                    Move, Pick, Move, Press, Move, Press, Move, Press, Place, Move,
+                ]
             }
             StampingStrategy::MissingPress => vec![Move, Pick, Move, Press, Move, Place, Move],
         }
@@ -543,20 +554,64 @@ impl AssemblyStrategy {
                 Move, Pick, Move, Slide, Move, Place, Move, Pick, Move, Press, Place, Move,
             ],
             AssemblyStrategy::ExtraPressClosedPress => vec![
-                Move, Pick, Move, Slide, Move, Press, Move, Place, Move, Pick, Move, Press, Place,
-                Move, CloseGripper, Move, Press, Move,
+                Move,
+                Pick,
+                Move,
+                Slide,
+                Move,
+                Press,
+                Move,
+                Place,
+                Move,
+                Pick,
+                Move,
+                Press,
+                Place,
+                Move,
+                CloseGripper,
+                Move,
+                Press,
+                Move,
             ],
             AssemblyStrategy::TwoSlidesCloseOntoPress => vec![
-                Move, Pick, Move, Slide, Move, Slide, Move, Place, Move, Pick, Move, Place, Move,
-                CloseGripper, Press, OpenGripper, Move,
+                Move,
+                Pick,
+                Move,
+                Slide,
+                Move,
+                Slide,
+                Move,
+                Place,
+                Move,
+                Pick,
+                Move,
+                Place,
+                Move,
+                CloseGripper,
+                Press,
+                OpenGripper,
+                Move,
             ],
             AssemblyStrategy::StrayPresses => vec![
                 Move, Pick, Move, Slide, Move, Press, Move, Place, Move, Pick, Move, Place, Move,
                 Press, Move,
             ],
             AssemblyStrategy::ClosedGripperPress => vec![
-                Move, Pick, Move, Slide, Move, Place, Move, Pick, Move, Place, Move, CloseGripper,
-                Move, Press, Move,
+                Move,
+                Pick,
+                Move,
+                Slide,
+                Move,
+                Place,
+                Move,
+                Pick,
+                Move,
+                Place,
+                Move,
+                CloseGripper,
+                Move,
+                Press,
+                Move,
             ],
             AssemblyStrategy::MissingPress => vec![
                 Move, Pick, Move, Slide, Move, Place, Move, Pick, Move, Place, Move,
