@@ -241,6 +241,16 @@ fn refine_onset(first: Mark, floor: usize, history: &History, params: &SymbolicP
 mod tests {
     use super::*;
 
+    /// Band 0.2, 0.04 s debounce, 2 s refinement reach.
+    fn params() -> SymbolicParams {
+        SymbolicParams {
+            onset_level: 0.2,
+            debounce_s: 0.04,
+            max_refine_s: 2.0,
+            ..SymbolicParams::default()
+        }
+    }
+
     /// Runs levels sampled at 100 Hz through a detector, returning the edges with their sample.
     fn run(levels: &[f64], params: &SymbolicParams) -> Vec<(usize, ContactEdge)> {
         let mut history = History::new(params.history_capacity());
@@ -285,7 +295,7 @@ mod tests {
                 _ => 0.0,
             })
             .collect();
-        let edges = run(&levels, &SymbolicParams::default());
+        let edges = run(&levels, &params());
         // Level > 0.2 from sample 13 (0.3); back to <= 0.2 at sample 68.
         assert_eq!(starts_and_ends(&edges), vec![('r', 13), ('f', 68)]);
         // Confirmed 4 samples (0.04 s) after the crossing at 21 (level 1.1).
@@ -297,8 +307,7 @@ mod tests {
         let levels: Vec<f64> = (0..400)
             .map(|i| if (10..60).contains(&i) { 2.0 } else { 0.5 })
             .collect();
-        let params = SymbolicParams::default();
-        let edges = run(&levels, &params);
+        let edges = run(&levels, &params());
         assert_eq!(starts_and_ends(&edges), vec![('r', 0), ('f', 60)]);
         // Reported once the refinement time has passed.
         assert_eq!(edges[1].0, 260);
@@ -307,7 +316,7 @@ mod tests {
     #[test]
     fn onset_never_walks_back_past_the_floor_or_the_reach() {
         let levels: Vec<f64> = (0..600).map(|i| if i < 500 { 0.5 } else { 2.0 }).collect();
-        let edges = run(&levels, &SymbolicParams::default());
+        let edges = run(&levels, &params());
         // 2 s reach at 100 Hz from sample 500.
         assert_eq!(starts_and_ends(&edges), vec![('r', 300)]);
     }

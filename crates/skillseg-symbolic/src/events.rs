@@ -78,10 +78,10 @@ pub enum SymbolicEvent {
     SkillDone(SymbolicSegment),
 }
 
-/// Most events one sample can cause: closing a segment and opening another (move done and
-/// contact started; contact or move done and gripper started; gripper done and, with zero
-/// debounce, contact started).
-pub const MAX_EVENTS_PER_SAMPLE: usize = 2;
+/// Most events one sample can cause: closing segments and opening another (move done and
+/// contact started; an ending contact and the move after it done and gripper started; gripper
+/// done and, with zero debounce, contact started).
+pub const MAX_EVENTS_PER_SAMPLE: usize = 3;
 
 /// The events of one sample, in order: a fixed-capacity list, so pushing allocates nothing.
 /// Dereferences to a slice.

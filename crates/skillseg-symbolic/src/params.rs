@@ -24,6 +24,9 @@ pub struct SymbolicParams {
     /// How far the onset may be moved back from the threshold crossing, and how long after the
     /// falling edge the recogniser waits for the wrench to return to its baseline, seconds.
     pub max_refine_s: f64,
+    /// A contact that starts within this time after the previous one ended (with no gripper
+    /// motion between) continues it, seconds; 0 reports every contact on its own.
+    pub merge_gap_s: f64,
     /// Time constant of the baseline's slow tracking of sensor drift during quiet free motion,
     /// seconds.
     pub baseline_time_constant_s: f64,
@@ -55,9 +58,10 @@ impl Default for SymbolicParams {
             force_threshold_n: 5.0,
             torque_threshold_nm: 2.0,
             hysteresis: 0.2,
-            debounce_s: 0.04,
-            onset_level: 0.2,
+            debounce_s: 0.02,
+            onset_level: 0.15,
             max_refine_s: 2.0,
+            merge_gap_s: 0.5,
             baseline_time_constant_s: 5.0,
             baseline_recovery_s: 5.0,
             baseline_warmup_s: 0.2,
@@ -145,6 +149,12 @@ impl SymbolicParams {
             "max_refine_s",
             p.max_refine_s,
             p.max_refine_s >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "merge_gap_s",
+            p.merge_gap_s,
+            p.merge_gap_s >= 0.0,
             "finite and >= 0",
         )?;
         require(

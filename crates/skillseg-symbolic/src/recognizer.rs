@@ -6,7 +6,10 @@
 //! final `[start, end)` range:
 //!
 //! * `contact` — pre: ContactRisingEdge (starting at the refined onset); post: ContactFallingEdge
-//!   (ending where the wrench is back at its baseline) **or the fingers start moving**. A gripper
+//!   (ending where the wrench is back at its baseline) **or the fingers start moving**. A new
+//!   rising edge within `merge_gap_s` of the falling edge continues the same contact, as one
+//!   interaction (taps in a row, a peg-in-hole search with moments of no wall contact); so a
+//!   contact is reported DONE only once that gap has passed. A gripper
 //!   skill that begins during a contact is the first to satisfy its pre-condition and overrides
 //!   the contact (the ground-truth convention too): a press that ends because the gripper opens
 //!   comes out as `contact` directly followed by `place` (paper §4.2.2).
@@ -52,8 +55,18 @@ pub struct Predicates {
 /// The ACTIVE logic skill of the output.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum ActiveSkill {
-    Move { start: Mark },
-    Contact { start: Mark },
+    Move {
+        start: Mark,
+    },
+    Contact {
+        start: Mark,
+    },
+    /// The contact's wrench is back at its baseline since `end`; a new contact within the merge
+    /// gap continues it, otherwise it is DONE at `end`.
+    ContactEnding {
+        start: Mark,
+        end: Mark,
+    },
     Gripper,
 }
 
@@ -219,8 +232,15 @@ impl SymbolicRecognizer {
     }
 
     fn update_contact(&mut self, now: Mark, level: f64, events: &mut Events) {
+        if let Some(ActiveSkill::ContactEnding { end, .. }) = self.active
+            && now.time - end.time >= self.params.merge_gap_s
+        {
+            self.close_active(end, events);
+            self.active = Some(ActiveSkill::Move { start: end });
+        }
         let floor = match self.active {
             Some(ActiveSkill::Move { start }) => start.index.max(self.refine_floor),
+            Some(ActiveSkill::ContactEnding { end, .. }) => end.index,
             _ => now.index,
         };
         match self
@@ -229,6 +249,11 @@ impl SymbolicRecognizer {
         {
             Some(ContactEdge::Rising { start }) => {
                 self.predicates.contact_rising_edge = true;
+                if let Some(ActiveSkill::ContactEnding { start, .. }) = self.active {
+                    // Within the merge gap: the same interaction goes on.
+                    self.active = Some(ActiveSkill::Contact { start });
+                    return;
+                }
                 self.close_active(start, events);
                 self.active = Some(ActiveSkill::Contact { start });
                 events.push(SymbolicEvent::ContactStarted {
@@ -239,15 +264,21 @@ impl SymbolicRecognizer {
             }
             Some(ContactEdge::Falling { end }) => {
                 self.predicates.contact_falling_edge = true;
-                self.close_active(end, events);
-                self.active = Some(ActiveSkill::Move { start: end });
+                if let Some(ActiveSkill::Contact { start }) = self.active {
+                    self.active = Some(ActiveSkill::ContactEnding { start, end });
+                    if self.params.merge_gap_s <= 0.0 {
+                        self.close_active(end, events);
+                        self.active = Some(ActiveSkill::Move { start: end });
+                    }
+                }
             }
             None => {}
         }
     }
 
     /// Reports the ACTIVE move or contact as DONE, ending at `end` (a move that would be empty
-    /// is not reported). A gripper skill is closed by its own post-condition instead.
+    /// is not reported); an ending contact is DONE at its own end and the move after it at
+    /// `end`. A gripper skill is closed by its own post-condition instead.
     fn close_active(&mut self, end: Mark, events: &mut Events) {
         match self.active {
             Some(ActiveSkill::Move { start }) if start.index < end.index => {
@@ -255,6 +286,15 @@ impl SymbolicRecognizer {
             }
             Some(ActiveSkill::Contact { start }) => {
                 events.push(done(Skill::Contact, start, end));
+            }
+            Some(ActiveSkill::ContactEnding {
+                start,
+                end: contact_end,
+            }) => {
+                events.push(done(Skill::Contact, start, contact_end));
+                if contact_end.index < end.index {
+                    events.push(done(Skill::Move, contact_end, end));
+                }
             }
             _ => {}
         }
@@ -282,7 +322,9 @@ impl SymbolicRecognizer {
                         events.push(done(skill, start, end));
                     }
                 }
-                Some(ActiveSkill::Move { .. }) | None => self.close_active(end, &mut events),
+                Some(ActiveSkill::Move { .. } | ActiveSkill::ContactEnding { .. }) | None => {
+                    self.close_active(end, &mut events)
+                }
             }
         }
         self.reset();

@@ -429,8 +429,8 @@ fn predicates_follow_the_sample() {
             assert!(p.in_contact && p.contact_level.unwrap() > 1.9);
         }
     }
-    // Confirmed 0.04 s after the step at sample 50.
-    assert_eq!(rising, vec![54]);
+    // Confirmed one debounce time (0.02 s) after the step at sample 50.
+    assert_eq!(rising, vec![52]);
     assert_eq!(recognizer.samples_seen(), samples.len());
 }
 
@@ -539,4 +539,75 @@ fn the_opposite_sign_convention_is_a_parameter() {
         labels(&expected),
         vec![Move, Pick, Move, Place, Move, Contact, Move]
     );
+}
+
+#[test]
+fn contacts_close_together_are_one_interaction() {
+    let recording = |gap: f64| {
+        let mut b = Builder::new(RATE).noise(0.05);
+        b.free(1.0);
+        let first = b.smooth_press(0.2, 0.3, 12.0);
+        b.free(gap);
+        let second = b.smooth_press(0.2, 0.3, 12.0);
+        b.free(1.0);
+        (b.build(), first, second)
+    };
+    // Taps 0.3 s apart (a peg-in-hole search, a user tapping twice) are one contact ...
+    let (samples, first, second) = recording(0.3);
+    let merged = segments(&samples);
+    assert_eq!(labels(&merged), vec![Move, Contact, Move]);
+    assert!(merged[1].start.abs_diff(first.0) < 10 && merged[1].end.abs_diff(second.1) < 10);
+    // ... and it is reported DONE only once the merge gap has passed without a new contact.
+    let events = online_events(&samples);
+    let mut recognizer = SymbolicRecognizer::new(SymbolicParams::default()).unwrap();
+    let done_at = samples
+        .iter()
+        .position(|s| {
+            recognizer
+                .push(s)
+                .unwrap()
+                .iter()
+                .any(|e| matches!(e, SymbolicEvent::SkillDone(d) if d.skill == Contact))
+        })
+        .unwrap();
+    let gap = samples[done_at].time - merged[1].end_time;
+    assert!((0.5..0.52).contains(&gap), "reported {gap} s after its end");
+    assert_eq!(
+        events
+            .iter()
+            .filter(|e| matches!(e, SymbolicEvent::ContactStarted { .. }))
+            .count(),
+        1
+    );
+    // Presses a second apart are two.
+    let (samples, _, _) = recording(1.0);
+    assert_eq!(
+        labels(&segments(&samples)),
+        vec![Move, Contact, Move, Contact, Move]
+    );
+}
+
+#[test]
+fn fingers_moving_during_the_merge_gap_close_the_contact_and_the_move_after_it() {
+    let mut b = Builder::new(RATE).noise(0.05);
+    b.free(1.0);
+    b.smooth_press(0.2, 0.3, 12.0);
+    b.free(0.2);
+    let close = b.gripper(0.5, 0.0, NoObject);
+    b.free(1.0);
+    let samples = b.build();
+    let segments = segments(&samples);
+    assert_eq!(
+        labels(&segments),
+        vec![Move, Contact, Move, CloseGripper, Move]
+    );
+    assert_eq!(segments[3].range(), close.0..close.1);
+    // All three arrive with the first moving sample.
+    let mut recognizer = SymbolicRecognizer::new(SymbolicParams::default()).unwrap();
+    for sample in &samples[..close.0] {
+        recognizer.push(sample).unwrap();
+    }
+    let events = recognizer.push(&samples[close.0]).unwrap();
+    assert_eq!(events.len(), 3);
+    assert!(matches!(events[2], SymbolicEvent::GripperStarted { index, .. } if index == close.0));
 }
