@@ -2,6 +2,8 @@
 //! demonstrations.
 
 mod commands;
+mod data;
+mod default_model;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -21,6 +23,13 @@ enum Command {
     Inspect(commands::inspect::Args),
     /// Draw position z and force over time with coloured skill bands (SVG), like the paper's Fig. 9.
     Plot(commands::plot::Args),
+    /// Simulate, train (or reuse the cached default model), and recognise a stamping and an
+    /// assembly demonstration online, next to the ground truth.
+    Demo(commands::demo::Args),
+    /// Train a recogniser on labelled demonstrations.
+    Train(commands::train::Args),
+    /// Recognise the skills of a demonstration file and print the task representation.
+    Segment(commands::segment::Args),
     /// Write simulated, labelled kinesthetic demonstrations and a manifest.json.
     Simulate(commands::simulate::Args),
 }
@@ -31,6 +40,9 @@ fn main() -> ExitCode {
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Plot(args) => commands::plot::run(args),
         Command::Simulate(args) => commands::simulate::run(args),
+        Command::Demo(args) => commands::demo::run(args),
+        Command::Train(args) => commands::train::run(args),
+        Command::Segment(args) => commands::segment::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

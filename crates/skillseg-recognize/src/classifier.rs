@@ -42,7 +42,13 @@ pub enum ScoreKind {
     Probability,
 }
 
-/// Standardisation and an RBF SVM over the 35 features, for the classified skills.
+/// The SVM class of training examples that span more than one skill ("mixed"). A segment
+/// classifier that has seen such examples can tell a candidate crossing a skill boundary from
+/// a whole skill, instead of forcing it into one of the skills.
+pub const MIXED_CLASS: usize = CLASSES;
+
+/// Standardisation and an RBF SVM over the 35 features, for the classified skills (and,
+/// optionally, the mixed class).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SkillClassifier {
     scaler: Scaler,
@@ -63,10 +69,11 @@ pub fn class_index(skill: Skill) -> Option<usize> {
 }
 
 impl SkillClassifier {
-    /// Fits the scaler and the SVM on feature rows and their skills.
+    /// Fits the scaler and the SVM on feature rows and their skills; `None` marks an example
+    /// spanning several skills ([`MIXED_CLASS`]).
     pub fn fit(
         rows: &[[f64; FEATURE_COUNT]],
-        labels: &[Skill],
+        labels: &[Option<Skill>],
         params: &SvmParams,
     ) -> Result<SkillClassifier, ClassifierError> {
         if rows.is_empty() {
@@ -74,10 +81,11 @@ impl SkillClassifier {
         }
         let classes = labels
             .iter()
-            .map(|&skill| {
-                class_index(skill).ok_or_else(|| {
+            .map(|&label| match label {
+                None => Ok(MIXED_CLASS),
+                Some(skill) => class_index(skill).ok_or_else(|| {
                     ClassifierError::Data(format!("{skill} is not a classified skill"))
-                })
+                }),
             })
             .collect::<Result<Vec<usize>, _>>()?;
         let scaler = StandardScaler.fit(rows).map_err(ClassifierError::Scaler)?;
@@ -123,7 +131,8 @@ impl SkillClassifier {
     }
 
     /// Per-class scores in [`Skill::CLASSIFIED`] order. A class absent from training gets the
-    /// lowest possible score (−1 for decision values, 0 for probabilities). No allocation.
+    /// lowest possible score (−1 for decision values, 0 for probabilities); the mixed class is
+    /// left out, so probabilities sum to one minus its share. No allocation.
     pub fn scores(
         &self,
         ws: &mut ClassifierWorkspace,
@@ -145,19 +154,22 @@ impl SkillClassifier {
             }
         }
         for (&class, &score) in self.svm.classes().iter().zip(&ws.scores) {
-            out[class] = score;
+            if let Some(slot) = out.get_mut(class) {
+                *slot = score;
+            }
         }
         Ok(())
     }
 
-    /// The SVM's predicted skill (one-vs-one vote, as LIBSVM). No allocation.
+    /// The SVM's predicted skill (one-vs-one vote, as LIBSVM); `None` for the mixed class.
+    /// No allocation.
     pub fn predict(
         &self,
         ws: &mut ClassifierWorkspace,
         features: &[f64; FEATURE_COUNT],
-    ) -> Result<Skill, SvmError> {
+    ) -> Result<Option<Skill>, SvmError> {
         self.scale(ws, features);
         let class = self.svm.predict_with(&mut ws.svm, &ws.scaled)?;
-        Ok(Skill::CLASSIFIED[class])
+        Ok(Skill::CLASSIFIED.get(class).copied())
     }
 }

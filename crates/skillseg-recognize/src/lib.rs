@@ -18,7 +18,8 @@ pub mod task;
 
 pub use classifier::{ScoreKind, SkillClassifier};
 pub use model::{
-    RecognizerModel, RecognizerParams, SearchMode, TrainError, TrainStep, TrainingSet,
+    ModelFile, ModelHeader, RecognizerModel, RecognizerParams, SearchMode, TrainError, TrainStep,
+    TrainingSet,
 };
 pub use recognizer::{OnlineEvent, OnlineRecognizer, Recognition, expand};
 pub use task::{Stage, TaskProgram, TaskSegment};

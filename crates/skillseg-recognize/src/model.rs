@@ -74,6 +74,10 @@ pub struct RecognizerParams {
     pub max_windows_per_class: usize,
     /// Segments shorter than this are folded into their neighbours, seconds (paper: 0.4 s).
     pub min_skill_s: f64,
+    /// Also train the segment SVM on the halves of long skills (as that skill) and on spans
+    /// across a skill boundary (as the mixed class), so that it can judge the partial and
+    /// composite candidates the pool offers. The paper trains on whole skills only.
+    pub augment_segments: bool,
     /// The window SVM (paper: RBF, C = 100, γ = 0.01).
     pub window_svm: SvmParams,
     /// The full-segment SVM (paper: RBF, C = 100, γ = 0.01).
@@ -95,6 +99,7 @@ impl Default for RecognizerParams {
             training_stride_s: 0.1,
             max_windows_per_class: 3000,
             min_skill_s: 0.4,
+            augment_segments: true,
             window_svm,
             segment_svm,
             symbolic: SymbolicParams::default(),
@@ -154,10 +159,11 @@ pub struct TrainingSet {
     pub windows: Vec<[f64; FEATURE_COUNT]>,
     /// Their skills.
     pub window_labels: Vec<Skill>,
-    /// Feature rows of whole skills, for the segment SVM.
+    /// Feature rows of whole skills (and, with augmentation, parts of skills and spans across
+    /// skills), for the segment SVM.
     pub segments: Vec<[f64; FEATURE_COUNT]>,
-    /// Their skills.
-    pub segment_labels: Vec<Skill>,
+    /// Their skills; `None` for a span across skills.
+    pub segment_labels: Vec<Option<Skill>>,
 }
 
 impl TrainingSet {
@@ -173,12 +179,13 @@ impl TrainingSet {
         Skill::CLASSIFIED
             .iter()
             .map(|&skill| {
-                let count = |labels: &[Skill]| labels.iter().filter(|&&s| s == skill).count();
-                (
-                    skill,
-                    count(&self.window_labels),
-                    count(&self.segment_labels),
-                )
+                let windows = self.window_labels.iter().filter(|&&s| s == skill).count();
+                let segments = self
+                    .segment_labels
+                    .iter()
+                    .filter(|&&s| s == Some(skill))
+                    .count();
+                (skill, windows, segments)
             })
             .collect()
     }
@@ -261,17 +268,51 @@ impl RecognizerParams {
         let derived = derive_kinematics(demo.samples());
         let mut set = TrainingSet::default();
         let mut window = SlidingWindow::new(&self.window);
-        let mut features = [0.0; FEATURE_COUNT];
-        for run in label_runs(labels) {
-            if class_index(run.label).is_none() || run.range.len() < 2 {
-                continue;
-            }
-            segment_features(&derived[run.range.clone()], &mut features);
+        let runs: Vec<_> = label_runs(labels)
+            .into_iter()
+            .filter(|run| class_index(run.label).is_some() && run.range.len() >= 2)
+            .collect();
+        let add_segment = |range: Range<usize>, label: Option<Skill>, set: &mut TrainingSet| {
+            let mut features = [0.0; FEATURE_COUNT];
+            segment_features(&derived[range], &mut features);
             set.segments.push(features);
-            set.segment_labels.push(run.label);
+            set.segment_labels.push(label);
+            features
+        };
+        let duration =
+            |range: &Range<usize>| derived[range.end - 1].time - derived[range.start].time;
+        for run in &runs {
+            let features = add_segment(run.range.clone(), Some(run.label), &mut set);
             set.windows.push(features);
             set.window_labels.push(run.label);
-            self.push_sub_windows(&derived, run.range, run.label, &mut window, &mut set);
+            self.push_sub_windows(
+                &derived,
+                run.range.clone(),
+                run.label,
+                &mut window,
+                &mut set,
+            );
+            if self.augment_segments && duration(&run.range) >= 2.0 * self.min_skill_s {
+                let middle = run.range.start + run.range.len() / 2;
+                add_segment(run.range.start..middle, Some(run.label), &mut set);
+                add_segment(middle..run.range.end, Some(run.label), &mut set);
+            }
+        }
+        if self.augment_segments {
+            for pair in runs
+                .windows(2)
+                .filter(|p| p[0].range.end == p[1].range.start)
+            {
+                let (first, second) = (&pair[0].range, &pair[1].range);
+                add_segment(first.start..second.end, None, &mut set);
+                let straddle = first.start + first.len() / 2..second.start + second.len() / 2;
+                add_segment(straddle, None, &mut set);
+            }
+            for triple in runs.windows(3).filter(|t| {
+                t[0].range.end == t[1].range.start && t[1].range.end == t[2].range.start
+            }) {
+                add_segment(triple[0].range.start..triple[2].range.end, None, &mut set);
+            }
         }
         Ok(set)
     }
@@ -300,13 +341,14 @@ impl RecognizerParams {
         }
     }
 
-    /// Trains both classifiers on labelled demonstrations. `progress(step, done, total)` is
-    /// called as work finishes.
-    pub fn fit(
+    /// Extracts the examples of every demonstration (in parallel) and thins the windows to
+    /// [`RecognizerParams::max_windows_per_class`]. `progress(Features, done, total)` is called
+    /// as demonstrations finish.
+    pub fn training_set(
         &self,
         demos: &[Demonstration],
         progress: &(dyn Fn(TrainStep, usize, usize) + Sync),
-    ) -> Result<RecognizerModel, TrainError> {
+    ) -> Result<TrainingSet, TrainError> {
         self.check()?;
         let done = std::sync::atomic::AtomicUsize::new(0);
         let sets = demos
@@ -327,6 +369,17 @@ impl RecognizerParams {
             &mut set.window_labels,
             self.max_windows_per_class,
         );
+        Ok(set)
+    }
+
+    /// Trains both classifiers on labelled demonstrations. `progress(step, done, total)` is
+    /// called as work finishes.
+    pub fn fit(
+        &self,
+        demos: &[Demonstration],
+        progress: &(dyn Fn(TrainStep, usize, usize) + Sync),
+    ) -> Result<RecognizerModel, TrainError> {
+        let set = self.training_set(demos, progress)?;
         self.fit_set(&set, progress)
     }
 
@@ -339,7 +392,10 @@ impl RecognizerParams {
         self.check()?;
         progress(TrainStep::Svms, 0, 2);
         let svms_done = std::sync::atomic::AtomicUsize::new(0);
-        let fit = |which: &'static str, rows: &[[f64; FEATURE_COUNT]], labels: &[Skill], params| {
+        let fit = |which: &'static str,
+                   rows: &[[f64; FEATURE_COUNT]],
+                   labels: &[Option<Skill>],
+                   params| {
             let classifier = SkillClassifier::fit(rows, labels, params)
                 .map_err(|error| TrainError::Classifier { which, error });
             let finished = svms_done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
@@ -347,7 +403,11 @@ impl RecognizerParams {
             classifier
         };
         let (window, segment) = rayon::join(
-            || fit("window", &set.windows, &set.window_labels, &self.window_svm),
+            || {
+                let labels: Vec<Option<Skill>> =
+                    set.window_labels.iter().map(|&s| Some(s)).collect();
+                fit("window", &set.windows, &labels, &self.window_svm)
+            },
             || {
                 fit(
                     "segment",
@@ -389,6 +449,77 @@ impl RecognizerModel {
         self.params.mode = mode;
         self.params.check()?;
         Ok(self)
+    }
+}
+
+/// Identifies a model file and its layout version.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ModelHeader {
+    /// Always [`MODEL_FORMAT`].
+    pub format: String,
+    /// [`MODEL_VERSION`] of the writer.
+    pub version: u32,
+}
+
+/// The `format` of every skillseg model file.
+pub const MODEL_FORMAT: &str = "skillseg-model";
+/// The layout version this build reads and writes.
+pub const MODEL_VERSION: u32 = 1;
+
+/// A model file: header, a note on what it was trained on, and the model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelFile {
+    /// Format and version, checked before the rest is read.
+    #[serde(flatten)]
+    pub header: ModelHeader,
+    /// Free-form description of the training data.
+    pub trained_on: String,
+    /// The model.
+    pub model: RecognizerModel,
+}
+
+impl ModelHeader {
+    /// The header this build writes.
+    pub fn current() -> ModelHeader {
+        ModelHeader {
+            format: MODEL_FORMAT.to_owned(),
+            version: MODEL_VERSION,
+        }
+    }
+
+    /// Checks that this build can read a file with this header.
+    pub fn check(&self) -> Result<(), String> {
+        if self.format != MODEL_FORMAT {
+            return Err(format!(
+                "not a skillseg model (format {:?}, expected {MODEL_FORMAT:?})",
+                self.format
+            ));
+        }
+        if self.version != MODEL_VERSION {
+            return Err(format!(
+                "model file version {} cannot be read by this build (version {MODEL_VERSION}); \
+                 retrain with `skillseg train`",
+                self.version
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl ModelFile {
+    /// Wraps a model for saving.
+    pub fn new(model: RecognizerModel, trained_on: String) -> ModelFile {
+        ModelFile {
+            header: ModelHeader::current(),
+            trained_on,
+            model,
+        }
+    }
+
+    /// Checks header and parameters of a loaded file.
+    pub fn check(&self) -> Result<(), String> {
+        self.header.check()?;
+        self.model.params.check().map_err(|err| err.to_string())
     }
 }
 

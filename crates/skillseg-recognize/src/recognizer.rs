@@ -53,6 +53,8 @@ impl FrontEnd {
         let label = model
             .window
             .predict(&mut self.window_workspace, features)
+            .ok()
+            .flatten()
             .unwrap_or(Skill::Move);
         Ok((derived, label, events))
     }
@@ -271,11 +273,19 @@ pub enum OnlineEvent {
         /// Its time, seconds.
         start_time: f64,
     },
-    /// A part is finished and recognised preliminarily (Fig. 4, green): the segment is
-    /// [`OnlineRecognizer::preliminary`]`()[index]`.
+    /// A part is finished and recognised preliminarily (Fig. 4, green); it shows in
+    /// [`OnlineRecognizer::preliminary`] until the part becomes final.
     Preliminary {
-        /// Index into the preliminary segments.
-        index: usize,
+        /// The skill: `move`, or the segment classifier's best contact skill for a contact.
+        label: Skill,
+        /// First sample.
+        start: usize,
+        /// One past the last sample.
+        end: usize,
+        /// Time of the first sample, seconds.
+        start_time: f64,
+        /// Time just after the last sample, seconds.
+        end_time: f64,
     },
     /// Segments became final (Fig. 4, turquoise): [`OnlineRecognizer::finalized`]`()[first..
     /// first + count]`. The preliminary segments they replace are gone.
@@ -490,10 +500,15 @@ impl OnlineRecognizer {
         {
             segments[0].label = best.label;
         }
-        self.preliminary.append(&mut segments);
+        let segment = &segments[0];
         self.events.push(OnlineEvent::Preliminary {
-            index: self.preliminary.len() - 1,
+            label: segment.label,
+            start: segment.start_index,
+            end: segment.end_index,
+            start_time: segment.start,
+            end_time: segment.end,
         });
+        self.preliminary.append(&mut segments);
     }
 
     /// Combines everything buffered before `end` (absolute), makes it final, and drops it

@@ -1,5 +1,8 @@
 //! One module per subcommand: its clap arguments and its `run` function.
 
+pub mod demo;
 pub mod inspect;
 pub mod plot;
+pub mod segment;
 pub mod simulate;
+pub mod train;

@@ -1,0 +1,142 @@
+use crate::{data, progress};
+use indicatif::ProgressBar;
+use skillseg_core::Demonstration;
+use skillseg_recognize::{RecognizerModel, RecognizerParams, SearchMode, TrainStep};
+use skillseg_svm::GridSearch;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::time::Instant;
+
+/// The search modes selectable on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SearchChoice {
+    /// The paper's greedy search on SVM decision scores.
+    Paper,
+    /// Exact search on calibrated probabilities (default).
+    Exact,
+}
+
+impl SearchChoice {
+    /// The recogniser's mode for this choice.
+    pub fn mode(self) -> SearchMode {
+        match self {
+            SearchChoice::Paper => SearchMode::Paper,
+            SearchChoice::Exact => SearchMode::DEFAULT_EXACT,
+        }
+    }
+}
+
+/// Arguments of `skillseg train`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Labelled demonstration files or directories of them.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Only the files of these users (needs the directory's manifest.json), e.g. 1,2,3.
+    #[arg(long, value_delimiter = ',')]
+    pub users: Option<Vec<u32>>,
+    /// Where to write the model file.
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// How the combined recognition searches the segments pool.
+    #[arg(long, value_enum, default_value_t = SearchChoice::Exact)]
+    pub search: SearchChoice,
+    /// Choose C and γ of the window SVM by 5-fold cross-validation on a grid first.
+    #[arg(long)]
+    pub grid_search: bool,
+}
+
+/// Trains a recogniser with progress bars for each step.
+pub fn train_with_progress(
+    params: &RecognizerParams,
+    demos: &[Demonstration],
+) -> anyhow::Result<RecognizerModel> {
+    let bar: Mutex<Option<(TrainStep, ProgressBar)>> = Mutex::new(None);
+    let progress = |step: TrainStep, done: usize, total: usize| {
+        let mut current = bar.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if current.as_ref().is_none_or(|(shown, _)| *shown != step) {
+            if let Some((_, old)) = current.take() {
+                old.finish_and_clear();
+            }
+            let message = match step {
+                TrainStep::Features => "features",
+                TrainStep::Svms => "SVMs",
+            };
+            *current = Some((step, progress::bar(message, total)));
+        }
+        if let Some((_, shown)) = current.as_ref() {
+            shown.set_position(done as u64);
+        }
+    };
+    let model = params.fit(demos, &progress)?;
+    if let Some((_, shown)) = bar.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        shown.finish_and_clear();
+    }
+    Ok(model)
+}
+
+/// Runs `skillseg train`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let files = data::demonstration_files(&args.data, args.users.as_deref())?;
+    let demos = data::read_demonstrations(&files)?;
+    let mut params = RecognizerParams {
+        mode: args.search.mode(),
+        // The paper's recogniser trains its segment SVM on whole skills only.
+        augment_segments: args.search == SearchChoice::Exact,
+        ..RecognizerParams::default()
+    };
+    if args.grid_search {
+        let set = params.training_set(&demos, &|_, _, _| {})?;
+        let grid = GridSearch {
+            c_values: vec![1.0, 10.0, 100.0, 1000.0],
+            gamma_values: vec![0.001, 0.01, 0.1, 1.0],
+            ..GridSearch::new(params.window_svm.clone())
+        };
+        let rows = skillseg_svm::Features::from_rows(&set.windows)?;
+        let labels: Vec<usize> = set
+            .window_labels
+            .iter()
+            .filter_map(|&skill| skillseg_recognize::classifier::class_index(skill))
+            .collect();
+        let bar = progress::bar("grid search", 0);
+        let result = grid.run(&rows, &labels, &|done, total| {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        })?;
+        bar.finish_and_clear();
+        for cell in &result.cells {
+            println!(
+                "  C = {:<8} γ = {:<8} cross-validated window accuracy {:.4}",
+                cell.c, cell.gamma, cell.accuracy
+            );
+        }
+        println!(
+            "grid search: best C = {}, γ = {} ({:.4})",
+            result.best.c, result.best.gamma, result.best.accuracy
+        );
+        params.window_svm.c = result.best.c;
+        params.window_svm.gamma = result.best.gamma;
+    }
+    let model = train_with_progress(&params, &demos)?;
+    let trained_on = format!("{} files from {}", files.len(), display(&args.data));
+    let window_sv = model.window.support_vectors();
+    let segment_sv = model.segment.support_vectors();
+    data::save_model(&args.out, model, trained_on)?;
+    println!(
+        "trained on {} demonstrations in {:.1} s: window SVM {window_sv} support vectors, \
+         segment SVM {segment_sv}; wrote {}",
+        demos.len(),
+        started.elapsed().as_secs_f64(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn display(paths: &[PathBuf]) -> String {
+    paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}

@@ -1,0 +1,98 @@
+//! Loading demonstrations and models from disk for the commands.
+
+use crate::progress;
+use anyhow::Context;
+use rayon::prelude::*;
+use skillseg_core::Demonstration;
+use skillseg_recognize::{ModelFile, ModelHeader, RecognizerModel};
+use skillseg_sim::Manifest;
+use std::path::{Path, PathBuf};
+
+/// The demonstration files named by `paths`: files as given, directories expanded to their
+/// CSV files. With `users`, a directory's `manifest.json` restricts it to those users' files.
+pub fn demonstration_files(
+    paths: &[PathBuf],
+    users: Option<&[u32]>,
+) -> anyhow::Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for path in paths {
+        if !path.is_dir() {
+            files.push(path.clone());
+            continue;
+        }
+        let listed = skillseg_io::list_demonstrations(path)?;
+        match users {
+            None => files.extend(listed),
+            Some(users) => {
+                let manifest_path = path.join("manifest.json");
+                let manifest: Manifest =
+                    skillseg_io::read_json(&manifest_path).with_context(|| {
+                        format!(
+                            "--users needs {} to list each file's user",
+                            manifest_path.display()
+                        )
+                    })?;
+                files.extend(
+                    manifest
+                        .files
+                        .iter()
+                        .filter(|entry| users.contains(&entry.user))
+                        .map(|entry| path.join(&entry.file)),
+                );
+            }
+        }
+    }
+    if files.is_empty() {
+        anyhow::bail!("no demonstration files found in {}", display_paths(paths));
+    }
+    Ok(files)
+}
+
+fn display_paths(paths: &[PathBuf]) -> String {
+    paths
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Reads demonstration files in parallel with a progress bar; the first bad file is an error
+/// naming it.
+pub fn read_demonstrations(files: &[PathBuf]) -> anyhow::Result<Vec<Demonstration>> {
+    let bar = progress::bar("reading", files.len());
+    let demos = files
+        .par_iter()
+        .map(|file| {
+            let demo = skillseg_io::read_demonstration(file)?;
+            bar.inc(1);
+            anyhow::Ok(demo)
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    bar.finish_and_clear();
+    Ok(demos)
+}
+
+/// Loads a model file, checking its format and version before the rest.
+pub fn load_model(path: &Path) -> anyhow::Result<RecognizerModel> {
+    let value: serde_json::Value = skillseg_io::read_json(path)?;
+    let header: ModelHeader = serde_json::from_value(value.clone())
+        .map_err(|err| anyhow::anyhow!("{}: not a skillseg model file: {err}", path.display()))?;
+    header
+        .check()
+        .map_err(|why| anyhow::anyhow!("{}: {why}", path.display()))?;
+    let file: ModelFile = serde_json::from_value(value)
+        .map_err(|err| anyhow::anyhow!("{}: corrupt model file: {err}", path.display()))?;
+    file.check()
+        .map_err(|why| anyhow::anyhow!("{}: {why}", path.display()))?;
+    Ok(file.model)
+}
+
+/// Saves a model atomically.
+pub fn save_model(path: &Path, model: RecognizerModel, trained_on: String) -> anyhow::Result<()> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .with_context(|| format!("creating {}", parent.display()))?;
+    }
+    skillseg_io::write_json(path, &ModelFile::new(model, trained_on))?;
+    Ok(())
+}

@@ -1,0 +1,84 @@
+//! The built-in default model: trained on simulated demonstrations of users 1-3 and cached, so
+//! that `skillseg demo` and `skillseg segment` work on a fresh machine without downloads.
+
+use crate::commands::{simulate, train};
+use crate::data;
+use skillseg_recognize::{RecognizerModel, RecognizerParams};
+use skillseg_sim::{SimParams, TaskKind};
+use std::path::PathBuf;
+
+/// The simulated users the default model is trained on; users 4 and up are never seen in
+/// training, so the demo and the report test on new teachers.
+pub const TRAINING_USERS: [u32; 3] = [1, 2, 3];
+
+/// The simulation behind the default model.
+pub fn training_simulation() -> SimParams {
+    SimParams {
+        users: TRAINING_USERS.len() as u32,
+        seed: 42,
+        rate_hz: 50.0,
+        kinds: TaskKind::ALL.to_vec(),
+    }
+}
+
+/// FNV-1a, enough to tell cached models of different settings apart.
+fn fingerprint(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |hash, byte| {
+        (hash ^ u64::from(byte)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// Where the default model is cached: `$SKILLSEG_CACHE`, else `$XDG_CACHE_HOME/skillseg`, else
+/// `~/.cache/skillseg`, else the system's temporary directory. The file name carries the
+/// version and a fingerprint of every setting, so a stale model is never reused.
+pub fn cache_path(params: &RecognizerParams) -> PathBuf {
+    let directory = std::env::var_os("SKILLSEG_CACHE")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("XDG_CACHE_HOME").map(|d| PathBuf::from(d).join("skillseg")))
+        .or_else(|| std::env::var_os("HOME").map(|d| PathBuf::from(d).join(".cache/skillseg")))
+        .unwrap_or_else(|| std::env::temp_dir().join("skillseg"));
+    let settings = serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "simulation": training_simulation(),
+        "params": params,
+    });
+    directory.join(format!(
+        "default-model-{}-{:016x}.json",
+        env!("CARGO_PKG_VERSION"),
+        fingerprint(&settings.to_string())
+    ))
+}
+
+/// The default model: loaded from the cache, or simulated, trained and cached.
+pub fn default_model(use_cache: bool) -> anyhow::Result<RecognizerModel> {
+    let params = RecognizerParams::default();
+    let path = cache_path(&params);
+    if use_cache && path.exists() {
+        match data::load_model(&path) {
+            Ok(model) => {
+                eprintln!("using the cached default model {}", path.display());
+                return Ok(model);
+            }
+            Err(err) => eprintln!("warning: {err:#}; training a new default model"),
+        }
+    }
+    eprintln!(
+        "training the default model on simulated users {TRAINING_USERS:?} (once; cached in {})",
+        path.display()
+    );
+    let simulation = training_simulation();
+    let demos: Vec<_> = simulate::simulate_with_progress(&simulation)?
+        .into_iter()
+        .map(|demo| demo.demonstration)
+        .collect();
+    let model = train::train_with_progress(&params, &demos)?;
+    let trained_on = format!(
+        "built-in default: {} simulated demonstrations of users {TRAINING_USERS:?}, seed {}",
+        demos.len(),
+        simulation.seed
+    );
+    if let Err(err) = data::save_model(&path, model.clone(), trained_on) {
+        eprintln!("warning: could not cache the default model: {err:#}");
+    }
+    Ok(model)
+}
