@@ -6,11 +6,41 @@
 //! `move`, the abstract `contact` and the gripper skills `pick`, `place`, `open_gripper`,
 //! `close_gripper`, covering every sample exactly once.
 //!
-//! How contact is measured — deviation from a tracked empty-gripper baseline in the base frame,
-//! with a held object's weight excused, hysteresis, debouncing, and onset/end refinement to
-//! where the wrench left and regained its baseline — is described in the `baseline` and
-//! `contact` modules; the gripper skills in `gripper`; the logic-skill state machine on
-//! [`SymbolicRecognizer`].
+//! # Design
+//!
+//! * **Contact level.** Contact is measured as the deviation of the wrench from a baseline, in
+//!   units of the thresholds: `max(|Δf| / 5 N, |Δτ| / 2 Nm)`. The baseline is the empty
+//!   gripper's wrench — force in the base frame (where gravity is constant whatever the
+//!   orientation), torque in the sensor frame (where the sensor's bias lives) — acquired as a
+//!   median over the first 0.2 s and then following slow drift with a 5 s exponential average,
+//!   only while the wrench is quiet (level below the onset band), no contact is open and the
+//!   fingers are at rest. A slowly rising press leaves the quiet band long before the threshold
+//!   and freezes the baseline, so it is not absorbed. A level that sits off the baseline but
+//!   below contact for 5 s moves the baseline there (a sensor offset after a heavy load).
+//! * **Held objects.** The baseline is never re-tared for a held object: after a pick, a force of
+//!   up to `max_payload_n` (5 N ≈ 0.5 kg) along the weight's direction is attributed to the
+//!   object. Its weight appears at lift-off, whenever that is, and inertia on top of it stays
+//!   below the release level; a press with the object is then the table's push beyond the
+//!   object's weight, and setting the object down gently reads as nothing, where a re-tared
+//!   baseline would read the whole weight as a push. A recording that starts holding an object
+//!   has the object in its baseline; after that object is placed the baseline is acquired
+//!   afresh.
+//! * **Edges.** ContactRisingEdge: the level exceeds 1 and stays above the release level
+//!   `1 − hysteresis` for `debounce_s` — a single-sample spike never qualifies, and noise around
+//!   the threshold cannot end the candidate. ContactFallingEdge: below the release level and
+//!   never back above 1 for `debounce_s`.
+//! * **Onset refinement.** A confirmed contact starts where the level last rose above the onset
+//!   band (`onset_level` × threshold, 0.75 N / 0.3 Nm), found by walking back from the threshold
+//!   crossing through a fixed ring of recent levels (at most `max_refine_s`, never into the
+//!   previous segment), and ends where it first returns to the band, waiting at most
+//!   `max_refine_s` for that before falling back to the release crossing.
+//! * **Gripper skills** from the gripper status: the run of `Moving` samples between a pre- and a
+//!   post-state; `pick` when it ends holding (a re-grasp `Holding → Holding` too), `place` from
+//!   `Holding` to `NoObject`, and between `NoObject` states `open_gripper` or `close_gripper` by
+//!   the width's direction.
+//!
+//! The `baseline`, `contact` and `gripper` modules document the details; the logic-skill state
+//! machine is on [`SymbolicRecognizer`].
 //!
 //! Pure and deterministic: no I/O, no clock, no randomness.
 //!

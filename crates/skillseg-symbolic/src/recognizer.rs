@@ -1,23 +1,5 @@
-//! The push-style symbolic recogniser: Algorithm 1 of the paper as a state machine over samples.
-//!
-//! Every sample, the predicates are evaluated (HoldingObject, GripperOpen, gripper moving, and
-//! the debounced contact edges), then the logic skills are updated. Exactly one logic skill is
-//! ACTIVE in the output at any time, and a skill that becomes DONE is reported at once with its
-//! final `[start, end)` range:
-//!
-//! * `contact` — pre: ContactRisingEdge (starting at the refined onset); post: ContactFallingEdge
-//!   (ending where the wrench is back at its baseline) **or the fingers start moving**. A new
-//!   rising edge within `merge_gap_s` of the falling edge continues the same contact, as one
-//!   interaction (taps in a row, a peg-in-hole search with moments of no wall contact); so a
-//!   contact is reported DONE only once that gap has passed. A gripper
-//!   skill that begins during a contact is the first to satisfy its pre-condition and overrides
-//!   the contact (the ground-truth convention too): a press that ends because the gripper opens
-//!   comes out as `contact` directly followed by `place` (paper §4.2.2).
-//! * gripper skills — ACTIVE while the fingers move; which one is DONE follows from the pre- and
-//!   post-state of the gripper status (see [`crate::gripper`]). Contact is not evaluated and the
-//!   baseline is not tracked while the fingers move.
-//! * `move` — pre: any other logic skill's post-condition; post: any other's pre-condition. It
-//!   fills every gap, so the segments tile the samples.
+//! The push-style symbolic recogniser: Algorithm 1 of the paper as a state machine over samples
+//! (documented on [`SymbolicRecognizer`]).
 
 use crate::InputError;
 use crate::baseline::WrenchBaseline;
@@ -73,6 +55,25 @@ enum ActiveSkill {
 /// The online symbolic recogniser. Feed it samples in time order with [`push`], and call
 /// [`finish`] at the end of the data. All buffers are allocated by [`new`]; `push` allocates
 /// nothing.
+///
+/// Every sample, the predicates are evaluated (HoldingObject, GripperOpen, gripper moving, and
+/// the debounced contact edges), then the logic skills are updated. Exactly one logic skill is
+/// ACTIVE in the output at any time; a skill that becomes DONE is reported with its final
+/// `[start, end)` range:
+///
+/// * `contact` — pre: ContactRisingEdge (starting at the refined onset); post: ContactFallingEdge
+///   (ending where the wrench is back at its baseline) **or the fingers start moving**. A gripper
+///   skill that begins during a contact is the first to satisfy its pre-condition and overrides
+///   the contact (the ground-truth convention too): a press that ends because the gripper opens
+///   comes out as `contact` directly followed by `place` (paper §4.2.2). A new rising edge
+///   within `merge_gap_s` of the falling edge continues the same contact, as one interaction
+///   (taps in a row, a peg-in-hole search with moments without wall contact), so a contact is
+///   reported DONE once that gap has passed (or the fingers move, or the data ends).
+/// * gripper skills — ACTIVE while the fingers move; which one is DONE follows from the pre- and
+///   post-state of the gripper status (see `gripper`). Contact is not evaluated and the baseline
+///   is not tracked while the fingers move.
+/// * `move` — pre: any other logic skill's post-condition; post: any other's pre-condition. It
+///   fills every gap, so the segments tile the samples.
 ///
 /// [`push`]: SymbolicRecognizer::push
 /// [`finish`]: SymbolicRecognizer::finish
