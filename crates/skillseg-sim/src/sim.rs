@@ -208,7 +208,10 @@ impl Gripper {
             return;
         }
         self.state = GripperState::Moving;
-        let duration = (self.stroke_time * (self.to - self.from).abs() / GRIPPER_OPEN).max(0.15);
+        // Short strokes still take a good part of the full-stroke time (acceleration, force
+        // build-up), so every actuation lasts about 0.4-1.5 s.
+        let share = (self.to - self.from).abs() / GRIPPER_OPEN;
+        let duration = self.stroke_time * (0.5 + 0.5 * share);
         let s = crate::motion::min_jerk((self.elapsed - self.delay) / duration);
         let mut width = self.from + (self.to - self.from) * s;
         let mut done = s >= 1.0;
@@ -368,7 +371,7 @@ impl Sim {
             width: GRIPPER_OPEN,
             state: GripperState::NoObject,
             actuation: Actuation::Idle,
-            stroke_time: rng.random_range(0.4..1.5),
+            stroke_time: rng.random_range(0.7..1.5),
             from: GRIPPER_OPEN,
             to: GRIPPER_OPEN,
             elapsed: 0.0,
@@ -765,7 +768,7 @@ impl Sim {
             let per_probe = material.stiffness / n_probes.sqrt();
             for (slot, local) in held.slots.iter_mut().zip(&held.probes) {
                 let p = s + self.rot * local;
-                match self.nearest(&p, 0.0005, false, Some(held.object)) {
+                match self.nearest(&p, 0.0, false, Some(held.object)) {
                     Some((depth, n, surface)) => {
                         let vel = self.v + omega.cross(&(p - self.x));
                         let pf = point_force(slot, &p, &vel, depth, &n, &surface, per_probe);
