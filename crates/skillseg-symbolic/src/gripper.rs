@@ -125,40 +125,27 @@ mod tests {
     use super::*;
     use GripperState::*;
 
-    fn rest(state: GripperState, width: f64) -> Rest {
-        Rest { state, width }
-    }
-
     #[test]
     fn pre_and_post_state_decide_the_skill() {
-        let c = 0.01;
-        assert_eq!(
-            classify(rest(NoObject, 0.085), rest(Holding, 0.04), c),
-            Skill::Pick
-        );
-        assert_eq!(
-            classify(rest(Holding, 0.04), rest(Holding, 0.038), c),
-            Skill::Pick
-        );
-        assert_eq!(
-            classify(rest(Holding, 0.04), rest(NoObject, 0.085), c),
-            Skill::Place
-        );
-        assert_eq!(
-            classify(rest(NoObject, 0.085), rest(NoObject, 0.0), c),
-            Skill::CloseGripper
-        );
-        assert_eq!(
-            classify(rest(NoObject, 0.0), rest(NoObject, 0.085), c),
-            Skill::OpenGripper
-        );
-        assert_eq!(
-            classify(rest(NoObject, 0.05), rest(NoObject, 0.05), c),
-            Skill::OpenGripper
-        );
-        assert_eq!(
-            classify(rest(NoObject, 0.002), rest(NoObject, 0.002), c),
-            Skill::CloseGripper
-        );
+        let cases = [
+            ((NoObject, 0.085), (Holding, 0.04), Skill::Pick),
+            ((Holding, 0.04), (Holding, 0.038), Skill::Pick),
+            ((Holding, 0.04), (NoObject, 0.085), Skill::Place),
+            ((NoObject, 0.085), (NoObject, 0.0), Skill::CloseGripper),
+            ((NoObject, 0.0), (NoObject, 0.085), Skill::OpenGripper),
+            ((NoObject, 0.05), (NoObject, 0.05), Skill::OpenGripper),
+            ((NoObject, 0.002), (NoObject, 0.002), Skill::CloseGripper),
+        ];
+        for ((pre_state, pre_width), (post_state, post_width), skill) in cases {
+            let pre = Rest {
+                state: pre_state,
+                width: pre_width,
+            };
+            let post = Rest {
+                state: post_state,
+                width: post_width,
+            };
+            assert_eq!(classify(pre, post, 0.01), skill, "{pre:?} -> {post:?}");
+        }
     }
 }

@@ -139,15 +139,21 @@ fn picking_and_carrying_a_heavy_object_fires_no_contact() {
     assert!(labels(&segments_with(b.samples(), &no_allowance)).contains(&Contact));
 }
 
-#[test]
-fn pressing_a_held_object_is_measured_beyond_its_weight() {
-    let mut b = Builder::new(RATE).noise(0.1);
+/// Free motion, a pick, lift-off of an object of `weight` N, a second of carrying, and setting it
+/// down again (the table takes the weight), still held.
+fn pick_lift_set_down(b: &mut Builder, weight: f64) {
     b.free(1.0);
     b.gripper(0.8, 0.04, Holding);
     b.free(0.3);
-    b.carry(0.15, 4.9);
+    b.carry(0.15, weight);
     b.free(1.0);
-    b.carry(0.2, 0.0); // set down
+    b.carry(0.15, 0.0);
+}
+
+#[test]
+fn pressing_a_held_object_is_measured_beyond_its_weight() {
+    let mut b = Builder::new(RATE).noise(0.1);
+    pick_lift_set_down(&mut b, 4.9);
     let (start, end) = b.smooth_press(0.4, 0.8, 12.0);
     b.free(1.0);
     let samples = b.build();
@@ -162,12 +168,7 @@ fn pressing_a_held_object_is_measured_beyond_its_weight() {
 #[test]
 fn a_press_that_ends_by_opening_the_gripper_is_contact_directly_followed_by_place() {
     let mut b = Builder::new(RATE).noise(0.1);
-    b.free(1.0);
-    b.gripper(0.8, 0.03, Holding);
-    b.free(0.3);
-    b.carry(0.15, 2.0);
-    b.free(1.0);
-    b.carry(0.1, 0.0);
+    pick_lift_set_down(&mut b, 2.0);
     let press_start = b.index();
     b.press(1.5, |t| 15.0 * bump(t, 0.4, 2.0));
     // Still pressing, the fingers open: the force fades as the object is let go.
@@ -305,12 +306,7 @@ fn line_times_do_not_depend_on_the_sample_rate() {
 /// A recording with every kind of segment.
 fn everything() -> Vec<skillseg_core::Sample> {
     let mut b = Builder::new(RATE).noise(0.1);
-    b.free(1.0);
-    b.gripper(0.8, 0.04, Holding);
-    b.free(0.4);
-    b.carry(0.15, 3.0);
-    b.free(1.0);
-    b.carry(0.1, 0.0);
+    pick_lift_set_down(&mut b, 3.0);
     b.press(1.5, |t| 15.0 * bump(t, 0.4, 2.0));
     b.gripper_with(0.8, 0.085, NoObject, |t| {
         -Vector3::z() * 15.0 * (1.0 - t / 0.3).max(0.0)
