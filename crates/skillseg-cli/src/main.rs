@@ -26,6 +26,8 @@ enum Command {
     /// Simulate, train (or reuse the cached default model), and recognise a stamping and an
     /// assembly demonstration online, next to the ground truth.
     Demo(commands::demo::Args),
+    /// Measure recognition against labelled demonstrations: accuracy, line F1, confusion.
+    Evaluate(commands::evaluate::Args),
     /// Train a recogniser on labelled demonstrations.
     Train(commands::train::Args),
     /// Recognise the skills of a demonstration file and print the task representation.
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Command::Plot(args) => commands::plot::run(args),
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Demo(args) => commands::demo::run(args),
+        Command::Evaluate(args) => commands::evaluate::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Segment(args) => commands::segment::run(args),
     };

@@ -67,6 +67,10 @@ impl SearchMode {
 pub struct RecognizerParams {
     /// The sliding window (paper: W = 0.4 s).
     pub window: WindowConfig,
+    /// Attribute each window's label to the sample in its middle rather than its newest sample
+    /// (Algorithm 2), which removes the half-window lag of the data-driven lines at the cost of
+    /// seeing them half a window later.
+    pub centre_window_labels: bool,
     /// Spacing of the sub-windows cut from each training skill, seconds.
     pub training_stride_s: f64,
     /// At most this many sub-windows per skill class (evenly thinned beyond), which bounds the
@@ -96,6 +100,7 @@ impl Default for RecognizerParams {
         segment_svm.probability = true;
         RecognizerParams {
             window: WindowConfig::default(),
+            centre_window_labels: true,
             training_stride_s: 0.1,
             max_windows_per_class: 3000,
             min_skill_s: 0.4,

@@ -1,9 +1,10 @@
 //! Offline and online recognition (§2.4-2.5, Algorithm 3).
 //!
-//! Both run the same per-sample front end (kinematics, sliding window and window SVM, symbolic
-//! recogniser) and the same [`combine_region`] on each region between gripper skills. Offline
-//! combines every region once all samples are in; online combines a region as soon as the
-//! gripper skill closing it is done, and the rest at [`OnlineRecognizer::finish`].
+//! The online recogniser runs a per-sample front end (kinematics, sliding window and window
+//! SVM, symbolic recogniser) and combines each region between gripper skills with
+//! [`combine_region`] as soon as the gripper skill closing it is done, the rest at
+//! [`OnlineRecognizer::finish`]. Offline recognition pushes every sample through the same
+//! recogniser, so the two cannot disagree.
 
 use crate::classifier::ClassifierWorkspace;
 use crate::combine::{ClassifierScorer, Stretch, combine_region, top_scores};
@@ -40,33 +41,47 @@ impl FrontEnd {
 
     /// Feeds one sample. A sample the symbolic recogniser rejects (non-finite, time not
     /// increasing, zero quaternion) leaves every part unchanged.
+    ///
+    /// Returns the derived sample, the window SVM's label, how many samples back from this one
+    /// the label belongs (half the window when labels are attributed to the window's centre),
+    /// and the symbolic events.
     fn push(
         &mut self,
         model: &RecognizerModel,
         sample: &Sample,
-    ) -> Result<(DerivedSample, Skill, Events), InputError> {
+    ) -> Result<(DerivedSample, Skill, usize, Events), InputError> {
         let events = self.symbolic.push(sample)?;
         let derived = self.kinematics.push(sample);
-        let features = self.window.push(derived);
+        let features = *self.window.push(derived);
+        let lag = if model.params.centre_window_labels {
+            self.window.len() / 2
+        } else {
+            0
+        };
         // A window the SVM cannot classify (only possible with non-finite features) is
         // free motion until evidence says otherwise.
         let label = model
             .window
-            .predict(&mut self.window_workspace, features)
+            .predict(&mut self.window_workspace, &features)
             .ok()
             .flatten()
             .unwrap_or(Skill::Move);
-        Ok((derived, label, events))
+        Ok((derived, label, lag, events))
     }
 }
 
-/// Appends one label per sample to a list of runs.
-fn extend_runs(runs: &mut Vec<LabelRun>, index: usize, label: Skill) {
+/// Labels every sample from the end of `runs` up to `until` (exclusive) with `label`; does
+/// nothing if the runs already reach that far. `start` is where the runs begin when empty.
+fn extend_runs(runs: &mut Vec<LabelRun>, start: usize, until: usize, label: Skill) {
+    let from = runs.last().map_or(start, |run| run.range.end);
+    if until <= from {
+        return;
+    }
     match runs.last_mut() {
-        Some(run) if run.label == label && run.range.end == index => run.range.end = index + 1,
+        Some(run) if run.label == label => run.range.end = until,
         _ => runs.push(LabelRun {
             label,
-            range: index..index + 1,
+            range: from..until,
         }),
     }
 }
@@ -191,59 +206,47 @@ fn combine_all(
 }
 
 impl RecognizerModel {
-    /// Recognises a whole demonstration offline: symbolic, window and combined results.
-    pub fn recognize(&self, samples: &[Sample]) -> Result<Recognition, InputError> {
-        let mut front = FrontEnd::new(self);
-        let mut derived = Vec::with_capacity(samples.len());
-        let mut window = Vec::new();
-        let mut symbolic: Vec<SymbolicSegment> = Vec::new();
-        let collect = |events: &Events, symbolic: &mut Vec<SymbolicSegment>| {
-            symbolic.extend(events.iter().filter_map(|event| match event {
-                SymbolicEvent::SkillDone(segment) => Some(*segment),
-                _ => None,
-            }));
-        };
-        for (index, sample) in samples.iter().enumerate() {
-            let (sample_derived, label, events) = front.push(self, sample)?;
-            derived.push(sample_derived);
-            extend_runs(&mut window, index, label);
-            collect(&events, &mut symbolic);
+    /// Recognises a whole demonstration offline: symbolic, window and combined results. Built
+    /// on [`OnlineRecognizer`]; a sample it would reject is an error here.
+    pub fn recognize(self: &Arc<Self>, samples: &[Sample]) -> Result<Recognition, InputError> {
+        let mut recognizer = OnlineRecognizer::new(Arc::clone(self));
+        recognizer.history = Some(History::default());
+        for sample in samples {
+            if let Some(OnlineEvent::Rejected { reason, .. }) = recognizer
+                .push(sample)
+                .iter()
+                .find(|event| matches!(event, OnlineEvent::Rejected { .. }))
+            {
+                return Err(reason.clone());
+            }
         }
-        collect(&front.symbolic.finish(), &mut symbolic);
-        let end_time = symbolic.last().map_or(0.0, |segment| segment.end_time);
-        let stretch = Stretch {
-            base: 0,
-            derived: &derived,
-            end_time,
-        };
-        let symbolic: Vec<LabelRun> = symbolic.iter().map(SymbolicSegment::to_label_run).collect();
-        let mut workspace = self.segment.workspace();
-        let combined = combine_all(
-            self,
-            &mut workspace,
-            stretch,
-            0..samples.len(),
-            &symbolic,
-            &window,
-        );
-        let task = TaskProgram {
-            schema_version: TASK_SCHEMA_VERSION,
-            segments: task_segments(
-                self,
-                &mut workspace,
-                stretch,
-                samples,
-                &combined,
-                Stage::Final,
-            ),
-        };
+        recognizer.finish();
+        let history = recognizer.history.take().unwrap_or_default();
+        let combined = recognizer
+            .finalized
+            .iter()
+            .map(|segment| LabelRun {
+                label: segment.label,
+                range: segment.start_index..segment.end_index,
+            })
+            .collect();
         Ok(Recognition {
-            symbolic,
-            window,
+            symbolic: history.symbolic,
+            window: history.window,
             combined,
-            task,
+            task: TaskProgram {
+                schema_version: TASK_SCHEMA_VERSION,
+                segments: recognizer.finalized,
+            },
         })
     }
+}
+
+/// Every symbolic and window run, kept for offline comparison of the recognisers.
+#[derive(Clone, Debug, Default)]
+struct History {
+    symbolic: Vec<LabelRun>,
+    window: Vec<LabelRun>,
 }
 
 /// What one pushed sample changed in the online task representation.
@@ -316,6 +319,7 @@ pub struct OnlineRecognizer {
     preliminary: Vec<TaskSegment>,
     finalized: Vec<TaskSegment>,
     events: Vec<OnlineEvent>,
+    history: Option<History>,
 }
 
 impl OnlineRecognizer {
@@ -339,6 +343,7 @@ impl OnlineRecognizer {
             preliminary: Vec::new(),
             finalized: Vec::new(),
             events: Vec::with_capacity(8),
+            history: None,
         }
     }
 
@@ -367,7 +372,7 @@ impl OnlineRecognizer {
         self.events.clear();
         let input_index = self.pushed;
         self.pushed += 1;
-        let (derived, label, symbolic_events) = match self.front.push(&self.model, sample) {
+        let (derived, label, lag, symbolic_events) = match self.front.push(&self.model, sample) {
             Ok(step) => step,
             Err(reason) => {
                 self.events.push(OnlineEvent::Rejected {
@@ -381,7 +386,7 @@ impl OnlineRecognizer {
         self.accepted += 1;
         self.samples.push(*sample);
         self.derived.push(derived);
-        extend_runs(&mut self.window, index, label);
+        extend_runs(&mut self.window, self.base, index + 1 - lag, label);
         for event in symbolic_events.iter() {
             self.on_symbolic(*event);
         }
@@ -401,6 +406,10 @@ impl OnlineRecognizer {
     /// Ends the demonstration: everything not yet final is combined and becomes final.
     pub fn finish(&mut self) -> &[OnlineEvent] {
         self.events.clear();
+        // The window labels lag behind by up to half a window: the last one covers the rest.
+        if let Some(last) = self.window.last().map(|run| run.label) {
+            extend_runs(&mut self.window, self.base, self.accepted, last);
+        }
         let events = self.front.symbolic.finish();
         for event in events.iter() {
             self.on_symbolic(*event);
@@ -466,6 +475,9 @@ impl OnlineRecognizer {
             SymbolicEvent::SkillDone(segment) => {
                 self.last_end_time = segment.end_time;
                 self.symbolic.push(segment.to_label_run());
+                if let Some(history) = &mut self.history {
+                    history.symbolic.push(segment.to_label_run());
+                }
                 if segment.skill == Skill::Contact {
                     self.open_contact = None;
                 }
@@ -555,6 +567,15 @@ impl OnlineRecognizer {
         self.preliminary.clear();
         self.events.push(OnlineEvent::Finalized { first, count });
 
+        if let Some(history) = &mut self.history {
+            for run in self.window.iter().filter(|run| run.range.start < end) {
+                let kept = run.range.start..run.range.end.min(end);
+                extend_runs(&mut history.window, 0, kept.end, run.label);
+            }
+            // Window labels lagging behind the end of the part are taken from the last one.
+            let last = history.window.last().map_or(Skill::Move, |run| run.label);
+            extend_runs(&mut history.window, 0, end, last);
+        }
         let drop = end - self.base;
         self.samples.drain(..drop);
         self.derived.drain(..drop);

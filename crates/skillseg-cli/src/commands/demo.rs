@@ -131,6 +131,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         let online = run_online(&model, demo, args.quiet);
         let offline: Recognition = model.recognize(demo.demonstration.samples())?;
+        // Offline recognition is built on the online recogniser; this checks it end to end.
         let agrees = label_runs(&online) == offline.combined;
         let times = demo.demonstration.times();
         let metrics = FileMetrics::compute(&times, truth, &online, 0.2)

@@ -1,6 +1,7 @@
 //! One module per subcommand: its clap arguments and its `run` function.
 
 pub mod demo;
+pub mod evaluate;
 pub mod inspect;
 pub mod plot;
 pub mod segment;

@@ -80,7 +80,7 @@ pub fn print_table(program: &TaskProgram) {
 /// Runs `skillseg segment`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let demo = skillseg_io::read_demonstration(&args.file)?;
-    let model = model_for(args.model.as_ref(), args.search)?;
+    let model = std::sync::Arc::new(model_for(args.model.as_ref(), args.search)?);
     let recognition = model
         .recognize(demo.samples())
         .map_err(|err| anyhow::anyhow!("{}: {err}", args.file.display()))?;

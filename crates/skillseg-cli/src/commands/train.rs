@@ -84,6 +84,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         mode: args.search.mode(),
         // The paper's recogniser trains its segment SVM on whole skills only.
         augment_segments: args.search == SearchChoice::Exact,
+        centre_window_labels: args.search == SearchChoice::Exact,
         ..RecognizerParams::default()
     };
     if args.grid_search {
