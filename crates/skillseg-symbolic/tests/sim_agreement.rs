@@ -7,9 +7,14 @@
 //! contact but labelled `move`, as is the rebound of the hand after a hard press. They come out as
 //! short `contact` segments, which the combined recognition's minimum skill length folds away.
 
+mod common;
+
+use common::{assert_tiles, online_events};
 use skillseg_core::{LabelRun, Skill};
-use skillseg_sim::{SimParams, SimulatedDemo, simulate_assembly, simulate_stamping};
-use skillseg_symbolic::{SymbolicParams, SymbolicSegment, recognize};
+use skillseg_sim::{
+    DemoSpec, SimParams, SimulatedDemo, Task, simulate_assembly, simulate_spec, simulate_stamping,
+};
+use skillseg_symbolic::{SymbolicEvent, SymbolicParams, SymbolicSegment, recognize};
 
 /// What the symbolic layer can tell apart: contact skills are all `contact`.
 fn symbolic_class(skill: Skill) -> Skill {
@@ -43,6 +48,7 @@ fn compare(demo: &SimulatedDemo, tally: &mut Tally) -> Vec<String> {
             .unwrap_or_else(|| demo.demonstration.end_time())
     };
     let segments = recognize(samples, &SymbolicParams::default()).unwrap();
+    assert_tiles(&segments, samples.len());
     let truth: Vec<LabelRun> = demo.demonstration.label_runs().unwrap();
     let mut notes = Vec::new();
     let recognised_of = |segment: &SymbolicSegment| segment.skill;
@@ -168,4 +174,34 @@ fn stamping_and_assembly_lines_match_the_ground_truth_at_50_hz() {
 #[ignore]
 fn stamping_and_assembly_lines_match_the_ground_truth_at_200_hz() {
     agreement(200.0);
+}
+
+#[test]
+fn online_and_offline_agree_and_tile_random_simulated_demonstrations() {
+    // The lowest rate keeps the simulation quick in a debug build.
+    let params = SimParams {
+        rate_hz: 20.0,
+        ..SimParams::default()
+    };
+    for user in 1..=4 {
+        let demo = simulate_spec(
+            &params,
+            &DemoSpec {
+                user,
+                task: Task::Random(1),
+            },
+        )
+        .unwrap();
+        let samples = demo.demonstration.samples();
+        let offline = recognize(samples, &SymbolicParams::default()).unwrap();
+        assert_tiles(&offline, samples.len());
+        let online: Vec<SymbolicSegment> = online_events(samples)
+            .into_iter()
+            .filter_map(|event| match event {
+                SymbolicEvent::SkillDone(segment) => Some(segment),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(online, offline, "{}", demo.name);
+    }
 }
