@@ -1,0 +1,231 @@
+//! Train on simulated teachers, recognise demonstrations of a teacher never seen in training,
+//! offline and online.
+
+use skillseg_core::{LabelRun, Sample, Skill, label_runs};
+use skillseg_eval::{FileMetrics, skill_sequence};
+use skillseg_recognize::{
+    OnlineEvent, OnlineRecognizer, RecognizerModel, RecognizerParams, Stage, expand,
+};
+use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
+use std::sync::{Arc, OnceLock};
+
+fn simulation(users: u32, kinds: Vec<TaskKind>) -> SimParams {
+    SimParams {
+        users,
+        seed: 7,
+        rate_hz: 50.0,
+        kinds,
+    }
+}
+
+/// A model trained on users 1 and 2 (batches and both tasks), shared by the tests.
+fn model() -> Arc<RecognizerModel> {
+    static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
+    MODEL
+        .get_or_init(|| {
+            let params = simulation(
+                2,
+                vec![TaskKind::Batches, TaskKind::Stamping, TaskKind::Assembly],
+            );
+            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
+                .unwrap()
+                .into_iter()
+                .map(|demo| demo.demonstration)
+                .collect();
+            let model = RecognizerParams::default()
+                .fit(&demos, &|_, _, _| {})
+                .unwrap();
+            Arc::new(model)
+        })
+        .clone()
+}
+
+/// Held-out demonstrations of user 3 (the model saw users 1 and 2 only).
+fn held_out() -> Vec<skillseg_sim::SimulatedDemo> {
+    let params = simulation(3, TaskKind::ALL.to_vec());
+    skillseg_sim::simulate(&params, &|_, _| {})
+        .unwrap()
+        .into_iter()
+        .filter(|demo| demo.user == 3)
+        .collect()
+}
+
+fn runs_of(segments: &[skillseg_recognize::TaskSegment]) -> Vec<LabelRun> {
+    segments
+        .iter()
+        .map(|s| LabelRun {
+            label: s.label,
+            range: s.start_index..s.end_index,
+        })
+        .collect()
+}
+
+#[test]
+fn an_unseen_teachers_stamping_task_is_recognised() {
+    let params = simulation(3, vec![TaskKind::Stamping]);
+    let demo =
+        skillseg_sim::simulate_stamping(&params, 3, Some(StampingStrategy::Instructed)).unwrap();
+    let recognition = model().recognize(demo.demonstration.samples()).unwrap();
+    let truth = demo.demonstration.labels().unwrap();
+    let predicted = expand(&recognition.combined);
+    assert_eq!(
+        skill_sequence(&predicted),
+        skill_sequence(truth),
+        "recognised {:?}",
+        recognition.task.sequence()
+    );
+    let metrics =
+        FileMetrics::compute(&demo.demonstration.times(), truth, &predicted, 0.2).unwrap();
+    assert!(metrics.accuracy > 0.9, "C = {}", metrics.accuracy);
+    assert!(
+        recognition
+            .task
+            .segments
+            .iter()
+            .all(|s| s.stage == Stage::Final)
+    );
+}
+
+#[test]
+fn combined_recognition_beats_both_sources_on_held_out_data() {
+    let model = model();
+    let (mut correct, mut total) = ([0usize; 3], 0usize);
+    let mut segments = [0usize; 3];
+    for demo in held_out() {
+        let recognition = model.recognize(demo.demonstration.samples()).unwrap();
+        let truth = demo.demonstration.labels().unwrap();
+        let outputs = [
+            expand(&recognition.symbolic),
+            expand(&recognition.window_with_gripper()),
+            expand(&recognition.combined),
+        ];
+        for (k, predicted) in outputs.iter().enumerate() {
+            assert_eq!(predicted.len(), truth.len(), "every sample labelled once");
+            correct[k] += predicted.iter().zip(truth).filter(|(p, t)| p == t).count();
+            segments[k] += label_runs(predicted).len();
+        }
+        total += truth.len();
+    }
+    let accuracy = correct.map(|c| c as f64 / total as f64);
+    assert!(accuracy[2] > 0.9, "combined C = {}", accuracy[2]);
+    assert!(
+        accuracy[2] > accuracy[0],
+        "combined {accuracy:?}: symbolic cannot name contacts"
+    );
+    assert!(
+        segments[2] * 2 < segments[1],
+        "combined {} segments vs window {}: the pool must undo over-segmentation",
+        segments[2],
+        segments[1]
+    );
+}
+
+#[test]
+fn online_events_build_the_offline_result_stage_by_stage() {
+    let model = model();
+    for demo in held_out()
+        .into_iter()
+        .filter(|d| d.kind != TaskKind::Batches)
+    {
+        let samples = demo.demonstration.samples();
+        let mut online = OnlineRecognizer::new(Arc::clone(&model));
+        let mut finalized_by_events = 0;
+        let mut saw_predicting = false;
+        for sample in samples {
+            for event in online.push(sample) {
+                match event {
+                    OnlineEvent::Finalized { first, count } => {
+                        assert_eq!(*first, finalized_by_events, "finalized in order");
+                        finalized_by_events += count;
+                    }
+                    OnlineEvent::Predicting { .. } => saw_predicting = true,
+                    OnlineEvent::Rejected { reason, .. } => panic!("rejected {reason}"),
+                    _ => {}
+                }
+            }
+            // Final segments never move; everything after them is preliminary or predicting.
+            let task = online.task();
+            let finals = task
+                .segments
+                .iter()
+                .take_while(|s| s.stage == Stage::Final)
+                .count();
+            assert_eq!(finals, online.finalized().len());
+            assert!(
+                task.segments[finals..]
+                    .iter()
+                    .all(|s| s.stage != Stage::Final)
+            );
+        }
+        for event in online.finish() {
+            if let OnlineEvent::Finalized { count, .. } = event {
+                finalized_by_events += count;
+            }
+        }
+        assert_eq!(finalized_by_events, online.finalized().len());
+        assert!(online.preliminary().is_empty());
+        assert!(
+            saw_predicting,
+            "{}: contacts are predicted while open",
+            demo.name
+        );
+        let online_runs = runs_of(online.finalized());
+        let mut cursor = 0;
+        for run in &online_runs {
+            assert_eq!(run.range.start, cursor, "{}: contiguous", demo.name);
+            cursor = run.range.end;
+        }
+        assert_eq!(cursor, samples.len());
+        let offline = model.recognize(samples).unwrap();
+        assert_eq!(
+            online_runs, offline.combined,
+            "{}: online final == offline",
+            demo.name
+        );
+    }
+}
+
+#[test]
+fn a_bad_sample_is_rejected_and_recognition_goes_on() {
+    let model = model();
+    let params = simulation(3, vec![TaskKind::Stamping]);
+    let demo = skillseg_sim::simulate_stamping(&params, 3, None).unwrap();
+    let samples = demo.demonstration.samples();
+    let mut online = OnlineRecognizer::new(Arc::clone(&model));
+    let mut rejected = Vec::new();
+    for (i, sample) in samples.iter().enumerate() {
+        if i == 300 {
+            let mut nan = *sample;
+            nan.force.x = f64::NAN;
+            let mut back_in_time: Sample = *sample;
+            back_in_time.time -= 1.0;
+            for bad in [nan, back_in_time] {
+                rejected.extend(online.push(&bad).iter().filter_map(|e| match e {
+                    OnlineEvent::Rejected { input_index, .. } => Some(*input_index),
+                    _ => None,
+                }));
+            }
+        }
+        online.push(sample);
+    }
+    online.finish();
+    assert_eq!(rejected, vec![300, 301]);
+    let clean = model.recognize(samples).unwrap();
+    assert_eq!(runs_of(online.finalized()), clean.combined);
+}
+
+#[test]
+fn a_saved_model_recognises_identically() {
+    let model = model();
+    let json = serde_json::to_string(&*model).unwrap();
+    let loaded: RecognizerModel = serde_json::from_str(&json).unwrap();
+    assert_eq!(&loaded, &*model);
+    let params = simulation(3, vec![TaskKind::Assembly]);
+    let demo = skillseg_sim::simulate_assembly(&params, 3, None).unwrap();
+    let samples = demo.demonstration.samples();
+    assert_eq!(
+        Arc::new(loaded).recognize(samples).unwrap(),
+        model.recognize(samples).unwrap()
+    );
+    assert!(demo.sequence().contains(&Skill::Slide));
+}
