@@ -1,18 +1,9 @@
 //! `skillseg inspect` and `skillseg plot` on a real recording and on broken files.
 
+mod common;
+
+use common::{scratch, skillseg, text};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn skillseg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_skillseg"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
 
 fn hiro_file() -> Option<PathBuf> {
     let file = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -23,14 +14,6 @@ fn hiro_file() -> Option<PathBuf> {
         println!("note: {} does not exist; skipping", file.display());
         None
     }
-}
-
-/// A scratch directory of its own for each test, so tests can run in parallel.
-fn scratch(name: &str) -> PathBuf {
-    let directory = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&directory);
-    std::fs::create_dir_all(&directory).unwrap();
-    directory
 }
 
 const HEADER: &str = "time,pos_x,pos_y,pos_z,quat_w,quat_x,quat_y,quat_z,force_x,force_y,force_z,\
