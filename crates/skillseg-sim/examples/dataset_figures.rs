@@ -58,10 +58,15 @@ fn main() {
                 .windows(2)
                 .map(|w| (w[1].position - w[0].position).norm() / (w[1].time - w[0].time))
                 .fold(0.0, f64::max);
-            stats.entry(run.label).or_default().push([f, t, duration, v]);
+            stats
+                .entry(run.label)
+                .or_default()
+                .push([f, t, duration, v]);
         }
     }
-    println!("skill          runs  peak|f| N (p10 / p50 / p90)  peak|tau| Nm p50  duration s p50  peak speed m/s p50");
+    println!(
+        "skill          runs  peak|f| N (p10 / p50 / p90)  peak|tau| Nm p50  duration s p50  peak speed m/s p50"
+    );
     for (skill, runs) in stats {
         let mut f: Vec<f64> = runs.iter().map(|r| r[0]).collect();
         f.sort_by(f64::total_cmp);

@@ -63,7 +63,11 @@ fn sign(v: f64) -> f64 {
 }
 
 /// Distance and outward unit gradient of a 2-D rounded rectangle centred at the origin.
-fn rounded_rect(p: Vector2<f64>, half: Vector2<f64>, radius: f64) -> (f64, Vector2<f64>) {
+pub(crate) fn rounded_rect(
+    p: Vector2<f64>,
+    half: Vector2<f64>,
+    radius: f64,
+) -> (f64, Vector2<f64>) {
     let q = p.abs() - half;
     let outside = q.sup(&Vector2::zeros());
     let out_norm = outside.norm();

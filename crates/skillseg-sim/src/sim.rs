@@ -291,6 +291,8 @@ pub(crate) struct Sim {
     acc: Vector3<f64>,
     rot: UnitQuaternion<f64>,
     reference: Command,
+    /// Where the hand actually is: the reference after the hand's own lag.
+    hand: Vector3<f64>,
     ref_velocity: Vector3<f64>,
     hand_scale: f64,
     hand_scale_target: f64,
@@ -395,6 +397,7 @@ impl Sim {
             acc: Vector3::zeros(),
             rot: rotation,
             reference: Command::at(start, rotation),
+            hand: start,
             ref_velocity: Vector3::zeros(),
             hand_scale: 1.0,
             hand_scale_target: 1.0,
@@ -629,6 +632,9 @@ fn point_force(
     probe_stiffness: f64,
 ) -> PointForce {
     let k = series(material.stiffness, probe_stiffness);
+    // Real structures bottom out long before a few millimetres of penetration; the cap keeps
+    // the explicit integration stable should a script ever drive the tool deep into a solid.
+    let depth = depth.min(0.004);
     let root = depth.sqrt();
     let elastic = k * depth * root;
     let k_lin = 1.5 * k * root;
@@ -729,6 +735,33 @@ impl Sim {
             consider(d, n, object.material);
         }
         best
+    }
+
+    /// Signed distance from `p` to the nearest fixed solid or lying object other than
+    /// `exclude`.
+    fn clearance(&self, p: &Vector3<f64>, exclude: usize) -> f64 {
+        let fixed = self.fixed.iter().map(|shape| shape.solid.distance(p).0);
+        let lying = self
+            .objects
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != exclude)
+            .map(|(_, o)| o.solid().distance(p).0);
+        fixed.chain(lying).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Height of whatever supports a point dropped at `xy` (ignoring the held object), m.
+    pub(crate) fn support_height(&self, xy: Vector3<f64>) -> f64 {
+        let exclude = self.held_object().unwrap_or(usize::MAX);
+        let mut p = Vector3::new(xy.x, xy.y, 0.5);
+        for _ in 0..100 {
+            let d = self.clearance(&p, exclude);
+            if d.abs() < 1e-5 {
+                break;
+            }
+            p.z -= d.clamp(-0.01, 0.3);
+        }
+        p.z
     }
 
     fn sensor_origin(&self) -> Vector3<f64> {
@@ -869,13 +902,14 @@ impl Sim {
         let (_, _, yaw) = world_rotation.euler_angles();
         let mut center = s + self.rot * held.center;
         let half = self.objects[held.object].size.z / 2.0;
-        for _ in 0..3 {
+        // Sphere-trace the bottom centre down to the surface below (or up out of it).
+        for _ in 0..60 {
             let bottom = center - Vector3::z() * half;
-            let support = self
-                .nearest(&bottom, 1.0, false, Some(held.object))
-                .map(|(depth, _, _)| 1.0 - depth)
-                .unwrap_or(0.0);
-            center.z -= support.clamp(-0.01, 0.3);
+            let d = self.clearance(&bottom, held.object);
+            if d.abs() < 1e-5 {
+                break;
+            }
+            center.z -= d.clamp(-0.01, 0.3);
         }
         let object = &mut self.objects[held.object];
         object.center = center;
@@ -887,7 +921,10 @@ impl Sim {
         let dt = self.dt;
         self.step_index += 1;
         let t = self.time();
-        self.ref_velocity = (cmd.position - self.reference.position) / dt;
+        // A hand cannot jump: it follows the intended reference with ~20 ms of lag.
+        let previous = self.hand;
+        self.hand += (cmd.position - self.hand) * (dt / 0.02).min(1.0);
+        self.ref_velocity = (self.hand - previous) / dt;
         self.reference = cmd;
         self.hand_scale += (self.hand_scale_target - self.hand_scale) * (dt / 0.3).min(1.0);
 
@@ -934,7 +971,7 @@ impl Sim {
             .map(|(_, f)| f)
             .unwrap_or_else(Vector3::zeros);
         // Tremor and wobble displace the hand; the arm's inertia filters what reaches the tool.
-        let hand = (cmd.position + self.wobble + tremor - self.x) * stiffness
+        let hand = (self.hand + self.wobble + tremor - self.x) * stiffness
             + (self.ref_velocity - self.v) * damping;
         // Gravity-compensated arm with joint friction; the held object's weight is not
         // compensated.

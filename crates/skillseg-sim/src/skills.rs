@@ -120,10 +120,13 @@ fn make_contact(sim: &mut Sim, surface: &Surface, force: f64, rise: f64, contact
     sim.run(rise, |t, _| Command::at(segment.at(t), rotation));
 }
 
-/// Unloads and lifts off to `lift` above the touch point over `fall` seconds.
-fn break_contact(sim: &mut Sim, surface: &Surface, lift: f64, fall: f64) {
-    let to = touch_point(sim, surface) + surface.normal * lift;
-    glide(sim, to, Vector3::zeros(), fall);
+/// Unloads over `fall` seconds (the hand eases back to where the surface is), then lifts off
+/// by `lift` along the normal without hurry.
+fn break_contact(sim: &mut Sim, normal: Vector3<f64>, force: f64, lift: f64, fall: f64) {
+    let unloaded = sim.reference().position + normal * (depth_for(sim, force) + 0.001);
+    glide(sim, unloaded, Vector3::zeros(), fall);
+    let lift_time = sim.rng.random_range(0.4..0.8) * sim.style.care.sqrt();
+    glide(sim, unloaded + normal * lift, Vector3::zeros(), lift_time);
 }
 
 /// Holds a pressing force for `duration` with the slow force fluctuation of a human arm.
@@ -167,7 +170,7 @@ pub(crate) fn press(sim: &mut Sim, surface: &Surface, force: f64, release: bool)
     } else {
         let fall = ramp_time(sim, 0.2, 0.7);
         let lift = sim.rng.random_range(0.02..0.05);
-        break_contact(sim, surface, lift, fall);
+        break_contact(sim, surface.normal, force, lift, fall);
         sim.end();
     }
 }
@@ -226,7 +229,7 @@ pub(crate) fn slide(
     let n = surface.normal;
     let along = (direction - n * n.dot(&direction)).normalize();
     let side = n.cross(&along);
-    let curve = sim.rng.random_range(-0.25..0.25) * length;
+    let curve = sim.rng.random_range(-0.1..0.1) * length;
     let peak = sim.rng.random_range(0.03..0.12) * (sim.style.speed / 0.2);
     let duration = (1.875 * length / peak.clamp(0.02, 0.2)).max(0.8);
     let base = sim.reference();
@@ -243,10 +246,8 @@ pub(crate) fn slide(
     });
     sim.rest(0.05, 0.3);
     let fall = ramp_time(sim, 0.15, 0.5);
-    // Lift straight up from wherever the slide ended.
-    let lift_from = sim.reference().position;
-    let lift = lift_from + n * (depth_for(sim, force) + sim.rng.random_range(0.02..0.04));
-    glide(sim, lift, Vector3::zeros(), fall);
+    let lift = sim.rng.random_range(0.02..0.04);
+    break_contact(sim, n, force, lift, fall);
     sim.end();
 }
 
@@ -291,6 +292,8 @@ pub(crate) struct Outline {
     pub radius: f64,
     /// Friction of its side (recorded with the interaction).
     pub mu: f64,
+    /// How far the prism's top is above the contour height.
+    pub height: f64,
 }
 
 /// `contour`: bring the fingertip against the side of a cylinder or a rounded box edge,
@@ -327,22 +330,52 @@ pub(crate) fn contour(sim: &mut Sim, outline: &Outline, start: f64, length: f64,
         rise,
     );
     sim.run(rise, |t, _| Command::at(seg.at(t), rotation));
+    // Follow the outline by feel: the hand leads the fingertip along the outline, but never
+    // more than a friction-overcoming distance ahead of where the fingertip actually is.
     let peak = sim.rng.random_range(0.03..0.1) * (sim.style.speed / 0.2);
-    let duration = (1.875 * length / peak.clamp(0.02, 0.15)).max(1.0);
+    let duration = (1.875 * length / peak.clamp(0.02, 0.12)).max(1.0);
+    let max_lead = outline.mu * 1.4 * depth + 0.005;
     let z = sim.reference().position.z;
-    sim.run(duration, |t, _| {
-        let s = start + length * min_jerk(t / duration);
-        let (p, n) = at(s);
-        let mut target = p + n * (reach - depth);
-        target.z = z;
-        Command::at(target, tool_down(yaw_of(&n) + yaw_offset))
-    });
-    let (p1, n1) = at(start + length);
+    let progress = std::cell::Cell::new(start);
+    let end = start + length;
+    sim.run_until(
+        duration * 2.0 + 2.0,
+        |t, s| {
+            let x = s.tcp_position();
+            // Where along the outline the fingertip is: search near the last estimate.
+            let last = progress.get();
+            let mut best = (f64::INFINITY, last);
+            for i in -10..=30 {
+                let arc = last + f64::from(i) * 0.001;
+                let (p, n) = at(arc);
+                let d = (p + n * reach - x).xy().norm();
+                if d < best.0 {
+                    best = (d, arc);
+                }
+            }
+            progress.set(best.1);
+            let planned = start + length * min_jerk(t / duration);
+            let (p, n) = at(planned.min(best.1 + max_lead));
+            let mut target = p + n * (reach - depth);
+            target.z = z;
+            Command::at(target, tool_down(yaw_of(&n) + yaw_offset))
+        },
+        |_| progress.get() >= end - 0.002,
+    );
+    let normal_at = |p: &Vector3<f64>| {
+        let local = turn.inverse() * (p - outline.center);
+        let (_, g) = crate::geometry::rounded_rect(local.xy(), outline.half, outline.radius);
+        turn * Vector3::new(g.x, g.y, 0.0)
+    };
+    let n1 = normal_at(&sim.tcp_position());
     let fall = ramp_time(sim, 0.15, 0.5);
-    let mut away = p1 + n1 * (reach + sim.rng.random_range(0.02..0.04));
-    away.z = z;
-    glide(sim, away, Vector3::zeros(), fall);
+    let away = sim.rng.random_range(0.02..0.04);
+    break_contact(sim, n1, force, away, fall);
     sim.end();
+    // Rise clear of the object before moving on.
+    let clear = sim.reference().position + Vector3::z() * (outline.height + 0.03);
+    let rise = sim.rng.random_range(0.5..0.9);
+    glide(sim, clear, Vector3::zeros(), rise);
 }
 
 /// How the user looks for a hole.
@@ -693,13 +726,18 @@ pub(crate) fn place(sim: &mut Sim, spot: Vector3<f64>) {
     }
     let ext = sim.tool_extension();
     let rotation = tool_down(current_yaw(sim));
+    // Put it down on whatever is there (the table, or a block an object was taken from).
+    let spot = Vector3::new(spot.x, spot.y, sim.support_height(spot));
     let down = spot + Vector3::z() * (ext + 0.0005);
     let hover = sim.rng.random_range(0.03..0.06);
     move_to(sim, down + Vector3::z() * hover, rotation);
-    let descent = sim.rng.random_range(0.7..1.4);
-    // Setting down gently: aim a little below the surface so the table takes the weight.
+    let descent = sim.rng.random_range(0.6..1.2);
+    glide(sim, down + Vector3::z() * 0.01, Vector3::zeros(), descent);
+    // Setting down gently: creep the last centimetre and aim a little below the surface so
+    // the table takes the weight.
     let settle = down - Vector3::z() * sim.rng.random_range(0.0005..0.002);
-    glide(sim, settle, Vector3::zeros(), descent);
+    let creep = sim.rng.random_range(0.6..1.1) * sim.style.care.sqrt();
+    glide(sim, settle, Vector3::zeros(), creep);
     sim.rest(0.15, 0.4);
     let width = sim.rng.random_range(0.065..GRIPPER_OPEN);
     sim.open_gripper(width);

@@ -38,7 +38,7 @@ fn add_block(
     tilt: f64,
     material: Material,
 ) -> usize {
-    let yaw = sim.rng.random_range(-0.4..0.4);
+    let yaw = sim.rng.random_range(-0.15..0.15);
     let rotation = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), yaw)
         * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), tilt);
     // Sink tilted boxes so that their low edge rests in the table.
@@ -82,7 +82,7 @@ fn top_surface(sim: &mut Sim, index: usize, margin: f64) -> Surface {
     }
 }
 
-/// A random point on the +x side face of fixed box `index` (a wall) and its normal.
+/// A random point on the side of fixed box `index` facing the robot (a wall) and its normal.
 fn side_surface(sim: &mut Sim, index: usize) -> Surface {
     let shape = &sim.fixed[index];
     let mu = shape.material.mu_kinetic;
@@ -96,13 +96,13 @@ fn side_surface(sim: &mut Sim, index: usize) -> Surface {
         return top_surface(sim, index, 0.0);
     };
     let local = Vector3::new(
-        half_xy.x,
+        -half_xy.x,
         sim.rng.random_range(-0.5..0.5) * half_xy.y,
         sim.rng.random_range(0.0..0.4) * half_z,
     );
     Surface {
         point: pose.transform_point(&local.into()).coords,
-        normal: pose.rotation * Vector3::x(),
+        normal: pose.rotation * -Vector3::x(),
         mu,
     }
 }
@@ -172,7 +172,7 @@ fn add_sites(sim: &mut Sim) -> Sites {
     let mu = sim.rng.random_range(0.3..0.6);
     let wall = add_block(
         sim,
-        Vector2::new(0.72, 0.1),
+        Vector2::new(0.75, -0.05),
         Vector3::new(0.04, 0.25, 0.25),
         0.0,
         Material::new(4e6, mu, 1.2),
@@ -212,14 +212,15 @@ fn slide_anywhere(sim: &mut Sim, sites: &Sites) {
     };
     let axis = pose.rotation * Vector3::x();
     let sign = if sim.rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    // Stay on the face even with a held object sticking out around the tool.
     let length = sim
         .rng
-        .random_range(0.05..(half_xy.x * 2.0 - 0.07).max(0.06));
+        .random_range(0.05..(half_xy.x * 2.0 - 0.1).max(0.06));
     let center = pose.translation.vector + pose.rotation * Vector3::new(0.0, 0.0, half_z);
     let lateral = (surface.point - center).dot(&(pose.rotation * Vector3::y()));
     surface.point =
         center - axis * (sign * length / 2.0) + pose.rotation * Vector3::y() * (lateral * 0.5);
-    let angle = sim.rng.random_range(-0.3..0.3);
+    let angle = sim.rng.random_range(-0.15..0.15);
     let direction =
         UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(surface.normal), angle)
             * axis
@@ -233,7 +234,7 @@ fn add_outlines(sim: &mut Sim) -> Vec<Outline> {
     let mut outlines = Vec::new();
     let specs = [
         (Vector2::new(0.35, -0.2), true),
-        (Vector2::new(0.6, 0.2), false),
+        (Vector2::new(0.6, 0.28), false),
     ];
     for (xy, round) in specs {
         let height = sim.rng.random_range(0.06..0.1);
@@ -262,12 +263,14 @@ fn add_outlines(sim: &mut Sim) -> Vec<Outline> {
             },
             material: Material::new(3e6, mu, 1.3),
         });
+        let level = height * sim.rng.random_range(0.35..0.65);
         outlines.push(Outline {
-            center: Vector3::new(xy.x, xy.y, height * sim.rng.random_range(0.35..0.65)),
+            center: Vector3::new(xy.x, xy.y, level),
             yaw,
             half,
             radius,
             mu,
+            height: height - level,
         });
     }
     outlines
@@ -782,14 +785,15 @@ pub(crate) fn random(sim: &mut Sim) {
     let sites = add_sites(sim);
     let outlines = add_outlines(sim);
     let (hole, peg) = add_hole_and_peg(sim, Vector2::new(0.3, 0.0));
+    // Laid out so that no two things overlap whatever their random sizes.
     let blocks = [
-        add_block_object(sim, Vector2::new(0.3, -0.1)),
-        add_block_object(sim, Vector2::new(0.62, -0.02)),
+        add_block_object(sim, Vector2::new(0.2, -0.05)),
+        add_block_object(sim, Vector2::new(0.62, 0.0)),
     ];
     let mut spots = vec![
-        Vector2::new(0.25, 0.12),
-        Vector2::new(0.66, -0.28),
-        Vector2::new(0.25, -0.28),
+        Vector2::new(0.2, 0.1),
+        Vector2::new(0.7, -0.3),
+        Vector2::new(0.2, -0.3),
     ];
     let mut peg_available = true;
     start_and_end_rest(sim);
