@@ -23,8 +23,8 @@ fn a_press_is_one_contact_whose_lines_sit_where_the_force_leaves_and_regains_its
     let samples = b.build();
     let segments = segments(&samples);
     assert_eq!(labels(&segments), vec![Move, Contact, Move]);
-    // The raised cosine reaches the 1 N band 0.07 s into its rise and leaves it 0.07 s before
-    // its end; the 5 N threshold alone would be 0.15 s late.
+    // The raised cosine reaches the 0.75 N band 0.06 s into its rise and leaves it 0.06 s before
+    // its end; the 5 N threshold alone would be 0.17 s late.
     let contact = segments[1];
     let onset_error = contact.start_time - samples[start].time;
     let end_error = contact.end_time - samples[end].time;
@@ -258,7 +258,7 @@ fn a_slowly_rising_press_is_not_absorbed_into_the_baseline() {
     let segments = segments(&samples);
     assert_eq!(labels(&segments), vec![Move, Contact, Move]);
     let onset_error = segments[1].start_time - samples[start].time;
-    // The band is 1 N: reached 0.3 s into the rise.
+    // The band is 0.75 N: reached 0.23 s into the rise.
     assert!(
         (0.0..0.4).contains(&onset_error),
         "onset error {onset_error}"
