@@ -821,7 +821,16 @@ pub(crate) fn random(sim: &mut Sim) {
                 if roll < 0.3 {
                     press_anywhere(sim, &sites, false);
                 } else if roll < 0.45 {
-                    press_anywhere(sim, &sites, true);
+                    // Press it onto a free spot of the table and let go while pressing, so the
+                    // press sites stay clear for later slides.
+                    let spot = take_spot(&mut spots);
+                    let surface = Surface {
+                        point: Vector3::new(spot.x, spot.y, sim.support_height(spot)),
+                        normal: Vector3::z(),
+                        mu: sim.fixed[0].material.mu_kinetic,
+                    };
+                    let force = press_force(sim);
+                    press(sim, &surface, force, true);
                 } else if roll < 0.6 {
                     slide_anywhere(sim, &sites);
                 } else if roll < 0.9 {

@@ -295,7 +295,6 @@ fn assembly_with_press_then_place_and_close_onto_press_follows_table_3() {
 }
 
 #[test]
-#[ignore = "slow in debug builds: every assembly strategy"]
 fn every_assembly_strategy_follows_table_3() {
     let params = SimParams::default();
     for strategy in crate::AssemblyStrategy::ALL {
@@ -359,4 +358,68 @@ fn bad_parameters_are_errors_not_panics() {
     };
     assert!(simulate(&bad, &|_, _| {}).is_err());
     assert!(simulate_stamping(&SimParams::default(), 9, None).is_err());
+}
+
+#[test]
+fn every_kind_of_one_user_follows_the_conventions() {
+    let params = SimParams {
+        users: 1,
+        seed: 9,
+        ..SimParams::default()
+    };
+    let demos = simulate(&params, &|_, _| {}).expect("valid parameters");
+    assert_eq!(demos.len(), 14);
+    for demo in &demos {
+        check_conventions(demo);
+        if let Some(skill) = demo.name.strip_prefix("user1-batch-") {
+            let skill: Skill = skill.parse().expect("batch names end in a skill");
+            if skill == Skill::Move {
+                assert_eq!(demo.sequence(), vec![Skill::Move]);
+                continue;
+            }
+            let repetitions = demo.sequence().iter().filter(|s| **s == skill).count();
+            assert_eq!(repetitions, 10, "{}: {:?}", demo.name, demo.sequence());
+        }
+        // No place without holding: every place follows a pick.
+        let sequence = demo.sequence();
+        let mut holding = false;
+        for skill in sequence {
+            match skill {
+                Skill::Pick => holding = true,
+                Skill::Place => {
+                    assert!(holding, "{}: place without holding", demo.name);
+                    holding = false;
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+#[test]
+fn table_3_strategies_are_assigned_to_users_as_in_the_paper() {
+    let params = SimParams::default();
+    let stamping: Vec<&str> = (1..=6)
+        .map(|u| StampingStrategy::for_user(u).name())
+        .collect();
+    assert_eq!(
+        stamping,
+        [
+            "instructed",
+            "instructed",
+            "instructed",
+            "extra_press",
+            "instructed",
+            "missing_press"
+        ]
+    );
+    for user in 1..=6 {
+        let demo = simulate_stamping(&params, user, None).expect("valid parameters");
+        assert_eq!(demo.sequence(), StampingStrategy::for_user(user).expected());
+        let demo = simulate_assembly(&params, user, None).expect("valid parameters");
+        assert_eq!(
+            demo.sequence(),
+            crate::AssemblyStrategy::for_user(user).expected()
+        );
+    }
 }
