@@ -539,7 +539,8 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
         Vector3::x()
     };
     let skewed = UnitQuaternion::from_scaled_axis(axis * residual) * upright;
-    let push = (force * sim.rng.random_range(1.5..3.0)).min(25.0);
+    // Real insertions take 10-40 N once the peg is in (cf. the recordings in shared/data/real).
+    let push = (sim.rng.random_range(10.0..28.0) * sim.style.force).clamp(8.0, 35.0);
     let push_depth = depth_for(sim, push);
     let start_rotation = sim.reference().rotation;
     let start = sim.tcp_position() + start_rotation * Vector3::z() * ext;
