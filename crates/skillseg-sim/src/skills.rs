@@ -586,7 +586,9 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             }
             last_z = tip_z;
             last_t = t;
-            tip_z <= floor
+            // Done once the hand has pushed all the way and the peg is in: it then sits on
+            // the hole's floor under the full push.
+            tip_z <= floor && t - t_start >= duration
         },
     );
     sim.rest(0.2, 0.8);
