@@ -423,3 +423,25 @@ fn table_3_strategies_are_assigned_to_users_as_in_the_paper() {
         );
     }
 }
+
+#[test]
+fn manifest_lists_files_with_sequences_and_round_trips_through_json() {
+    let params = SimParams {
+        users: 1,
+        kinds: vec![TaskKind::Stamping],
+        ..SimParams::default()
+    };
+    let demos = simulate(&params, &|_, _| {}).expect("valid parameters");
+    let manifest = crate::Manifest::new(&params, &demos, |d| format!("{}.csv", d.name));
+    assert_eq!(manifest.files.len(), 1);
+    let entry = &manifest.files[0];
+    assert_eq!(entry.file, "user1-stamping.csv");
+    assert_eq!(entry.kind, TaskKind::Stamping);
+    assert_eq!(entry.strategy.as_deref(), Some("instructed"));
+    assert_eq!(entry.sequence, StampingStrategy::Instructed.expected());
+    assert_eq!(entry.samples, demos[0].demonstration.len());
+    let json = serde_json::to_string(&manifest).expect("serialisable");
+    assert!(json.contains("\"sequence\":[\"move\",\"pick\""), "{json}");
+    let back: crate::Manifest = serde_json::from_str(&json).expect("round trip");
+    assert_eq!(back, manifest);
+}
