@@ -445,3 +445,20 @@ fn manifest_lists_files_with_sequences_and_round_trips_through_json() {
     let back: crate::Manifest = serde_json::from_str(&json).expect("round trip");
     assert_eq!(back, manifest);
 }
+
+#[test]
+fn extreme_rates_still_give_the_instructed_sequence() {
+    for rate in [20.0, 2000.0] {
+        let params = SimParams {
+            rate_hz: rate,
+            ..SimParams::default()
+        };
+        let demo = simulate_stamping(&params, 1, None).expect("valid parameters");
+        assert_eq!(
+            demo.sequence(),
+            StampingStrategy::Instructed.expected(),
+            "{rate} Hz"
+        );
+        check_conventions(&demo);
+    }
+}
