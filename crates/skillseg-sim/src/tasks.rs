@@ -2,6 +2,7 @@
 //! of the user study (§4.2, Table 3) and random skill sequences.
 
 use crate::geometry::{Material, Shape, Solid};
+use crate::params::{SimError, TaskKind};
 use crate::sim::{Object, ObjectShape, Sim};
 use crate::skills::{
     self, Hole, Outline, Search, Surface, Touch, close_empty, contour, open_empty, pause, pick,
@@ -503,6 +504,20 @@ impl StampingStrategy {
     }
 }
 
+impl std::str::FromStr for StampingStrategy {
+    type Err = SimError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        StampingStrategy::ALL
+            .into_iter()
+            .find(|strategy| strategy.name() == s)
+            .ok_or_else(|| SimError::UnknownStrategy {
+                kind: TaskKind::Stamping,
+                name: s.to_owned(),
+            })
+    }
+}
+
 /// How a subject solved the assembly task (Table 3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -620,6 +635,20 @@ impl AssemblyStrategy {
                 Move, Pick, Move, Slide, Move, Place, Move, Pick, Move, Place, Move,
             ],
         }
+    }
+}
+
+impl std::str::FromStr for AssemblyStrategy {
+    type Err = SimError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        AssemblyStrategy::ALL
+            .into_iter()
+            .find(|strategy| strategy.name() == s)
+            .ok_or_else(|| SimError::UnknownStrategy {
+                kind: TaskKind::Assembly,
+                name: s.to_owned(),
+            })
     }
 }
 

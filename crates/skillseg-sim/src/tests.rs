@@ -462,3 +462,18 @@ fn extreme_rates_still_give_the_instructed_sequence() {
         check_conventions(&demo);
     }
 }
+
+#[test]
+fn strategies_parse_from_their_names() {
+    for strategy in StampingStrategy::ALL {
+        assert_eq!(strategy.name().parse::<StampingStrategy>(), Ok(strategy));
+    }
+    for strategy in crate::AssemblyStrategy::ALL {
+        assert_eq!(
+            strategy.name().parse::<crate::AssemblyStrategy>(),
+            Ok(strategy)
+        );
+    }
+    let err = "juggle".parse::<StampingStrategy>().unwrap_err();
+    assert!(err.to_string().contains("\"juggle\""), "{err}");
+}
