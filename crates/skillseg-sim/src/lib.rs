@@ -268,6 +268,10 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
 
 /// Simulates every recording `params` asks for, in parallel but bit-for-bit deterministic.
 /// `progress(done, total)` is called after each recording (from worker threads).
+///
+/// Everything is held in memory (about 150 bytes per sample: some 1.6 GB for the default
+/// dataset at 1 kHz); to write files as they are made, iterate [`plan`] with
+/// [`simulate_spec`] instead.
 pub fn simulate(
     params: &SimParams,
     progress: &(dyn Fn(usize, usize) + Sync),
