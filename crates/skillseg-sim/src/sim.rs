@@ -356,8 +356,8 @@ impl Sim {
             torque_bias: gaussian3(&mut rng) * 0.004,
             drift: rng.random_range(0.03..0.15),
             spike_rate: rng.random_range(0.005..0.05),
-            mass_error: gaussian(&mut rng) * 0.015,
-            com_error: gaussian3(&mut rng) * 0.002,
+            mass_error: gaussian(&mut rng) * 0.01,
+            com_error: gaussian3(&mut rng) * 0.0005,
         };
         let tremor = Tremor {
             phase: Vector3::new(
