@@ -2,7 +2,7 @@
 //! shared by the offline and the online recogniser so that they cannot disagree.
 
 use crate::classifier::{ClassifierWorkspace, ScoreKind, SkillClassifier};
-use crate::model::RecognizerModel;
+use crate::model::{RecognizerModel, SearchMode};
 use crate::pool::build_region_pool;
 use crate::postprocess::fold_short_runs;
 use crate::scoring::{CLASSES, SegmentScorer, score_candidates};
@@ -95,6 +95,43 @@ pub fn top_scores(
     ranked
 }
 
+/// Seconds of symbolic contact in any range of a region, from prefix sums.
+struct SymbolicContactTime {
+    start: usize,
+    cumulative: Vec<f64>,
+}
+
+impl SymbolicContactTime {
+    fn new(stretch: Stretch<'_>, region: Range<usize>, symbolic: &[LabelRun]) -> Self {
+        let mut in_contact = vec![false; region.len()];
+        for run in symbolic.iter().filter(|run| run.label == Skill::Contact) {
+            let start = run.range.start.max(region.start);
+            let end = run.range.end.min(region.end);
+            if start < end {
+                in_contact[start - region.start..end - region.start].fill(true);
+            }
+        }
+        let mut cumulative = Vec::with_capacity(region.len() + 1);
+        let mut total = 0.0;
+        cumulative.push(total);
+        for (offset, contact) in in_contact.into_iter().enumerate() {
+            if contact {
+                let index = region.start + offset;
+                total += stretch.time(index + 1) - stretch.time(index);
+            }
+            cumulative.push(total);
+        }
+        SymbolicContactTime {
+            start: region.start,
+            cumulative,
+        }
+    }
+
+    fn seconds(&self, range: Range<usize>) -> f64 {
+        self.cumulative[range.end - self.start] - self.cumulative[range.start - self.start]
+    }
+}
+
 /// Recognises the classified skills of one region free of gripper skills from the symbolic
 /// and window runs that cover it: builds the pool, scores it, searches it, and folds segments
 /// shorter than the minimum length. The result tiles the region.
@@ -119,10 +156,30 @@ pub fn combine_region(
         stretch,
         kind,
     };
-    let scored = score_candidates(&pool, &mut scorer, &value, &duration);
+    let symbolic_contact = SymbolicContactTime::new(stretch, region.clone(), symbolic);
+    let disagreement = match mode {
+        SearchMode::Exact {
+            symbolic_disagreement,
+            ..
+        } => symbolic_disagreement,
+        SearchMode::Paper => 0.0,
+    };
+    let log_prior = |range: Range<usize>| {
+        let contact = symbolic_contact.seconds(range.clone());
+        let free = duration(range) - contact;
+        std::array::from_fn(|k| {
+            let against = if Skill::CLASSIFIED[k] == Skill::Move {
+                contact
+            } else {
+                free
+            };
+            -disagreement * against
+        })
+    };
+    let scored = score_candidates(&pool, &mut scorer, &value, &duration, &log_prior);
     let chosen = match mode {
-        crate::model::SearchMode::Paper => GreedySearch.select(region.clone(), &scored),
-        crate::model::SearchMode::Exact { .. } => ExactSearch.select(region.clone(), &scored),
+        SearchMode::Paper => GreedySearch.select(region.clone(), &scored),
+        SearchMode::Exact { .. } => ExactSearch.select(region.clone(), &scored),
     };
     let mut runs: Vec<LabelRun> = chosen
         .into_iter()

@@ -26,6 +26,10 @@ pub enum SearchMode {
     Exact {
         /// Cost of each segment in the tiling, seconds × nats; larger merges more.
         segment_penalty: f64,
+        /// Log-odds per second against labelling symbolic contact as `move` or symbolic free
+        /// motion as a contact skill: the symbolic recogniser as a second, independent
+        /// witness of contact, whose refined onsets are sharper than window lines.
+        symbolic_disagreement: f64,
         /// Longest run of same-source segments joined into one pool candidate.
         max_concatenated: usize,
     },
@@ -35,6 +39,7 @@ impl SearchMode {
     /// The default mode: exact search over calibrated probabilities.
     pub const DEFAULT_EXACT: SearchMode = SearchMode::Exact {
         segment_penalty: 0.5,
+        symbolic_disagreement: 2.0,
         max_concatenated: 4,
     };
 
@@ -241,11 +246,15 @@ impl RecognizerParams {
         }
         if let SearchMode::Exact {
             segment_penalty,
+            symbolic_disagreement,
             max_concatenated,
         } = self.mode
         {
             if !(segment_penalty >= 0.0 && segment_penalty.is_finite()) {
                 return bad(format!("segment_penalty = {segment_penalty}"));
+            }
+            if !(symbolic_disagreement >= 0.0 && symbolic_disagreement.is_finite()) {
+                return bad(format!("symbolic_disagreement = {symbolic_disagreement}"));
             }
             if max_concatenated < 1 {
                 return bad("max_concatenated must be at least 1".into());
