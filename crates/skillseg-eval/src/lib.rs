@@ -5,6 +5,10 @@
 //! ([`accuracy`], eq. 4). We add a time-weighted accuracy for non-uniform sampling, a confusion
 //! matrix, and measures of over-segmentation.
 
+mod timeline;
+
+pub use timeline::{Timeline, douglas_peucker};
+
 use serde::{Deserialize, Serialize};
 use skillseg_core::{Skill, label_runs};
 
@@ -226,6 +230,28 @@ pub fn edit_distance(a: &[Skill], b: &[Skill]) -> usize {
     previous[b.len()]
 }
 
+/// Time of the first sample labelled with a contact skill (or the abstract `contact`): where a
+/// labelling says the first contact begins. `None` if it never does.
+pub fn contact_onset(times: &[f64], labels: &[Skill]) -> Option<f64> {
+    labels
+        .iter()
+        .position(|label| label.is_contact())
+        .and_then(|i| times.get(i).copied())
+}
+
+/// Share of the samples truly in contact (a contact skill in `truth`) that `predicted` gives
+/// the label `skill`. `None` if no sample is in contact.
+pub fn contact_share(truth: &[Skill], predicted: &[Skill], skill: Skill) -> Option<f64> {
+    let (in_contact, hits) = truth
+        .iter()
+        .zip(predicted)
+        .filter(|(t, _)| t.is_contact())
+        .fold((0usize, 0usize), |(n, hits), (_, &p)| {
+            (n + 1, hits + usize::from(p == skill))
+        });
+    (in_contact > 0).then(|| hits as f64 / in_contact as f64)
+}
+
 /// Every metric of one predicted labelling against the truth.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FileMetrics {
@@ -379,6 +405,19 @@ mod tests {
         assert!((matrix.precision(Contour).unwrap() - 0.5).abs() < 1e-12);
         assert_eq!(matrix.precision(Press), None);
         assert_eq!(matrix.accuracy(), Some(0.75));
+    }
+
+    #[test]
+    fn contact_onset_and_share() {
+        let (times, truth) = labels(&[(Move, 1.0), (PegInHole, 2.0), (Move, 1.0)]);
+        let (_, predicted) = labels(&[(Move, 1.1), (PegInHole, 1.4), (User, 0.5), (Move, 1.0)]);
+        assert!((contact_onset(&times, &truth).unwrap() - 1.0).abs() < 1e-12);
+        assert!((contact_onset(&times, &predicted).unwrap() - 1.1).abs() < 1e-12);
+        assert_eq!(contact_onset(&times, &vec![Move; times.len()]), None);
+        // 100 contact samples: 5 predicted move, 70 peg-in-hole, 25 user.
+        let share = contact_share(&truth, &predicted, PegInHole).unwrap();
+        assert!((share - 0.70).abs() < 1e-12, "{share}");
+        assert_eq!(contact_share(&[Move], &[PegInHole], PegInHole), None);
     }
 
     #[test]
