@@ -363,24 +363,40 @@ impl Manifest {
         demos: &[SimulatedDemo],
         file_name: impl Fn(&SimulatedDemo) -> String,
     ) -> Self {
+        Manifest::from_entries(
+            params,
+            demos
+                .iter()
+                .map(|demo| ManifestEntry::new(demo, file_name(demo)))
+                .collect(),
+        )
+    }
+
+    /// A manifest of entries made one by one (see [`ManifestEntry::new`]), for writers that
+    /// drop each recording once it is on disk.
+    pub fn from_entries(params: &SimParams, files: Vec<ManifestEntry>) -> Self {
         Manifest {
             seed: params.seed,
             rate_hz: params.rate_hz,
             users: params.users,
             kinds: params.kinds.clone(),
-            files: demos
-                .iter()
-                .map(|demo| ManifestEntry {
-                    file: file_name(demo),
-                    user: demo.user,
-                    kind: demo.kind,
-                    strategy: demo.strategy.clone(),
-                    sequence: demo.sequence(),
-                    samples: demo.demonstration.len(),
-                    duration_s: demo.demonstration.end_time()
-                        - demo.demonstration.samples().first().map_or(0.0, |s| s.time),
-                })
-                .collect(),
+            files,
+        }
+    }
+}
+
+impl ManifestEntry {
+    /// The entry of one recording written to `file`.
+    pub fn new(demo: &SimulatedDemo, file: String) -> Self {
+        ManifestEntry {
+            file,
+            user: demo.user,
+            kind: demo.kind,
+            strategy: demo.strategy.clone(),
+            sequence: demo.sequence(),
+            samples: demo.demonstration.len(),
+            duration_s: demo.demonstration.end_time()
+                - demo.demonstration.samples().first().map_or(0.0, |s| s.time),
         }
     }
 }

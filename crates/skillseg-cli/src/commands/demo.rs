@@ -75,6 +75,9 @@ fn run_online(
                     );
                 }
                 OnlineEvent::GripperMoving { .. } => {}
+                OnlineEvent::Dropout { gap_s, .. } => {
+                    println!("  {now:7.2} s  dropout      no samples for {gap_s:.2} s");
+                }
                 OnlineEvent::Rejected {
                     input_index,
                     reason,

@@ -1,7 +1,7 @@
 use crate::progress;
 use anyhow::Context;
 use rayon::prelude::*;
-use skillseg_sim::{Manifest, SimParams, SimulatedDemo, parse_kinds};
+use skillseg_sim::{Manifest, ManifestEntry, SimParams, SimulatedDemo, parse_kinds};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -53,24 +53,30 @@ pub fn simulate_with_progress(params: &SimParams) -> anyhow::Result<Vec<Simulate
     Ok(demos)
 }
 
-/// Writes demonstrations and their manifest into `out`; returns the manifest.
-pub fn write_dataset(
+/// Simulates every recording `params` asks for and writes each file as soon as it is made (so
+/// memory holds only the recordings in flight, even at 1 kHz), then the manifest; returns the
+/// manifest.
+pub fn simulate_to_directory(
     params: &SimParams,
-    demos: &[SimulatedDemo],
     out: &Path,
     gzip: bool,
 ) -> anyhow::Result<Manifest> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let specs = skillseg_sim::plan(params)?;
     let extension = if gzip { "csv.gz" } else { "csv" };
-    let file_name = |demo: &SimulatedDemo| format!("{}.{extension}", demo.name);
-    let bar = progress::bar("writing", demos.len());
-    demos.par_iter().try_for_each(|demo| {
-        skillseg_io::write_demonstration(out.join(file_name(demo)), &demo.demonstration)?;
-        bar.inc(1);
-        anyhow::Ok(())
-    })?;
+    let bar = progress::bar("simulating", specs.len());
+    let entries = specs
+        .par_iter()
+        .map(|spec| {
+            let demo = skillseg_sim::simulate_spec(params, spec)?;
+            let file = format!("{}.{extension}", demo.name);
+            skillseg_io::write_demonstration(out.join(&file), &demo.demonstration)?;
+            bar.inc(1);
+            Ok(ManifestEntry::new(&demo, file))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
     bar.finish_and_clear();
-    let manifest = Manifest::new(params, demos, file_name);
+    let manifest = Manifest::from_entries(params, entries);
     skillseg_io::write_json(out.join("manifest.json"), &manifest)?;
     Ok(manifest)
 }
@@ -79,8 +85,7 @@ pub fn write_dataset(
 pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
     let params = args.params()?;
-    let demos = simulate_with_progress(&params)?;
-    let manifest = write_dataset(&params, &demos, &args.out, args.gzip)?;
+    let manifest = simulate_to_directory(&params, &args.out, args.gzip)?;
     let samples: usize = manifest.files.iter().map(|f| f.samples).sum();
     let seconds: f64 = manifest.files.iter().map(|f| f.duration_s).sum();
     println!(
