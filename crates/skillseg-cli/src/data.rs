@@ -48,7 +48,8 @@ pub fn demonstration_files(
     Ok(files)
 }
 
-fn display_paths(paths: &[PathBuf]) -> String {
+/// Paths for a message, comma-separated.
+pub fn display_paths(paths: &[PathBuf]) -> String {
     paths
         .iter()
         .map(|p| p.display().to_string())

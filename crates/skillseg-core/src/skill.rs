@@ -51,6 +51,21 @@ impl Skill {
         Skill::CloseGripper,
     ];
 
+    /// Every skill: the concrete ones in [`Skill::CONCRETE`] order, then the abstract `contact`.
+    pub const ALL: [Skill; 11] = [
+        Skill::Move,
+        Skill::Press,
+        Skill::Slide,
+        Skill::Contour,
+        Skill::PegInHole,
+        Skill::User,
+        Skill::Pick,
+        Skill::Place,
+        Skill::OpenGripper,
+        Skill::CloseGripper,
+        Skill::Contact,
+    ];
+
     /// The skills a classifier predicts (Fig. 2, bottom): `move` and the contact skills.
     pub const CLASSIFIED: [Skill; 6] = [
         Skill::Move,
@@ -138,9 +153,8 @@ impl FromStr for Skill {
     type Err = UnknownSkill;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Skill::CONCRETE
+        Skill::ALL
             .iter()
-            .chain(std::iter::once(&Skill::Contact))
             .copied()
             .find(|skill| skill.name() == s)
             .ok_or_else(|| UnknownSkill(s.to_owned()))
@@ -153,7 +167,8 @@ mod tests {
 
     #[test]
     fn names_round_trip_through_from_str_and_serde() {
-        for skill in Skill::CONCRETE.iter().chain([Skill::Contact].iter()) {
+        assert_eq!(Skill::ALL[..10], Skill::CONCRETE);
+        for skill in &Skill::ALL {
             assert_eq!(skill.name().parse::<Skill>().unwrap(), *skill);
             let json = serde_json::to_string(skill).unwrap();
             assert_eq!(json, format!("\"{}\"", skill.name()));

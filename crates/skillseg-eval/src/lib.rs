@@ -130,19 +130,7 @@ pub fn line_f1(times: &[f64], truth: &[Skill], predicted: &[Skill], tolerance: f
 
 /// The labels a confusion matrix has rows and columns for: the concrete skills, then the
 /// abstract `contact` that a symbolic-only recogniser predicts.
-pub const CONFUSION_LABELS: [Skill; 11] = [
-    Skill::Move,
-    Skill::Press,
-    Skill::Slide,
-    Skill::Contour,
-    Skill::PegInHole,
-    Skill::User,
-    Skill::Pick,
-    Skill::Place,
-    Skill::OpenGripper,
-    Skill::CloseGripper,
-    Skill::Contact,
-];
+pub const CONFUSION_LABELS: [Skill; 11] = Skill::ALL;
 
 /// Sample counts by true label (rows) and predicted label (columns), in [`CONFUSION_LABELS`]
 /// order.

@@ -16,6 +16,9 @@ pub mod scoring;
 pub mod search;
 pub mod task;
 
+#[cfg(test)]
+mod test_support;
+
 pub use classifier::{ScoreKind, SkillClassifier};
 pub use model::{
     ModelFile, ModelHeader, RecognizerModel, RecognizerParams, SearchMode, TrainError, TrainStep,

@@ -147,16 +147,8 @@ pub fn free_regions(symbolic: &[LabelRun], len: usize) -> Vec<Range<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use skillseg_core::Skill::{self, *};
-
-    fn runs(spec: &[(Skill, usize, usize)]) -> Vec<LabelRun> {
-        spec.iter()
-            .map(|&(label, start, end)| LabelRun {
-                label,
-                range: start..end,
-            })
-            .collect()
-    }
+    use crate::test_support::runs;
+    use skillseg_core::Skill::*;
 
     fn ranges(pool: &[Candidate]) -> Vec<(usize, usize)> {
         pool.iter().map(|c| (c.range.start, c.range.end)).collect()

@@ -70,16 +70,8 @@ pub fn fold_short_runs(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use skillseg_core::Skill::{self, *};
-
-    fn runs(spec: &[(Skill, usize, usize)]) -> Vec<LabelRun> {
-        spec.iter()
-            .map(|&(label, start, end)| LabelRun {
-                label,
-                range: start..end,
-            })
-            .collect()
-    }
+    use crate::test_support::runs;
+    use skillseg_core::Skill::*;
 
     fn at_50_hz(range: Range<usize>) -> f64 {
         range.len() as f64 / 50.0

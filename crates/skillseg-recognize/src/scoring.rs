@@ -92,9 +92,11 @@ mod tests {
     #[test]
     fn max_score_takes_the_largest_decision_value() {
         let scores = [0.1, 5.2, 3.0, -1.0, 0.0, 2.0];
+        let prior = [0.0, -100.0, 0.0, 0.0, 0.0, 0.0];
         assert_eq!(
-            SegmentValue::MaxScore.evaluate(&scores, 9.0),
-            (Skill::Press, 5.2)
+            SegmentValue::MaxScore.evaluate(&scores, 9.0, &prior),
+            (Skill::Press, 5.2),
+            "the paper's scoring ignores priors"
         );
     }
 

@@ -120,7 +120,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         params.window_svm.gamma = result.best.gamma;
     }
     let model = train_with_progress(&params, &demos)?;
-    let trained_on = format!("{} files from {}", files.len(), display(&args.data));
+    let trained_on = format!(
+        "{} files from {}",
+        files.len(),
+        data::display_paths(&args.data)
+    );
     let window_sv = model.window.support_vectors();
     let segment_sv = model.segment.support_vectors();
     data::save_model(&args.out, model, trained_on)?;
@@ -132,12 +136,4 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-fn display(paths: &[PathBuf]) -> String {
-    paths
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect::<Vec<_>>()
-        .join(", ")
 }
