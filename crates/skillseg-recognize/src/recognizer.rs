@@ -13,12 +13,47 @@ use crate::pool::free_regions;
 use crate::task::{Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, skill_parameters};
 use skillseg_core::{LabelRun, Sample, Skill, label_runs};
 use skillseg_features::{DerivedSample, KinematicsTracker, SlidingWindow};
-use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer, SymbolicSegment};
+use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer};
 use std::ops::Range;
 use std::sync::Arc;
 
 /// How many alternative labels a task segment lists.
 const TOP_SCORES: usize = 3;
+
+/// A time step longer than this many typical sample periods is a sensor dropout.
+const DROPOUT_PERIODS: f64 = 10.0;
+
+/// Weight of a new time step in the running estimate of the typical sample period: slow
+/// enough to ignore jitter, fast enough to follow a rate change within a fraction of a second.
+const PERIOD_SMOOTHING: f64 = 1.0 / 16.0;
+
+/// A stretch without gripper skills is force-finalised once this much of it is buffered and
+/// the teacher has moved freely for [`QUIET_MOVE_S`]: the memory bound for sessions without
+/// gripper events, long enough never to cut a demonstration's ordinary stretch.
+const MAX_BUFFERED_S: f64 = 60.0;
+
+/// How long the current free motion must have lasted before a forced cut.
+const QUIET_MOVE_S: f64 = 10.0;
+
+/// Past [`MAX_BUFFERED_S`] times this factor, any free motion long enough to cut in will do.
+const HARD_BUFFER_FACTOR: f64 = 5.0;
+
+/// Extra safety between a forced cut and the earliest sample a future contact onset can be
+/// refined back to, seconds.
+const CUT_SLACK_S: f64 = 1.0;
+
+/// One accepted sample, as the front end saw it.
+struct Step {
+    derived: DerivedSample,
+    /// The window SVM's label.
+    label: Skill,
+    /// How many samples back from this one the label belongs (half the window when labels
+    /// are attributed to the window's centre).
+    lag: usize,
+    events: Events,
+    /// The time step before this sample and the typical period, when it was a dropout.
+    dropout: Option<(f64, f64)>,
+}
 
 /// The per-sample front end shared by offline and online recognition.
 struct FrontEnd {
@@ -26,6 +61,9 @@ struct FrontEnd {
     window: SlidingWindow,
     symbolic: SymbolicRecognizer,
     window_workspace: ClassifierWorkspace,
+    last_time: Option<f64>,
+    /// Running estimate of the sample period, seconds; dropouts do not enter it.
+    typical_period: Option<f64>,
 }
 
 impl FrontEnd {
@@ -36,21 +74,41 @@ impl FrontEnd {
             symbolic: SymbolicRecognizer::new(model.params.symbolic.clone())
                 .expect("parameters were checked when the model was built"),
             window_workspace: model.window.workspace(),
+            last_time: None,
+            typical_period: None,
+        }
+    }
+
+    /// Classifies the step to an accepted sample at `time`: a dropout if it is much longer than
+    /// the typical period (returned with it), else it refines the typical period.
+    fn track_period(&mut self, time: f64) -> Option<(f64, f64)> {
+        let step = time - self.last_time.replace(time)?;
+        match self.typical_period {
+            Some(period) if step > DROPOUT_PERIODS * period => Some((step, period)),
+            Some(period) => {
+                self.typical_period = Some(period + PERIOD_SMOOTHING * (step - period));
+                None
+            }
+            None => {
+                self.typical_period = Some(step);
+                None
+            }
         }
     }
 
     /// Feeds one sample. A sample the symbolic recogniser rejects (non-finite, time not
     /// increasing, zero quaternion) leaves every part unchanged.
     ///
-    /// Returns the derived sample, the window SVM's label, how many samples back from this one
-    /// the label belongs (half the window when labels are attributed to the window's centre),
-    /// and the symbolic events.
-    fn push(
-        &mut self,
-        model: &RecognizerModel,
-        sample: &Sample,
-    ) -> Result<(DerivedSample, Skill, usize, Events), InputError> {
+    /// After a dropout the kinematics and the window start afresh, as after a gap longer than
+    /// the window: a velocity across the gap or a window spanning it would describe motion
+    /// nobody measured.
+    fn push(&mut self, model: &RecognizerModel, sample: &Sample) -> Result<Step, InputError> {
         let events = self.symbolic.push(sample)?;
+        let dropout = self.track_period(sample.time);
+        if dropout.is_some() {
+            self.kinematics.reset();
+            self.window.reset();
+        }
         let derived = self.kinematics.push(sample);
         let features = *self.window.push(derived);
         let lag = if model.params.centre_window_labels {
@@ -66,7 +124,13 @@ impl FrontEnd {
             .ok()
             .flatten()
             .unwrap_or(Skill::Move);
-        Ok((derived, label, lag, events))
+        Ok(Step {
+            derived,
+            label,
+            lag,
+            events,
+            dropout,
+        })
     }
 }
 
@@ -290,8 +354,20 @@ pub enum OnlineEvent {
         /// Time just after the last sample, seconds.
         end_time: f64,
     },
+    /// The time step before sample `index` is a sensor dropout: longer than ten typical sample
+    /// periods. The sample is accepted; features restart after the gap (see
+    /// [`OnlineRecognizer`]).
+    Dropout {
+        /// The first sample after the gap.
+        index: usize,
+        /// The gap, seconds.
+        gap_s: f64,
+        /// The typical sample period before it, seconds.
+        period_s: f64,
+    },
     /// Segments became final (Fig. 4, turquoise): [`OnlineRecognizer::finalized`]`()[first..
-    /// first + count]`. The preliminary segments they replace are gone.
+    /// first + count]` (indices into the segments not yet taken with
+    /// [`OnlineRecognizer::take_finalized`]). The preliminary segments they replace are gone.
     Finalized {
         /// Index of the first new final segment.
         first: usize,
@@ -301,7 +377,28 @@ pub enum OnlineEvent {
 }
 
 /// The online recogniser: a push-style state machine (Algorithm 3). `push` does not allocate
-/// once its buffers have grown to the length of the longest stretch between gripper skills.
+/// once its buffers have grown to the length of the longest stretch it buffers.
+///
+/// # Faults and long sessions
+///
+/// * A sample the front end cannot use (a non-finite value, a zero quaternion, a time not
+///   after the previous sample's) is answered with [`OnlineEvent::Rejected`] and ignored.
+/// * A time step longer than ten typical periods is a dropout: [`OnlineEvent::Dropout`] is
+///   reported, and the kinematics and the sliding window restart at the sample after the gap,
+///   so that no velocity is differenced and no window is taken across it. The symbolic
+///   recogniser goes on (its thresholds are in seconds).
+/// * Samples are buffered only until the region between gripper skills they belong to is
+///   final. So that a session without gripper events runs in bounded memory, a region is also
+///   made final early ("forced cut") once 60 s of it are buffered and the teacher has moved
+///   freely (no contact, no finger motion) for 10 s, or, past 300 s buffered, for just the
+///   onset reach of a contact (`max_refine_s + debounce_s`) plus 1 s. The cut lies that reach
+///   before the current sample, so no later contact can begin before it. A cut is a fixed
+///   segmentation point like a gripper skill: the free motion around it is reported as two
+///   `move` segments. Offline recognition runs through the same code, so it cuts at the same
+///   samples. Only an unbroken contact (or contacts less than the onset reach apart) for
+///   longer than that keeps growing the buffer.
+/// * Final segments accumulate in [`OnlineRecognizer::finalized`] until a caller that has
+///   consumed them takes them out with [`OnlineRecognizer::take_finalized`].
 pub struct OnlineRecognizer {
     model: Arc<RecognizerModel>,
     front: FrontEnd,
@@ -315,6 +412,8 @@ pub struct OnlineRecognizer {
     window: Vec<LabelRun>,
     symbolic: Vec<LabelRun>,
     last_end_time: f64,
+    /// When the current free motion began; `None` during a contact or a gripper skill.
+    quiet_since: Option<f64>,
     open_contact: Option<(usize, f64, Skill)>,
     preliminary: Vec<TaskSegment>,
     finalized: Vec<TaskSegment>,
@@ -339,6 +438,7 @@ impl OnlineRecognizer {
             window: Vec::new(),
             symbolic: Vec::new(),
             last_end_time: 0.0,
+            quiet_since: None,
             open_contact: None,
             preliminary: Vec::new(),
             finalized: Vec::new(),
@@ -362,6 +462,17 @@ impl OnlineRecognizer {
         &self.finalized
     }
 
+    /// Moves the final segments out (to a caller that stores or sends them), so that a long
+    /// session does not accumulate them; [`OnlineRecognizer::finalized`] restarts empty.
+    pub fn take_finalized(&mut self) -> Vec<TaskSegment> {
+        std::mem::take(&mut self.finalized)
+    }
+
+    /// Number of samples held for regions that are not final yet.
+    pub fn buffered(&self) -> usize {
+        self.samples.len()
+    }
+
     /// Preliminary segments after the last final one, in order.
     pub fn preliminary(&self) -> &[TaskSegment] {
         &self.preliminary
@@ -372,7 +483,7 @@ impl OnlineRecognizer {
         self.events.clear();
         let input_index = self.pushed;
         self.pushed += 1;
-        let (derived, label, lag, symbolic_events) = match self.front.push(&self.model, sample) {
+        let step = match self.front.push(&self.model, sample) {
             Ok(step) => step,
             Err(reason) => {
                 self.events.push(OnlineEvent::Rejected {
@@ -384,12 +495,24 @@ impl OnlineRecognizer {
         };
         let index = self.accepted;
         self.accepted += 1;
+        if let Some((gap_s, period_s)) = step.dropout {
+            self.events.push(OnlineEvent::Dropout {
+                index,
+                gap_s,
+                period_s,
+            });
+        }
+        if index == 0 {
+            self.quiet_since = Some(sample.time);
+        }
         self.samples.push(*sample);
-        self.derived.push(derived);
-        extend_runs(&mut self.window, self.base, index + 1 - lag, label);
-        for event in symbolic_events.iter() {
+        self.derived.push(step.derived);
+        let label = step.label;
+        extend_runs(&mut self.window, self.base, index + 1 - step.lag, label);
+        for event in step.events.iter() {
             self.on_symbolic(*event);
         }
+        self.cut_if_long(sample.time);
         if let Some((start, start_time, shown)) = self.open_contact
             && shown != label
         {
@@ -415,10 +538,43 @@ impl OnlineRecognizer {
             self.on_symbolic(*event);
         }
         if self.accepted > self.base {
-            self.finalize_until(self.accepted);
+            self.finalize_until(self.accepted, self.last_end_time);
         }
         self.open_contact = None;
+        self.quiet_since = None;
         &self.events
+    }
+
+    /// The forced cut of a long stretch without gripper skills (see the type's docs), checked
+    /// after every accepted sample at `now`.
+    fn cut_if_long(&mut self, now: f64) {
+        let (Some(quiet_since), Some(first)) = (self.quiet_since, self.samples.first()) else {
+            return;
+        };
+        let buffered_s = now - first.time;
+        if buffered_s < MAX_BUFFERED_S {
+            return;
+        }
+        let symbolic = &self.model.params.symbolic;
+        // The earliest a contact confirmed from now on can be refined back to.
+        let reach = symbolic.max_refine_s + symbolic.debounce_s + CUT_SLACK_S;
+        let quiet_needed = if buffered_s >= HARD_BUFFER_FACTOR * MAX_BUFFERED_S {
+            reach
+        } else {
+            QUIET_MOVE_S.max(reach)
+        };
+        if now - quiet_since < quiet_needed {
+            return;
+        }
+        let cut_time = now - reach;
+        let cut = self.base
+            + self
+                .samples
+                .partition_point(|sample| sample.time < cut_time);
+        let done_until = self.symbolic.last().map_or(self.base, |run| run.range.end);
+        if cut > self.base && cut >= done_until {
+            self.finalize_until(cut, self.samples[cut - self.base].time);
+        }
     }
 
     /// The current task representation: final, then preliminary segments, then the open
@@ -458,6 +614,7 @@ impl OnlineRecognizer {
             SymbolicEvent::ContactStarted {
                 start, start_time, ..
             } => {
+                self.quiet_since = None;
                 let label = self.window.last().map_or(Skill::Move, |run| run.label);
                 self.open_contact = Some((start, start_time, label));
                 self.events.push(OnlineEvent::Predicting {
@@ -467,6 +624,7 @@ impl OnlineRecognizer {
                 });
             }
             SymbolicEvent::GripperStarted { index, time } => {
+                self.quiet_since = None;
                 self.events.push(OnlineEvent::GripperMoving {
                     start: index,
                     start_time: time,
@@ -474,30 +632,37 @@ impl OnlineRecognizer {
             }
             SymbolicEvent::SkillDone(segment) => {
                 self.last_end_time = segment.end_time;
-                self.symbolic.push(segment.to_label_run());
+                // Free motion follows every finished skill until something else starts.
+                self.quiet_since = Some(segment.end_time);
                 if let Some(history) = &mut self.history {
                     history.symbolic.push(segment.to_label_run());
                 }
+                // A move that began before a forced cut keeps only its part after it.
+                let mut run = segment.to_label_run();
+                run.range.start = run.range.start.max(self.base);
+                if run.range.is_empty() {
+                    return;
+                }
+                self.symbolic.push(run.clone());
                 if segment.skill == Skill::Contact {
                     self.open_contact = None;
                 }
                 if segment.skill.is_gripper() {
-                    self.finalize_until(segment.end);
+                    self.finalize_until(segment.end, segment.end_time);
                 } else {
-                    self.add_preliminary(segment);
+                    self.add_preliminary(run, segment.end_time);
                 }
             }
         }
     }
 
     /// A finished symbolic part, labelled by the segment classifier if it is a contact.
-    fn add_preliminary(&mut self, segment: SymbolicSegment) {
-        let run = segment.to_label_run();
+    fn add_preliminary(&mut self, run: LabelRun, end_time: f64) {
         let model = Arc::clone(&self.model);
         let stretch = Stretch {
             base: self.base,
             derived: &self.derived,
-            end_time: segment.end_time,
+            end_time,
         };
         let mut segments = task_segments(
             &model,
@@ -524,8 +689,8 @@ impl OnlineRecognizer {
     }
 
     /// Combines everything buffered before `end` (absolute), makes it final, and drops it
-    /// from the buffers.
-    fn finalize_until(&mut self, end: usize) {
+    /// from the buffers. `end_time` is the time just after sample `end - 1`.
+    fn finalize_until(&mut self, end: usize, end_time: f64) {
         let model = Arc::clone(&self.model);
         let range = self.base..end;
         let symbolic: Vec<LabelRun> = self
@@ -537,7 +702,7 @@ impl OnlineRecognizer {
         let stretch = Stretch {
             base: self.base,
             derived: &self.derived,
-            end_time: self.last_end_time,
+            end_time,
         };
         let combined = combine_all(
             &model,
@@ -551,7 +716,7 @@ impl OnlineRecognizer {
         let stretch = Stretch {
             base: self.base,
             derived: &self.derived,
-            end_time: self.last_end_time,
+            end_time,
         };
         let mut segments = task_segments(
             &model,
