@@ -17,7 +17,7 @@ pub use atomic::{read_json, write_atomic, write_json};
 pub use directory::{is_demonstration_file, list_demonstrations};
 pub use error::{FileError, JsonReadError, ReadError, ReadErrorKind};
 pub use format::{COLUMNS, HEADER, LABEL_COLUMN, QUATERNION_TOLERANCE, Shortest};
-pub use reader::{DemoReader, MAX_LINE_BYTES, Record, read_demonstration};
+pub use reader::{DemoReader, MAX_LINE_BYTES, Record, Repair, Repairs, read_demonstration};
 pub use writer::{DemoWriter, write_csv, write_demonstration};
 
 use std::path::Path;

@@ -36,6 +36,61 @@ pub struct Record {
 /// A problem found on a line, before the file name and line number are attached.
 type LineError = (Option<&'static str>, ReadErrorKind);
 
+/// Repairs the reader may make instead of rejecting a file, each off by default; FORMAT.md
+/// specifies them. Every repair made is listed in [`DemoReader::repairs`] so that the caller
+/// can warn about it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Repairs {
+    /// Drop a last line that is cut off (no line ending) and does not parse: what a recorder
+    /// killed in mid-write leaves.
+    pub truncated_last_line: bool,
+    /// Drop a line that repeats the previous sample's line exactly (same text, so the same
+    /// time): what a driver that re-sends its last sample on a missed cycle writes.
+    pub repeated_lines: bool,
+}
+
+impl Repairs {
+    /// Every repair on.
+    pub const ALL: Repairs = Repairs {
+        truncated_last_line: true,
+        repeated_lines: true,
+    };
+}
+
+/// A repair the reader made.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Repair {
+    /// The cut-off last line was dropped.
+    TruncatedLastLine {
+        /// Its line number.
+        line: u64,
+        /// Why it did not parse.
+        problem: String,
+    },
+    /// Lines repeating the previous line exactly were dropped.
+    RepeatedLines {
+        /// The first such line.
+        first_line: u64,
+        /// How many were dropped.
+        count: u64,
+    },
+}
+
+impl std::fmt::Display for Repair {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Repair::TruncatedLastLine { line, problem } => {
+                write!(f, "{line}: dropped the cut-off last line ({problem})")
+            }
+            Repair::RepeatedLines { first_line, count } => write!(
+                f,
+                "{first_line}: dropped {count} line(s) repeating the previous line exactly \
+                 (the first here)"
+            ),
+        }
+    }
+}
+
 /// Streams the records of a demonstration CSV v1, validating each line as it is read.
 ///
 /// The iterator yields `Ok(record)` per sample, or one `Err` and then ends. Besides per-field
@@ -47,7 +102,13 @@ pub struct DemoReader<R> {
     has_label_column: bool,
     /// Number of the last line read.
     line: u64,
+    /// Whether the last line read ended in a line ending (else it ended the input).
+    line_terminated: bool,
     buffer: Vec<u8>,
+    /// The previous sample's line, kept only to recognise an exact repeat.
+    previous_text: Vec<u8>,
+    allowed: Repairs,
+    repairs: Vec<Repair>,
     /// Time and line of the previous sample.
     previous: Option<(f64, u64)>,
     /// Whether the first sample had a label, and its line: every later sample must agree.
@@ -87,7 +148,11 @@ impl<R: BufRead> DemoReader<R> {
             path: path.into(),
             has_label_column: false,
             line: 0,
+            line_terminated: false,
             buffer: Vec::with_capacity(256),
+            previous_text: Vec::new(),
+            allowed: Repairs::default(),
+            repairs: Vec::new(),
             previous: None,
             first_labelled: None,
             pending_blank: None,
@@ -95,6 +160,20 @@ impl<R: BufRead> DemoReader<R> {
         };
         reader.read_header()?;
         Ok(reader)
+    }
+
+    /// Allows the given repairs (none by default) for the rest of the file.
+    pub fn with_repairs(mut self, allowed: Repairs) -> Self {
+        self.allowed = allowed;
+        if allowed.repeated_lines {
+            self.previous_text.reserve(256);
+        }
+        self
+    }
+
+    /// The repairs made so far, in file order; complete once the iterator has ended.
+    pub fn repairs(&self) -> &[Repair] {
+        &self.repairs
     }
 
     /// The file being read, as given.
@@ -109,10 +188,20 @@ impl<R: BufRead> DemoReader<R> {
 
     /// Reads every remaining record into a demonstration whose source is the path.
     pub fn read_all(self) -> Result<Demonstration, ReadError> {
+        self.read_all_repaired().map(|(demo, _)| demo)
+    }
+
+    /// Reads every remaining record into a demonstration, with the repairs made on the way.
+    pub fn read_all_repaired(mut self) -> Result<(Demonstration, Vec<Repair>), ReadError> {
+        let demo = self.collect_demonstration()?;
+        Ok((demo, std::mem::take(&mut self.repairs)))
+    }
+
+    fn collect_demonstration(&mut self) -> Result<Demonstration, ReadError> {
         let path = self.path.clone();
         let mut samples = Vec::new();
         let mut labels = Vec::new();
-        for record in self {
+        for record in self.by_ref() {
             let record = record?;
             samples.push(record.sample);
             labels.extend(record.label);
@@ -157,7 +246,8 @@ impl<R: BufRead> DemoReader<R> {
             };
             return Err(self.error(Some(self.line), (None, kind)));
         }
-        if self.buffer.last() == Some(&b'\n') {
+        self.line_terminated = self.buffer.last() == Some(&b'\n');
+        if self.line_terminated {
             self.buffer.pop();
         }
         if self.buffer.last() == Some(&b'\r') {
@@ -211,17 +301,55 @@ impl<R: BufRead> DemoReader<R> {
                 return Err(self.error(Some(blank), (None, ReadErrorKind::EmptyLine)));
             }
             let line = self.line;
-            let record = parse_record(
+            if self.allowed.repeated_lines
+                && self.previous.is_some()
+                && self.buffer == self.previous_text
+            {
+                match self.repairs.last_mut() {
+                    Some(Repair::RepeatedLines { first_line, count })
+                        if *first_line + *count == line =>
+                    {
+                        *count += 1
+                    }
+                    _ => self.repairs.push(Repair::RepeatedLines {
+                        first_line: line,
+                        count: 1,
+                    }),
+                }
+                continue;
+            }
+            let record = match parse_record(
                 self.text()?,
                 line,
                 self.has_label_column,
                 self.previous,
                 self.first_labelled,
-            )
-            .map_err(|problem| self.error(Some(line), problem))?;
+            ) {
+                Ok(record) => record,
+                // Without a line ending, this line ended the input: the recorder stopped
+                // mid-line. (With one, it is a bad line like any other.)
+                Err(problem)
+                    if self.allowed.truncated_last_line
+                        && !self.line_terminated
+                        && self.previous.is_some() =>
+                {
+                    let (column, kind) = problem;
+                    let problem = match column {
+                        Some(column) => format!("column {column}: {kind}"),
+                        None => kind.to_string(),
+                    };
+                    self.repairs
+                        .push(Repair::TruncatedLastLine { line, problem });
+                    return Ok(None);
+                }
+                Err(problem) => return Err(self.error(Some(line), problem)),
+            };
             self.previous = Some((record.sample.time, line));
             self.first_labelled
                 .get_or_insert((record.label.is_some(), line));
+            if self.allowed.repeated_lines {
+                std::mem::swap(&mut self.buffer, &mut self.previous_text);
+            }
             return Ok(Some(record));
         }
     }

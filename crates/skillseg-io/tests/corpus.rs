@@ -1,7 +1,9 @@
 //! The bad-input corpus (`tests/corpus/`): every file with its expected outcome, so that each
-//! kind of messy real recording has a checked behaviour. New files need an entry here.
+//! kind of messy real recording has a checked behaviour, read strictly and with every repair
+//! allowed. New files need an entry here.
 
-use skillseg_io::{list_demonstrations, read_demonstration};
+use skillseg_core::Demonstration;
+use skillseg_io::{DemoReader, ReadError, Repairs, list_demonstrations};
 use std::path::Path;
 
 /// What reading a corpus file must give.
@@ -14,6 +16,8 @@ enum Expected {
         column: Option<&'static str>,
         says: &'static str,
     },
+    /// Rejected because the bytes cannot be read (corrupt gzip), at whatever line that shows.
+    Unreadable { says: &'static str },
 }
 
 use Expected::*;
@@ -199,19 +203,132 @@ const CORPUS: &[(&str, Expected)] = &[
         rejected_line(4, "empty line inside the data"),
     ),
     ("binary_not_utf8.csv", rejected_line(2, "not valid UTF-8")),
+    (
+        "duplicate_time_different_values.csv",
+        rejected(
+            5,
+            "time",
+            "time 0.04 is not after the previous sample's time 0.04 (line 4)",
+        ),
+    ),
+    (
+        "overflow.csv",
+        rejected(3, "force_z", "`1e400` is not a finite number"),
+    ),
+    (
+        "gripper_state_fraction.csv",
+        rejected(3, "gripper_state", "`0.5` is not a gripper state"),
+    ),
+    (
+        "label_contact.csv",
+        rejected(3, "label", "unknown label `contact`"),
+    ),
+    (
+        "label_wrong_case.csv",
+        rejected(3, "label", "unknown label `Move`"),
+    ),
+    (
+        "time_nan.csv",
+        rejected(3, "time", "`nan` is not a finite number"),
+    ),
+    (
+        "empty_field.csv",
+        rejected(3, "force_z", "the field is empty"),
+    ),
+    (
+        "short_line_with_newline.csv",
+        rejected(4, "torque_y", "found 12 (the line ends before this column)"),
+    ),
+    (
+        "truncated_last_line_crlf.csv",
+        rejected(4, "force_z", "found 10 (the line ends before this column)"),
+    ),
+    (
+        "ok_quaternion_flip_every_sample.csv",
+        Loads {
+            samples: 5,
+            labelled: true,
+        },
+    ),
+    (
+        "ok_spaces_and_tabs.csv",
+        Loads {
+            samples: 5,
+            labelled: true,
+        },
+    ),
+    (
+        "ok_dropout_and_rate_change_2khz_to_20hz.csv",
+        Loads {
+            samples: 60,
+            labelled: true,
+        },
+    ),
+    (
+        "gzip_cut_off.csv.gz",
+        Unreadable {
+            says: "cannot read: ",
+        },
+    ),
+    (
+        "not_gzip.csv.gz",
+        Unreadable {
+            says: "cannot read: invalid gzip header",
+        },
+    ),
 ];
+
+/// The files a repair changes: name, samples kept, and the warning the repair gives. Every
+/// other file has the same outcome with repairs allowed as without.
+const REPAIRED: &[(&str, usize, &str)] = &[
+    (
+        "truncated_last_line.csv",
+        5,
+        "7: dropped the cut-off last line (column force_y: expected 17 fields",
+    ),
+    (
+        "truncated_last_line_crlf.csv",
+        2,
+        "4: dropped the cut-off last line (column force_z: expected 17 fields",
+    ),
+    (
+        "duplicate_time.csv",
+        4,
+        "5: dropped 1 line(s) repeating the previous line exactly",
+    ),
+];
+
+/// Reads a file with the given repairs allowed; returns the demonstration and the warnings.
+fn read(file: &Path, repairs: Repairs) -> Result<(Demonstration, Vec<String>), ReadError> {
+    let (demo, repairs) = DemoReader::open(file)?
+        .with_repairs(repairs)
+        .read_all_repaired()?;
+    Ok((demo, repairs.iter().map(ToString::to_string).collect()))
+}
+
+fn corpus_files() -> Vec<std::path::PathBuf> {
+    let directory = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
+    list_demonstrations(&directory).unwrap()
+}
+
+fn name_of(file: &Path) -> &str {
+    file.file_name().unwrap().to_str().unwrap()
+}
 
 #[test]
 fn every_corpus_file_gives_its_expected_outcome() {
-    let directory = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus");
-    let files = list_demonstrations(&directory).unwrap();
+    let files = corpus_files();
     for file in &files {
-        let name = file.file_name().unwrap().to_str().unwrap();
+        let name = name_of(file);
         let Some((_, expected)) = CORPUS.iter().find(|(known, _)| *known == name) else {
             panic!("{name} has no expected outcome in CORPUS");
         };
-        match (read_demonstration(file), expected) {
-            (Ok(demo), Loads { samples, labelled }) => {
+        match (read(file, Repairs::default()), expected) {
+            (Ok((demo, warnings)), Loads { samples, labelled }) => {
+                assert!(
+                    warnings.is_empty(),
+                    "{name}: strict reading repairs nothing"
+                );
                 assert_eq!(demo.len(), *samples, "{name}");
                 assert_eq!(demo.labels().is_some(), *labelled, "{name}");
             }
@@ -224,9 +341,74 @@ fn every_corpus_file_gives_its_expected_outcome() {
                 );
                 assert!(message.contains(says), "{message:?} lacks {says:?}");
             }
-            (Ok(_), Rejected { says, .. }) => panic!("{name} loaded; expected: {says}"),
+            (Err(err), Unreadable { says }) => {
+                let message = err.to_string();
+                assert!(err.line.is_some() && err.column.is_none(), "{message}");
+                assert!(message.contains(says), "{message:?} lacks {says:?}");
+            }
+            (Ok(_), Rejected { says, .. } | Unreadable { says }) => {
+                panic!("{name} loaded; expected: {says}")
+            }
             (Err(err), Loads { .. }) => panic!("{name} was rejected: {err}"),
         }
     }
     assert_eq!(files.len(), CORPUS.len(), "every CORPUS entry has its file");
+}
+
+#[test]
+fn repairs_change_only_the_files_they_are_for_and_say_so() {
+    for file in &corpus_files() {
+        let name = name_of(file);
+        let strict = read(file, Repairs::default());
+        let repaired = read(file, Repairs::ALL);
+        match REPAIRED.iter().find(|(known, _, _)| *known == name) {
+            Some((_, samples, warning)) => {
+                assert!(strict.is_err(), "{name} needs no repair");
+                let (demo, warnings) = repaired.unwrap_or_else(|err| panic!("{name}: {err}"));
+                assert_eq!(demo.len(), *samples, "{name}");
+                assert_eq!(warnings.len(), 1, "{name}: {warnings:?}");
+                assert!(warnings[0].starts_with(warning), "{name}: {warnings:?}");
+            }
+            None => match (strict, repaired) {
+                (Ok((a, _)), Ok((b, warnings))) => {
+                    assert_eq!(a.samples(), b.samples(), "{name}");
+                    assert!(warnings.is_empty(), "{name}: {warnings:?}");
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                (a, b) => panic!("{name}: {:?} vs {:?}", a.err(), b.err()),
+            },
+        }
+    }
+}
+
+#[test]
+fn repeated_lines_are_counted_in_runs() {
+    let header = skillseg_io::HEADER;
+    let line = |t: &str| format!("{t},0,0,0.5,1,0,0,0,0,0,0,0,0,0,0.085,-1");
+    let text = [
+        header.to_owned(),
+        line("0"),
+        line("0"),
+        line("0"),
+        line("0.1"),
+        line("0.2"),
+        line("0.2"),
+    ]
+    .join("\n");
+    let mut reader = DemoReader::new(text.as_bytes(), "demo.csv")
+        .unwrap()
+        .with_repairs(Repairs {
+            repeated_lines: true,
+            truncated_last_line: false,
+        });
+    let lines: Vec<u64> = reader.by_ref().map(|record| record.unwrap().line).collect();
+    assert_eq!(lines, [2, 5, 6]);
+    let warnings: Vec<String> = reader.repairs().iter().map(ToString::to_string).collect();
+    assert_eq!(
+        warnings,
+        [
+            "3: dropped 2 line(s) repeating the previous line exactly (the first here)",
+            "7: dropped 1 line(s) repeating the previous line exactly (the first here)"
+        ]
+    );
 }
