@@ -1,0 +1,916 @@
+//! The reproduction report: simulate teachers with a fixed seed, train on users 1-3, test on
+//! users 4-6 who were never seen in training, run the real HIRO recordings with the same
+//! sim-trained models, and write `report.md` with its SVG figures.
+
+use crate::ReportError;
+use crate::evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
+use crate::figures::{ComparisonRow, comparison_svg, confusion_svg};
+use crate::tables::{
+    METRICS_HEADER, confusion_table, markdown, metrics_row, per_skill_table, sequence_text,
+    timeline_row,
+};
+use rayon::prelude::*;
+use skillseg_core::{Demonstration, LabelRun, Segment, Skill, label_runs, runs_to_segments};
+use skillseg_eval::{Timeline, contact_onset, contact_share, skill_sequence};
+use skillseg_plot::{BandRow, FigureOptions, demonstration_figure};
+use skillseg_recognize::{RecognizerModel, RecognizerParams, SearchMode, TrainStep};
+use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// The paper's numbers the report puts beside ours.
+mod paper {
+    /// Five-fold cross-validation on the three-user dataset (§3.1).
+    pub const CV_ACCURACY: f64 = 0.922;
+    pub const CV_F1: f64 = 0.93;
+    /// The six untrained users of the laboratory study (Table 4): stamping, assembly, average.
+    pub const TABLE4_F1: [f64; 3] = [0.90, 0.84, 0.87];
+    pub const TABLE4_ACCURACY: [f64; 3] = [0.97, 0.94, 0.96];
+}
+
+/// Targets of issue 4.
+mod target {
+    pub const ACCURACY: f64 = 0.95;
+    pub const F1: f64 = 0.93;
+    pub const ONSET_S: f64 = 0.2;
+    pub const PEG_SHARE: f64 = 0.90;
+}
+
+/// What the report runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportSettings {
+    /// The small setting for tests: fewer users and kinds, two real files.
+    pub quick: bool,
+    /// Simulation seed.
+    pub seed: u64,
+    /// Simulated sampling rate, Hz.
+    pub rate_hz: f64,
+    /// Scoring.
+    pub eval: EvalSettings,
+    /// Directory of the real HIRO recordings; reported as absent if it does not exist.
+    pub real_data: Option<PathBuf>,
+}
+
+impl ReportSettings {
+    /// The report's default setting (seed 42 at 50 Hz, as the built-in default model), full or
+    /// quick, reading the real recordings from `real_data`.
+    pub fn new(quick: bool, real_data: Option<PathBuf>) -> ReportSettings {
+        ReportSettings {
+            quick,
+            seed: 42,
+            rate_hz: 50.0,
+            eval: EvalSettings::default(),
+            real_data,
+        }
+    }
+
+    fn training_users(&self) -> Vec<u32> {
+        if self.quick {
+            vec![1, 2]
+        } else {
+            vec![1, 2, 3]
+        }
+    }
+
+    fn test_users(&self) -> Vec<u32> {
+        if self.quick {
+            vec![4, 5]
+        } else {
+            vec![4, 5, 6]
+        }
+    }
+
+    fn training_kinds(&self) -> Vec<TaskKind> {
+        if self.quick {
+            vec![TaskKind::Batches]
+        } else {
+            TaskKind::ALL.to_vec()
+        }
+    }
+
+    fn test_kinds(&self) -> Vec<TaskKind> {
+        if self.quick {
+            vec![TaskKind::Stamping, TaskKind::Assembly]
+        } else {
+            TaskKind::ALL.to_vec()
+        }
+    }
+}
+
+/// The two recognisers the report compares.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ModelChoice {
+    /// As the paper writes it: greedy search on decision scores, segment SVM trained on whole
+    /// skills only, window labels at the newest sample.
+    Paper,
+    /// The default: exact search on calibrated probabilities.
+    Exact,
+}
+
+impl ModelChoice {
+    /// Both, the paper first.
+    pub const ALL: [ModelChoice; 2] = [ModelChoice::Paper, ModelChoice::Exact];
+
+    /// Short name in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelChoice::Paper => "paper",
+            ModelChoice::Exact => "exact",
+        }
+    }
+
+    /// The training parameters.
+    pub fn params(self) -> RecognizerParams {
+        match self {
+            ModelChoice::Paper => paper_faithful_params(),
+            ModelChoice::Exact => RecognizerParams::default(),
+        }
+    }
+}
+
+/// The paper-faithful recogniser's parameters (as `skillseg train --search paper`).
+pub fn paper_faithful_params() -> RecognizerParams {
+    RecognizerParams {
+        mode: SearchMode::Paper,
+        augment_segments: false,
+        centre_window_labels: false,
+        ..RecognizerParams::default()
+    }
+}
+
+/// The sim-to-real measures of one real recording under one model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RealFileResult {
+    /// Signed error of the combined recogniser's first contact against the labelled one,
+    /// seconds (positive: late). `None` if either has no contact.
+    pub combined_onset_error: Option<f64>,
+    /// The same for the symbolic recogniser's first `contact`.
+    pub symbolic_onset_error: Option<f64>,
+    /// Share of the labelled contact samples the combined recogniser calls `peg_in_hole`.
+    pub peg_share: Option<f64>,
+    /// Number of labelled contact samples.
+    pub contact_samples: usize,
+}
+
+/// The sim-to-real measures of one evaluated real recording.
+pub fn real_file_result(file: &FileEvaluation) -> RealFileResult {
+    let truth_onset = contact_onset(&file.times, &file.truth);
+    let onset_error = |recogniser: Recogniser| {
+        Some(contact_onset(&file.times, file.predicted(recogniser))? - truth_onset?)
+    };
+    RealFileResult {
+        combined_onset_error: onset_error(Recogniser::Combined),
+        symbolic_onset_error: onset_error(Recogniser::Symbolic),
+        peg_share: contact_share(
+            &file.truth,
+            file.predicted(Recogniser::Combined),
+            Skill::PegInHole,
+        ),
+        contact_samples: file.truth.iter().filter(|s| s.is_contact()).count(),
+    }
+}
+
+/// One target of the issue and how far we are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetResult {
+    /// What is asked.
+    pub target: String,
+    /// What we measured.
+    pub measured: String,
+    /// Whether it is met; `None` if it could not be measured.
+    pub met: Option<bool>,
+}
+
+/// The headline results of a report run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportOutcome {
+    /// The report file.
+    pub report: PathBuf,
+    /// Every figure written.
+    pub figures: Vec<PathBuf>,
+    /// The issue's targets.
+    pub targets: Vec<TargetResult>,
+}
+
+type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
+
+/// Simulates the recordings of `users` and `kinds`, in parallel and deterministic.
+fn simulate_users(
+    settings: &ReportSettings,
+    users: &[u32],
+    kinds: Vec<TaskKind>,
+    stage: &str,
+    progress: Progress<'_>,
+) -> Result<Vec<SimulatedDemo>, ReportError> {
+    let params = SimParams {
+        users: users.iter().copied().max().unwrap_or(1),
+        seed: settings.seed,
+        rate_hz: settings.rate_hz,
+        kinds,
+    };
+    let specs: Vec<_> = skillseg_sim::plan(&params)?
+        .into_iter()
+        .filter(|spec| users.contains(&spec.user))
+        .collect();
+    let done = AtomicUsize::new(0);
+    specs
+        .par_iter()
+        .map(|spec| {
+            let demo = skillseg_sim::simulate_spec(&params, spec)?;
+            progress(stage, done.fetch_add(1, Ordering::Relaxed) + 1, specs.len());
+            Ok(demo)
+        })
+        .collect()
+}
+
+fn train(
+    choice: ModelChoice,
+    demos: &[Demonstration],
+    progress: Progress<'_>,
+) -> Result<Arc<RecognizerModel>, ReportError> {
+    let stage_features = format!("{} features", choice.name());
+    let stage_svms = format!("{} SVMs", choice.name());
+    let model = choice.params().fit(demos, &|step, done, total| {
+        let stage = match step {
+            TrainStep::Features => &stage_features,
+            TrainStep::Svms => &stage_svms,
+        };
+        progress(stage, done, total);
+    })?;
+    Ok(Arc::new(model))
+}
+
+/// Evaluates named demonstrations under a model, in parallel.
+fn evaluate_all(
+    model: &Arc<RecognizerModel>,
+    demos: &[(String, &Demonstration)],
+    settings: &EvalSettings,
+    stage: &str,
+    progress: Progress<'_>,
+) -> Result<Vec<FileEvaluation>, ReportError> {
+    let done = AtomicUsize::new(0);
+    demos
+        .par_iter()
+        .map(|(name, demo)| {
+            let result = FileEvaluation::compute(model, name, demo, settings);
+            progress(stage, done.fetch_add(1, Ordering::Relaxed) + 1, demos.len());
+            result
+        })
+        .collect()
+}
+
+fn segments_of(demo: &Demonstration, labels: &[Skill]) -> Vec<Segment> {
+    let runs: Vec<LabelRun> = label_runs(labels);
+    runs_to_segments(&runs, &demo.times(), demo.end_time())
+}
+
+fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
+    skillseg_io::write_atomic(path, |out| out.write_all(text.as_bytes()))
+        .map_err(|err| ReportError::File(err.to_string()))
+}
+
+/// Collects figures as they are written, with their Markdown links.
+struct Figures<'a> {
+    directory: &'a Path,
+    written: Vec<PathBuf>,
+}
+
+impl Figures<'_> {
+    /// Writes `svg` as `name` and returns the Markdown image link.
+    fn add(&mut self, name: &str, alt: &str, svg: &str) -> Result<String, ReportError> {
+        let path = self.directory.join(name);
+        write_text(&path, svg)?;
+        self.written.push(path);
+        Ok(format!("![{alt}]({name})\n"))
+    }
+}
+
+fn yes_no(met: bool) -> &'static str {
+    if met { "yes" } else { "**no**" }
+}
+
+fn signed(value: Option<f64>) -> String {
+    value.map_or_else(|| "–".to_owned(), |v| format!("{v:+.3}"))
+}
+
+fn share(value: Option<f64>) -> String {
+    value.map_or_else(|| "–".to_owned(), |v| format!("{:.1} %", 100.0 * v))
+}
+
+/// Runs every experiment and writes `out/report.md` with its figures. `progress(stage, done,
+/// total)` reports each stage's work as it finishes.
+pub fn write_report(
+    settings: &ReportSettings,
+    out: &Path,
+    progress: Progress<'_>,
+) -> Result<ReportOutcome, ReportError> {
+    let started = Instant::now();
+    std::fs::create_dir_all(out)
+        .map_err(|err| ReportError::File(format!("creating {}: {err}", out.display())))?;
+    let training_users = settings.training_users();
+    let test_users = settings.test_users();
+    let training = simulate_users(
+        settings,
+        &training_users,
+        settings.training_kinds(),
+        "simulating training users",
+        progress,
+    )?;
+    let test = simulate_users(
+        settings,
+        &test_users,
+        settings.test_kinds(),
+        "simulating test users",
+        progress,
+    )?;
+    let training_demos: Vec<Demonstration> =
+        training.iter().map(|d| d.demonstration.clone()).collect();
+    let models = ModelChoice::ALL
+        .iter()
+        .map(|&choice| Ok((choice, train(choice, &training_demos, progress)?)))
+        .collect::<Result<Vec<_>, ReportError>>()?;
+
+    let test_named: Vec<(String, &Demonstration)> = test
+        .iter()
+        .map(|d| (d.name.clone(), &d.demonstration))
+        .collect();
+    let mut held_out = Vec::new();
+    for (choice, model) in &models {
+        let stage = format!("testing {}", choice.name());
+        held_out.push(evaluate_all(
+            model,
+            &test_named,
+            &settings.eval,
+            &stage,
+            progress,
+        )?);
+    }
+
+    // The real recordings, if present, with the same sim-trained models.
+    let real_directory = settings.real_data.as_ref().filter(|d| d.is_dir());
+    let mut real_demos: Vec<(String, Demonstration)> = Vec::new();
+    if let Some(directory) = real_directory {
+        let mut files = skillseg_io::list_demonstrations(directory)
+            .map_err(|err| ReportError::File(err.to_string()))?;
+        if settings.quick {
+            files.truncate(2);
+        }
+        for file in files {
+            let demo = skillseg_io::read_demonstration(&file)
+                .map_err(|err| ReportError::File(err.to_string()))?;
+            let name = file
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            real_demos.push((name, demo));
+        }
+    }
+    let real_named: Vec<(String, &Demonstration)> =
+        real_demos.iter().map(|(n, d)| (n.clone(), d)).collect();
+    let mut real = Vec::new();
+    for (choice, model) in &models {
+        let stage = format!("real data {}", choice.name());
+        real.push(evaluate_all(
+            model,
+            &real_named,
+            &settings.eval,
+            &stage,
+            progress,
+        )?);
+    }
+
+    let mut figures = Figures {
+        directory: out,
+        written: Vec::new(),
+    };
+    let mut md = String::new();
+    let kinds_text = |kinds: &[TaskKind]| {
+        kinds
+            .iter()
+            .map(|k| k.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = writeln!(md, "# skillseg: reproduction of the paper's experiments\n");
+    let _ = writeln!(
+        md,
+        "Simulated teachers, seed {}, {} Hz{}. Trained on users {:?} ({}; {} recordings), \
+         tested on users {:?} ({}; {} recordings) who were never seen in training. Line \
+         tolerance ±{} s; time-line Douglas-Peucker tolerance {} m. Two recognisers: **paper** \
+         (greedy search on SVM decision scores, as §2 writes it) and **exact** (the default: \
+         calibrated probabilities, exact search of the segments pool). Generated by `skillseg \
+         report`.\n",
+        settings.seed,
+        settings.rate_hz,
+        if settings.quick {
+            ", quick setting"
+        } else {
+            ""
+        },
+        training_users,
+        kinds_text(&settings.training_kinds()),
+        training.len(),
+        test_users,
+        kinds_text(&settings.test_kinds()),
+        test.len(),
+        settings.eval.tolerance,
+        settings.eval.timeline_epsilon,
+    );
+
+    // Held-out users, every mode side by side.
+    let exact_index = 1;
+    let mut section = String::new();
+    let mut rows = Vec::new();
+    for ((choice, _), files) in models.iter().zip(&held_out) {
+        for recogniser in Recogniser::ALL {
+            rows.push(metrics_row(
+                choice.name(),
+                recogniser,
+                &Totals::of(files, recogniser),
+            ));
+        }
+    }
+    rows.push(timeline_row(
+        &Totals::timeline(&held_out[0]),
+        held_out[0].len(),
+    ));
+    let _ = writeln!(section, "## Held-out simulated users (§3.1, Table 4)\n");
+    let _ = writeln!(section, "{}", markdown(&METRICS_HEADER, &rows));
+    let _ = writeln!(
+        section,
+        "The paper: C = {:.3}, line F1 = {:.2} in five-fold cross-validation (§3.1); C = {:.2}, \
+         F1 = {:.2} with six untrained users (Table 4). The time-line representation uses no \
+         recogniser; its lines are the Douglas-Peucker notable points of the trajectory and \
+         the gripper events.\n",
+        paper::CV_ACCURACY,
+        paper::CV_F1,
+        paper::TABLE4_ACCURACY[2],
+        paper::TABLE4_F1[2],
+    );
+    let exact_combined = Totals::of(&held_out[exact_index], Recogniser::Combined);
+    let paper_combined = Totals::of(&held_out[0], Recogniser::Combined);
+
+    // Confusion matrices.
+    let _ = writeln!(section, "## Confusion matrix (Fig. 5)\n");
+    for ((choice, _), files) in models.iter().zip(&held_out) {
+        let totals = Totals::of(files, Recogniser::Combined);
+        let title = format!(
+            "combined recogniser ({}), held-out users {:?}: C = {:.3}",
+            choice.name(),
+            test_users,
+            totals.accuracy()
+        );
+        let svg = confusion_svg(&totals.confusion, &title)?;
+        section.push_str(&figures.add(
+            &format!("confusion-{}.svg", choice.name()),
+            &format!("confusion matrix, {}", choice.name()),
+            &svg,
+        )?);
+        let _ = writeln!(
+            section,
+            "\nRow-normalised ({}):\n\n{}\nPer skill ({}), with the paper's recall:\n\n{}",
+            choice.name(),
+            confusion_table(&totals.confusion),
+            choice.name(),
+            per_skill_table(&totals.confusion, true)
+        );
+        if let Some((truth, predicted, value)) = largest_confusion(&totals) {
+            let _ = writeln!(
+                section,
+                "Largest confusion ({}): {:.0} % of `{}` samples labelled `{}`.\n",
+                choice.name(),
+                100.0 * value,
+                truth.name(),
+                predicted.name()
+            );
+        }
+    }
+
+    // Fig. 7: one demonstration with many skills, every recogniser.
+    let figure_index = test
+        .iter()
+        .position(|d| d.kind == TaskKind::Random)
+        .or_else(|| test.iter().position(|d| d.kind == TaskKind::Assembly))
+        .unwrap_or(0);
+    if let Some(demo) = test.get(figure_index) {
+        let _ = writeln!(section, "## Comparison of approaches (Fig. 7)\n");
+        let demonstration = &demo.demonstration;
+        let timeline = Timeline::of(demonstration.samples(), settings.eval.timeline_epsilon);
+        let mut rows = vec![ComparisonRow {
+            name: "truth".into(),
+            segments: segments_of(demonstration, &held_out[0][figure_index].truth),
+        }];
+        let mut table_rows = Vec::new();
+        for ((choice, _), files) in models.iter().zip(&held_out) {
+            let file = &files[figure_index];
+            for recogniser in Recogniser::ALL {
+                // The symbolic recogniser does not depend on the model; show it once.
+                if recogniser == Recogniser::Symbolic && *choice != ModelChoice::Paper {
+                    continue;
+                }
+                let name = if recogniser == Recogniser::Symbolic {
+                    "1a symbolic".to_owned()
+                } else {
+                    format!(
+                        "{} {} ({})",
+                        recogniser.stage(),
+                        recogniser.name(),
+                        choice.name()
+                    )
+                };
+                rows.push(ComparisonRow {
+                    name: name.clone(),
+                    segments: segments_of(demonstration, file.predicted(recogniser)),
+                });
+                let m = file.metrics(recogniser);
+                table_rows.push(vec![
+                    name,
+                    format!("{:.3}", m.accuracy),
+                    format!("{:.3}", m.lines.f1()),
+                    format!("{} / {}", m.predicted_segments, m.true_segments),
+                    m.sequence_edit_distance.to_string(),
+                ]);
+            }
+        }
+        let timeline_lines = held_out[0][figure_index].timeline;
+        table_rows.push(vec![
+            "time-line [51]".into(),
+            "–".into(),
+            format!("{:.3}", timeline_lines.f1()),
+            format!(
+                "{} / {}",
+                timeline.lines().len() + 1,
+                held_out[0][figure_index].metrics[0].true_segments
+            ),
+            "–".into(),
+        ]);
+        let title = format!(
+            "{} (held-out user {}): recognisers and time-line",
+            demo.name, demo.user
+        );
+        let svg = comparison_svg(demonstration, &rows, &timeline, &title)?;
+        section.push_str(&figures.add("comparison.svg", "comparison of approaches", &svg)?);
+        let _ = writeln!(
+            section,
+            "\n`{}`: black dots and ticks are the time-line's notable points, purple ticks its \
+             gripper events.\n\n{}",
+            demo.name,
+            markdown(
+                &["row", "C", "line F1", "segments / true", "edit distance"],
+                &table_rows
+            )
+        );
+    }
+
+    // Figs. 9 and 11 and Tables 3 and 4.
+    let _ = writeln!(section, "## Stamping and assembly tasks (Figs. 9 and 11)\n");
+    let mut table3 = Vec::new();
+    let (mut followed, mut followed_ok, mut deviated, mut deviated_ok) = (0, 0, 0, 0);
+    for kind in [TaskKind::Stamping, TaskKind::Assembly] {
+        for (i, demo) in test.iter().enumerate().filter(|(_, d)| d.kind == kind) {
+            let truth = &held_out[0][i].truth;
+            let segment_rows: Vec<(String, Vec<Segment>)> = models
+                .iter()
+                .zip(&held_out)
+                .map(|((choice, _), files)| {
+                    (
+                        format!("4 combined ({})", choice.name()),
+                        segments_of(
+                            &demo.demonstration,
+                            files[i].predicted(Recogniser::Combined),
+                        ),
+                    )
+                })
+                .collect();
+            let band_rows: Vec<BandRow<'_>> = segment_rows
+                .iter()
+                .map(|(name, segments)| BandRow { name, segments })
+                .collect();
+            let options = FigureOptions {
+                title: Some(format!(
+                    "{} (held-out user {}, strategy {})",
+                    demo.name,
+                    demo.user,
+                    demo.strategy.as_deref().unwrap_or("-")
+                )),
+                ..FigureOptions::default()
+            };
+            let svg = demonstration_figure(&demo.demonstration, &band_rows, &options)
+                .map_err(|err| ReportError::Figure(err.to_string()))?;
+            section.push_str(&figures.add(&format!("{}.svg", demo.name), &demo.name, &svg)?);
+            section.push('\n');
+            let instructed = demo.strategy.as_deref() == Some("instructed");
+            let exact_ok = held_out[exact_index][i].sequence_exact(Recogniser::Combined);
+            if instructed {
+                followed += 1;
+                followed_ok += usize::from(exact_ok);
+            } else {
+                deviated += 1;
+                deviated_ok += usize::from(exact_ok);
+            }
+            let mut row = vec![
+                kind.name().to_owned(),
+                demo.user.to_string(),
+                demo.strategy.clone().unwrap_or_default(),
+                sequence_text(&skill_sequence(truth)),
+            ];
+            for files in &held_out {
+                let file = &files[i];
+                let recognised = skill_sequence(file.predicted(Recogniser::Combined));
+                row.push(if file.sequence_exact(Recogniser::Combined) {
+                    "= as performed".to_owned()
+                } else {
+                    sequence_text(&recognised)
+                });
+            }
+            table3.push(row);
+        }
+    }
+    let _ = writeln!(
+        section,
+        "## Table 3 analogue: recognised task representations\n"
+    );
+    let _ = writeln!(
+        section,
+        "{}\n“= as performed” means the recognised sequence equals the performed one exactly.\n",
+        markdown(
+            &[
+                "task",
+                "user",
+                "strategy",
+                "performed (truth)",
+                "recognised, paper",
+                "recognised, exact"
+            ],
+            &table3
+        )
+    );
+
+    let _ = writeln!(section, "## Table 4 analogue: F1 and C per task\n");
+    let mut table4 = Vec::new();
+    for ((choice, _), files) in models.iter().zip(&held_out) {
+        let per_kind = |kind: Option<TaskKind>| {
+            Totals::of(
+                files
+                    .iter()
+                    .zip(&test)
+                    .filter(|(_, d)| match kind {
+                        Some(kind) => d.kind == kind,
+                        None => matches!(d.kind, TaskKind::Stamping | TaskKind::Assembly),
+                    })
+                    .map(|(f, _)| f),
+                Recogniser::Combined,
+            )
+        };
+        let columns = [
+            per_kind(Some(TaskKind::Stamping)),
+            per_kind(Some(TaskKind::Assembly)),
+            per_kind(None),
+        ];
+        table4.push(
+            std::iter::once(format!("F1, {}", choice.name()))
+                .chain(columns.iter().map(|t| format!("{:.3}", t.f1())))
+                .collect(),
+        );
+        table4.push(
+            std::iter::once(format!("C, {}", choice.name()))
+                .chain(columns.iter().map(|t| format!("{:.3}", t.accuracy())))
+                .collect(),
+        );
+    }
+    table4.push(
+        std::iter::once("F1, the paper".to_owned())
+            .chain(paper::TABLE4_F1.iter().map(|v| format!("{v:.2}")))
+            .collect(),
+    );
+    table4.push(
+        std::iter::once("C, the paper".to_owned())
+            .chain(paper::TABLE4_ACCURACY.iter().map(|v| format!("{v:.2}")))
+            .collect(),
+    );
+    let _ = writeln!(
+        section,
+        "{}\nOurs pools the samples and lines of the held-out users' stamping and assembly \
+         recordings (combined recogniser); the paper's are its six untrained subjects.\n",
+        markdown(&["", "stamping", "assembly", "both"], &table4)
+    );
+
+    // Real data.
+    let _ = writeln!(section, "## Real data: HIRO snap assembly (sim-to-real)\n");
+    let mut onset_ok = None;
+    let mut pooled_share = None;
+    let mut worst_onset = None;
+    match (real_directory, &settings.real_data) {
+        (None, Some(directory)) => {
+            let _ = writeln!(
+                section,
+                "**The real recordings are absent**: {} does not exist, so nothing was \
+                 measured on real data.\n",
+                directory.display()
+            );
+        }
+        (None, None) => {
+            let _ = writeln!(
+                section,
+                "**No real-data directory was given**; nothing measured.\n"
+            );
+        }
+        (Some(directory), _) => {
+            let _ = writeln!(
+                section,
+                "{} recordings from {}, run with the models trained only on the simulated \
+                 users above. Onset error: first recognised contact minus first labelled contact \
+                 (positive: late). peg share: labelled contact samples that the combined \
+                 recogniser calls `peg_in_hole`.\n",
+                real.first().map_or(0, Vec::len),
+                directory.display()
+            );
+            let mut rows = Vec::new();
+            let mut all_ok = true;
+            for ((choice, _), files) in models.iter().zip(&real) {
+                let (mut contact, mut peg) = (0.0, 0.0);
+                for file in files {
+                    let result = real_file_result(file);
+                    let within = result
+                        .combined_onset_error
+                        .is_some_and(|e| e.abs() <= target::ONSET_S);
+                    if *choice == ModelChoice::Exact {
+                        all_ok &= within;
+                        let error = result.combined_onset_error.map_or(f64::INFINITY, f64::abs);
+                        worst_onset = Some(worst_onset.map_or(error, |w: f64| w.max(error)));
+                    }
+                    contact += result.contact_samples as f64;
+                    peg += result.peg_share.unwrap_or(0.0) * result.contact_samples as f64;
+                    rows.push(vec![
+                        file.name.clone(),
+                        choice.name().to_owned(),
+                        sequence_text(&skill_sequence(&file.truth)),
+                        sequence_text(&skill_sequence(file.predicted(Recogniser::Combined))),
+                        signed(result.symbolic_onset_error),
+                        signed(result.combined_onset_error),
+                        share(result.peg_share),
+                        format!("{:.3}", file.metrics(Recogniser::Combined).accuracy),
+                        format!("{:.3}", file.metrics(Recogniser::Symbolic).lines.f1()),
+                        format!("{:.3}", file.metrics(Recogniser::Combined).lines.f1()),
+                    ]);
+                }
+                let pooled = (contact > 0.0).then(|| peg / contact);
+                if *choice == ModelChoice::Exact {
+                    pooled_share = pooled;
+                }
+                let totals = Totals::of(files, Recogniser::Combined);
+                rows.push(vec![
+                    "**all**".into(),
+                    choice.name().to_owned(),
+                    "".into(),
+                    format!("{} / {} exact", totals.exact_sequences, totals.files),
+                    "".into(),
+                    "".into(),
+                    share(pooled),
+                    format!("{:.3}", totals.accuracy()),
+                    format!("{:.3}", Totals::of(files, Recogniser::Symbolic).f1()),
+                    format!("{:.3}", totals.f1()),
+                ]);
+            }
+            if !real[0].is_empty() {
+                onset_ok = Some(all_ok);
+            }
+            let _ = writeln!(
+                section,
+                "{}",
+                markdown(
+                    &[
+                        "file",
+                        "model",
+                        "labelled",
+                        "recognised (combined)",
+                        "onset error symbolic [s]",
+                        "onset error combined [s]",
+                        "peg share",
+                        "C",
+                        "F1 symbolic",
+                        "F1 combined",
+                    ],
+                    &rows
+                )
+            );
+            if let Some((name, demo)) = real_demos.first() {
+                let segment_rows: Vec<(String, Vec<Segment>)> = models
+                    .iter()
+                    .zip(&real)
+                    .flat_map(|((choice, _), files)| {
+                        [Recogniser::Symbolic, Recogniser::Combined].map(|r| {
+                            (
+                                format!("{} {} ({})", r.stage(), r.name(), choice.name()),
+                                segments_of(demo, files[0].predicted(r)),
+                            )
+                        })
+                    })
+                    .collect();
+                let band_rows: Vec<BandRow<'_>> = segment_rows
+                    .iter()
+                    .map(|(name, segments)| BandRow { name, segments })
+                    .collect();
+                let options = FigureOptions {
+                    height: 820,
+                    title: Some(format!("{name} (real, HIRO), sim-trained models")),
+                    ..FigureOptions::default()
+                };
+                let svg = demonstration_figure(demo, &band_rows, &options)
+                    .map_err(|err| ReportError::Figure(err.to_string()))?;
+                section.push_str(&figures.add("real-hiro.svg", name, &svg)?);
+                section.push('\n');
+            }
+        }
+    }
+
+    // Targets first in the report, measured on the default (exact) recogniser.
+    let mut targets = vec![
+        TargetResult {
+            target: format!("held-out users: C ≥ {}", target::ACCURACY),
+            measured: format!(
+                "C = {:.3} (paper mode {:.3})",
+                exact_combined.accuracy(),
+                paper_combined.accuracy()
+            ),
+            met: Some(exact_combined.accuracy() >= target::ACCURACY),
+        },
+        TargetResult {
+            target: format!("held-out users: line F1 ≥ {}", target::F1),
+            measured: format!(
+                "F1 = {:.3} (paper mode {:.3})",
+                exact_combined.f1(),
+                paper_combined.f1()
+            ),
+            met: Some(exact_combined.f1() >= target::F1),
+        },
+        TargetResult {
+            target: "instructed stamping/assembly sequence recognised exactly".into(),
+            measured: format!("{followed_ok} / {followed} held-out users"),
+            met: (followed > 0).then_some(followed_ok == followed),
+        },
+        TargetResult {
+            target: "Table 3's deviating strategies recognised as performed".into(),
+            measured: format!("{deviated_ok} / {deviated} held-out users"),
+            met: (deviated > 0).then_some(deviated_ok == deviated),
+        },
+    ];
+    targets.push(TargetResult {
+        target: format!("real HIRO: contact onset within ±{} s", target::ONSET_S),
+        measured: worst_onset.map_or_else(
+            || "not measured".to_owned(),
+            |w| format!("largest |error| {w:.3} s"),
+        ),
+        met: onset_ok,
+    });
+    targets.push(TargetResult {
+        target: format!(
+            "real HIRO: ≥ {:.0} % of contact samples `peg_in_hole`",
+            100.0 * target::PEG_SHARE
+        ),
+        measured: share(pooled_share),
+        met: pooled_share.map(|s| s >= target::PEG_SHARE),
+    });
+    let target_rows: Vec<Vec<String>> = targets
+        .iter()
+        .map(|t| {
+            vec![
+                t.target.clone(),
+                t.measured.clone(),
+                t.met.map_or("not measured", yes_no).to_owned(),
+            ]
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "## Targets (issue 4)\n\nMeasured on the default (exact) combined recogniser; nothing \
+         was tuned to the test users.\n\n{}",
+        markdown(&["target", "measured", "met"], &target_rows)
+    );
+    md.push_str(&section);
+    let _ = writeln!(
+        md,
+        "---\nWritten in {:.0} s.",
+        started.elapsed().as_secs_f64()
+    );
+    let report = out.join("report.md");
+    write_text(&report, &md)?;
+    Ok(ReportOutcome {
+        report,
+        figures: figures.written,
+        targets,
+    })
+}
+
+/// The largest off-diagonal share of the row-normalised confusion matrix.
+fn largest_confusion(totals: &Totals) -> Option<(Skill, Skill, f64)> {
+    let shares = totals.confusion.row_normalised();
+    let labels = skillseg_eval::CONFUSION_LABELS;
+    (0..11)
+        .flat_map(|i| (0..11).filter(move |&j| j != i).map(move |j| (i, j)))
+        .map(|(i, j)| (labels[i], labels[j], shares[i][j]))
+        .filter(|(_, _, v)| *v > 0.0)
+        .max_by(|a, b| a.2.total_cmp(&b.2))
+}
