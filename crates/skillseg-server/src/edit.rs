@@ -1,0 +1,399 @@
+//! Corrections of the recognised task (paper §4.1 debug phase, §4.6): relabel, delete, merge,
+//! split and replace, kept as a log so that they can be undone, redone and replayed after a
+//! restart.
+//!
+//! An edit names segments by the recording they come from and their first sample, never by
+//! their position in the list: the recogniser keeps appending final segments while the teacher
+//! corrects earlier ones, and positions would shift under the log.
+
+use serde::{Deserialize, Serialize};
+use skillseg_core::{LabelRun, Sample, Skill};
+use skillseg_recognize::task::{TASK_SCHEMA_VERSION, task_segments};
+use skillseg_recognize::{Stage, TaskProgram, TaskSegment};
+use thiserror::Error;
+
+/// A segment of the edited program: which recording (take) it is from, and its first sample
+/// there.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct SegmentRef {
+    /// Index of the take (0 is the main demonstration, later ones are replacements).
+    pub take: usize,
+    /// The segment's `start_index` in that take.
+    pub start_index: usize,
+}
+
+/// One correction, as stored in the log.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "op", rename_all = "snake_case")]
+pub enum Edit {
+    /// Give a segment another skill label.
+    Relabel {
+        /// The segment.
+        segment: SegmentRef,
+        /// Its new skill.
+        label: Skill,
+    },
+    /// Drop a segment from the program.
+    Delete {
+        /// The segment.
+        segment: SegmentRef,
+    },
+    /// Join a segment with the one after it; the result keeps the first one's label.
+    Merge {
+        /// The first segment.
+        segment: SegmentRef,
+        /// The one after it, of the same take.
+        next: SegmentRef,
+    },
+    /// Cut a segment in two at the first sample at or after `time`; both keep the label.
+    Split {
+        /// The segment.
+        segment: SegmentRef,
+        /// Time on the take's clock, seconds.
+        time: f64,
+    },
+    /// Put the final segments of another take in place of a segment.
+    Replace {
+        /// The segment.
+        segment: SegmentRef,
+        /// The take that replaces it.
+        take: usize,
+    },
+}
+
+/// Why an edit cannot be applied.
+#[derive(Debug, Error, PartialEq)]
+pub enum EditError {
+    /// The segment is not in the program (any more).
+    #[error("no segment of take {} starting at sample {} in the program", .0.take, .0.start_index)]
+    NoSuchSegment(SegmentRef),
+    /// Merge of segments that are not direct neighbours in one recording.
+    #[error("only neighbouring segments of the same recording can be merged")]
+    NotNeighbours,
+    /// Split outside the segment, or so that a part would be empty.
+    #[error("split time {0} s is not inside the segment")]
+    SplitOutside(f64),
+    /// The replacing take does not exist or has no final segments.
+    #[error("take {0} has no final segments to put in")]
+    EmptyTake(usize),
+}
+
+/// A segment of the edited program with the take it comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProgramSegment {
+    /// The take the segment's indices and times refer to.
+    pub take: usize,
+    /// The segment, on that take's clock.
+    pub segment: TaskSegment,
+}
+
+impl ProgramSegment {
+    /// How edits refer to this segment.
+    pub fn reference(&self) -> SegmentRef {
+        SegmentRef {
+            take: self.take,
+            start_index: self.segment.start_index,
+        }
+    }
+}
+
+/// What edits need to know about the recordings: the samples of each take and its final
+/// segments.
+pub trait Takes {
+    /// The samples recorded in `take` (empty if there is no such take).
+    fn samples(&self, take: usize) -> &[Sample];
+    /// The final segments of `take`.
+    fn final_segments(&self, take: usize) -> Vec<TaskSegment>;
+}
+
+fn find(program: &[ProgramSegment], segment: SegmentRef) -> Result<usize, EditError> {
+    program
+        .iter()
+        .position(|s| s.reference() == segment)
+        .ok_or(EditError::NoSuchSegment(segment))
+}
+
+/// Re-derives a final segment over `range` of a take's samples, so that its parameters (peak
+/// force, path, ...) describe what it now covers. `end_time` closes the range if it reaches the
+/// end of the take.
+fn rebuild(
+    takes: &dyn Takes,
+    take: usize,
+    label: Skill,
+    range: std::ops::Range<usize>,
+    end_time: f64,
+) -> ProgramSegment {
+    let samples = takes.samples(take);
+    let run = LabelRun { label, range };
+    let mut segments = task_segments(&[run], samples, end_time, Stage::Final);
+    ProgramSegment {
+        take,
+        segment: segments.remove(0),
+    }
+}
+
+/// Applies one edit to the program.
+pub fn apply(
+    program: &mut Vec<ProgramSegment>,
+    edit: &Edit,
+    takes: &dyn Takes,
+) -> Result<(), EditError> {
+    match *edit {
+        Edit::Relabel { segment, label } => {
+            let position = find(program, segment)?;
+            program[position].segment.label = label;
+        }
+        Edit::Delete { segment } => {
+            let position = find(program, segment)?;
+            program.remove(position);
+        }
+        Edit::Merge { segment, next } => {
+            let position = find(program, segment)?;
+            let (first, second) = match program.get(position..position + 2) {
+                Some([first, second]) if second.reference() == next => (first, second),
+                _ => return Err(EditError::NotNeighbours),
+            };
+            if first.take != second.take
+                || first.segment.end_index != second.segment.start_index
+                || second.segment.end_index > takes.samples(first.take).len()
+            {
+                return Err(EditError::NotNeighbours);
+            }
+            let merged = rebuild(
+                takes,
+                first.take,
+                first.segment.label,
+                first.segment.start_index..second.segment.end_index,
+                second.segment.end,
+            );
+            program.splice(position..position + 2, [merged]);
+        }
+        Edit::Split { segment, time } => {
+            let position = find(program, segment)?;
+            let original = &program[position];
+            let samples = takes.samples(original.take);
+            let range = original.segment.start_index..original.segment.end_index;
+            let cut = samples
+                .get(range.clone())
+                .and_then(|inside| inside.iter().position(|s| s.time >= time))
+                .map(|offset| range.start + offset)
+                .filter(|&cut| cut > range.start && cut < range.end)
+                .ok_or(EditError::SplitOutside(time))?;
+            let (take, label, end) = (original.take, original.segment.label, original.segment.end);
+            let first = rebuild(takes, take, label, range.start..cut, end);
+            let second = rebuild(takes, take, label, cut..range.end, end);
+            program.splice(position..position + 1, [first, second]);
+        }
+        Edit::Replace { segment, take } => {
+            let position = find(program, segment)?;
+            let replacement: Vec<ProgramSegment> = takes
+                .final_segments(take)
+                .into_iter()
+                .map(|segment| ProgramSegment { take, segment })
+                .collect();
+            if replacement.is_empty() {
+                return Err(EditError::EmptyTake(take));
+            }
+            program.splice(position..position + 1, replacement);
+        }
+    }
+    Ok(())
+}
+
+/// The edited program: the main take's final segments with every edit of the log applied in
+/// order. An edit that no longer applies (which a validated log never contains) is skipped, so
+/// a damaged session file still opens.
+pub fn edited_program(takes: &dyn Takes, edits: &[Edit]) -> Vec<ProgramSegment> {
+    let mut program: Vec<ProgramSegment> = takes
+        .final_segments(0)
+        .into_iter()
+        .map(|segment| ProgramSegment { take: 0, segment })
+        .collect();
+    for edit in edits {
+        let _ = apply(&mut program, edit, takes);
+    }
+    program
+}
+
+/// The task program in the engine's schema (`TASK_FORMAT.md`).
+///
+/// Segments are laid end to end on one clock starting at the first segment's start, so the
+/// exported program tiles as the schema requires even after deletions and replacements from
+/// other recordings; without such edits the indices and times are those of the recording.
+/// Parameters (positions, forces) are the measured ones.
+pub fn export(segments: &[TaskSegment]) -> TaskProgram {
+    let mut index = 0;
+    let mut time = segments.first().map_or(0.0, |s| s.start);
+    let segments = segments
+        .iter()
+        .map(|segment| {
+            let length = segment.end_index - segment.start_index;
+            let duration = segment.end - segment.start;
+            let placed = TaskSegment {
+                start_index: index,
+                end_index: index + length,
+                start: time,
+                end: time + duration,
+                ..segment.clone()
+            };
+            index += length;
+            time += duration;
+            placed
+        })
+        .collect();
+    TaskProgram {
+        schema_version: TASK_SCHEMA_VERSION,
+        segments,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skillseg_core::GripperState;
+    use skillseg_core::nalgebra::{Quaternion, Vector3};
+
+    /// Two takes of ten samples at 1 Hz: take 0 is move, press, move; take 1 slide, contour.
+    struct Fixture {
+        samples: Vec<Sample>,
+    }
+
+    impl Takes for Fixture {
+        fn samples(&self, _take: usize) -> &[Sample] {
+            &self.samples
+        }
+        fn final_segments(&self, take: usize) -> Vec<TaskSegment> {
+            let runs = match take {
+                0 => vec![(Skill::Move, 0..3), (Skill::Press, 3..6), (Skill::Move, 6..10)],
+                1 => vec![(Skill::Slide, 0..4), (Skill::Contour, 4..10)],
+                _ => vec![],
+            };
+            let runs: Vec<_> = runs
+                .into_iter()
+                .map(|(label, range)| LabelRun { label, range })
+                .collect();
+            task_segments(&runs, &self.samples, 10.0, Stage::Final)
+        }
+    }
+
+    fn fixture() -> Fixture {
+        let samples = (0..10)
+            .map(|i| Sample {
+                time: i as f64,
+                position: Vector3::new(0.0, 0.0, 0.2),
+                orientation: Quaternion::new(1.0, 0.0, 0.0, 0.0),
+                force: Vector3::new(0.0, 0.0, -(i as f64)),
+                torque: Vector3::zeros(),
+                gripper_width: 0.085,
+                gripper_state: GripperState::NoObject,
+            })
+            .collect();
+        Fixture { samples }
+    }
+
+    fn at(take: usize, start_index: usize) -> SegmentRef {
+        SegmentRef { take, start_index }
+    }
+
+    fn labels(program: &[ProgramSegment]) -> Vec<(Skill, usize, usize)> {
+        program
+            .iter()
+            .map(|s| (s.segment.label, s.segment.start_index, s.segment.end_index))
+            .collect()
+    }
+
+    #[test]
+    fn merge_and_split_recompute_the_parameters() {
+        let takes = fixture();
+        let program = edited_program(
+            &takes,
+            &[Edit::Merge {
+                segment: at(0, 0),
+                next: at(0, 3),
+            }],
+        );
+        assert_eq!(
+            labels(&program),
+            [(Skill::Move, 0, 6), (Skill::Move, 6, 10)]
+        );
+        assert_eq!(program[0].segment.parameters.peak_force, 5.0);
+        let program = edited_program(
+            &takes,
+            &[Edit::Split {
+                segment: at(0, 6),
+                time: 7.5,
+            }],
+        );
+        assert_eq!(
+            labels(&program)[2..],
+            [(Skill::Move, 6, 8), (Skill::Move, 8, 10)]
+        );
+        assert_eq!(program[2].segment.end, 8.0);
+        assert_eq!(program[3].segment.end, 10.0);
+    }
+
+    #[test]
+    fn invalid_edits_are_refused() {
+        let takes = fixture();
+        let mut program = edited_program(&takes, &[]);
+        let not_neighbours = Edit::Merge {
+            segment: at(0, 0),
+            next: at(0, 6),
+        };
+        assert_eq!(
+            apply(&mut program, &not_neighbours, &takes),
+            Err(EditError::NotNeighbours)
+        );
+        let outside = Edit::Split {
+            segment: at(0, 3),
+            time: 3.0,
+        };
+        assert_eq!(
+            apply(&mut program, &outside, &takes),
+            Err(EditError::SplitOutside(3.0))
+        );
+        let missing = Edit::Delete { segment: at(0, 4) };
+        assert!(matches!(
+            apply(&mut program, &missing, &takes),
+            Err(EditError::NoSuchSegment(_))
+        ));
+        assert_eq!(program, edited_program(&takes, &[]));
+    }
+
+    #[test]
+    fn export_tiles_after_replace_and_delete() {
+        let takes = fixture();
+        let program = edited_program(
+            &takes,
+            &[
+                Edit::Replace {
+                    segment: at(0, 3),
+                    take: 1,
+                },
+                Edit::Delete { segment: at(0, 0) },
+                Edit::Relabel {
+                    segment: at(1, 4),
+                    label: Skill::PegInHole,
+                },
+            ],
+        );
+        let segments: Vec<_> = program.into_iter().map(|s| s.segment).collect();
+        let exported = export(&segments);
+        assert_eq!(
+            exported.sequence(),
+            [Skill::Slide, Skill::PegInHole, Skill::Move]
+        );
+        let bounds: Vec<_> = exported
+            .segments
+            .iter()
+            .map(|s| (s.start_index, s.end_index, s.start, s.end))
+            .collect();
+        assert_eq!(
+            bounds,
+            [(0, 4, 0.0, 4.0), (4, 10, 4.0, 10.0), (10, 14, 10.0, 14.0)]
+        );
+        // Without edits the export is the recognised program itself.
+        let untouched: Vec<_> = takes.final_segments(0);
+        assert_eq!(export(&untouched).segments, untouched);
+    }
+}

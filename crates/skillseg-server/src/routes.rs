@@ -1,0 +1,314 @@
+//! The HTTP API and the embedded page. Every route below `/api/sessions/{id}` validates the id
+//! before it touches the file system; see [`crate::session::validate_id`].
+
+use crate::runner::{self, parse_wire_line};
+use crate::session::{EditRequest, Hub, SessionError, SessionHandle};
+use crate::sources::{self, SimulationRequest};
+use axum::body::{Body, Bytes};
+use axum::extract::{DefaultBodyLimit, Path, Query, State};
+use axum::http::{StatusCode, header};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
+use axum::{Json, Router};
+use serde::Deserialize;
+use skillseg_core::Skill;
+use std::convert::Infallible;
+use std::sync::Arc;
+use tokio_stream::StreamExt;
+use tokio_stream::wrappers::BroadcastStream;
+
+/// Largest JSON request body.
+pub const MAX_REQUEST_BYTES: usize = 64 * 1024;
+/// Largest CSV upload for replay (about 20 minutes at 1 kHz).
+pub const MAX_UPLOAD_BYTES: usize = 256 * 1024 * 1024;
+/// Longest line of the robot-driver stream.
+pub const MAX_STREAM_LINE_BYTES: usize = 4096;
+/// Fastest replay, times real time.
+pub const MAX_SPEED: f64 = 1000.0;
+/// Parse errors of a stream reported back in detail.
+const REPORTED_ERRORS: usize = 10;
+
+const INDEX_HTML: &str = include_str!("../assets/index.html");
+const APP_JS: &str = include_str!("../assets/app.js");
+const APP_CSS: &str = include_str!("../assets/app.css");
+
+/// An error answer: a status and `{"error": message}`.
+#[derive(Debug)]
+pub struct ApiError(StatusCode, String);
+
+impl From<SessionError> for ApiError {
+    fn from(err: SessionError) -> Self {
+        let status = match err {
+            SessionError::InvalidId => StatusCode::BAD_REQUEST,
+            SessionError::NotFound => StatusCode::NOT_FOUND,
+            SessionError::Busy
+            | SessionError::AlreadyRecorded
+            | SessionError::NotFinal(_)
+            | SessionError::NothingTo(_) => StatusCode::CONFLICT,
+            SessionError::NoSuchPosition(_) | SessionError::Edit(_) => {
+                StatusCode::UNPROCESSABLE_ENTITY
+            }
+            SessionError::Storage(_) => StatusCode::INTERNAL_SERVER_ERROR,
+        };
+        ApiError(status, err.to_string())
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        (self.0, Json(serde_json::json!({"error": self.1}))).into_response()
+    }
+}
+
+type ApiResult<T> = Result<T, ApiError>;
+
+/// The application: page, assets and API over the sessions of `hub`.
+pub fn router(hub: Arc<Hub>) -> Router {
+    Router::new()
+        .route("/", get(|| asset("text/html; charset=utf-8", INDEX_HTML)))
+        .route("/app.js", get(|| asset("text/javascript; charset=utf-8", APP_JS)))
+        .route("/app.css", get(|| asset("text/css; charset=utf-8", APP_CSS)))
+        .route("/api/info", get(info))
+        .route("/api/sessions", get(list).post(create))
+        .route("/api/sessions/{id}", get(view))
+        .route("/api/sessions/{id}/events", get(events))
+        .route("/api/sessions/{id}/simulate", post(simulate))
+        .route(
+            "/api/sessions/{id}/replay",
+            post(replay).layer(DefaultBodyLimit::max(MAX_UPLOAD_BYTES)),
+        )
+        .route("/api/sessions/{id}/stream", post(stream))
+        .route("/api/sessions/{id}/stop", post(stop))
+        .route("/api/sessions/{id}/edit", post(edit))
+        .route("/api/sessions/{id}/program.json", get(export))
+        .layer(DefaultBodyLimit::max(MAX_REQUEST_BYTES))
+        .with_state(hub)
+}
+
+async fn asset(content_type: &'static str, body: &'static str) -> impl IntoResponse {
+    (
+        [
+            (header::CONTENT_TYPE, content_type),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        body,
+    )
+}
+
+/// The skills and their colours (the palette of `skillseg-plot`).
+async fn info() -> impl IntoResponse {
+    let skills: Vec<_> = Skill::CONCRETE
+        .iter()
+        .map(|&skill| {
+            let (r, g, b) = skillseg_plot::skill_color(skill);
+            serde_json::json!({"name": skill.name(), "color": format!("#{r:02x}{g:02x}{b:02x}")})
+        })
+        .collect();
+    Json(serde_json::json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "skills": skills,
+        "max_speed": MAX_SPEED,
+    }))
+}
+
+async fn list(State(hub): State<Arc<Hub>>) -> impl IntoResponse {
+    Json(tokio::task::spawn_blocking(move || hub.list()).await.unwrap_or_default())
+}
+
+#[derive(Deserialize, Default)]
+struct CreateRequest {
+    name: Option<String>,
+}
+
+async fn create(
+    State(hub): State<Arc<Hub>>,
+    body: Option<Json<CreateRequest>>,
+) -> ApiResult<impl IntoResponse> {
+    let name = body.and_then(|Json(request)| request.name);
+    let handle = hub.create(name)?;
+    let id = handle.lock().id.clone();
+    Ok((StatusCode::CREATED, Json(serde_json::json!({"id": id}))))
+}
+
+/// Looks a session up off the async runtime: the first access loads it from disk.
+async fn session(hub: &Arc<Hub>, id: String) -> ApiResult<Arc<SessionHandle>> {
+    let hub = Arc::clone(hub);
+    tokio::task::spawn_blocking(move || hub.get(&id))
+        .await
+        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
+        .map_err(ApiError::from)
+}
+
+async fn view(State(hub): State<Arc<Hub>>, Path(id): Path<String>) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let view = handle.lock().view();
+    Ok(Json(view))
+}
+
+/// Server-sent events: first the whole session (`state`), then `live` updates while recording
+/// and `program` after edits. A page that falls behind gets the whole session again.
+async fn events(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    // Subscribe before the snapshot so nothing falls between; the page ignores points it has.
+    let receiver = handle.events.subscribe();
+    let full_state = |handle: &SessionHandle| {
+        let message = serde_json::json!({"type": "state", "state": handle.lock().view()});
+        Event::default().data(message.to_string())
+    };
+    let first = full_state(&handle);
+    let updates = BroadcastStream::new(receiver).map(move |message| {
+        Ok::<_, Infallible>(match message {
+            Ok(text) => Event::default().data(&*text),
+            Err(_lagged) => full_state(&handle),
+        })
+    });
+    let stream = tokio_stream::once(Ok(first)).chain(updates);
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
+}
+
+async fn simulate(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    Json(request): Json<SimulationRequest>,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let samples = tokio::task::spawn_blocking(move || request.simulate())
+        .await
+        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
+        .map_err(|err| ApiError(StatusCode::UNPROCESSABLE_ENTITY, err))?;
+    sources::start_replay(&hub, &handle, samples)?;
+    Ok(StatusCode::ACCEPTED)
+}
+
+#[derive(Deserialize)]
+struct ReplayQuery {
+    speed: Option<f64>,
+}
+
+/// Replays an uploaded CSV v1 file (plain, not gzipped).
+async fn replay(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    Query(query): Query<ReplayQuery>,
+    body: Bytes,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let speed = sources::check_speed(query.speed.unwrap_or(1.0))
+        .map_err(|err| ApiError(StatusCode::UNPROCESSABLE_ENTITY, err))?;
+    let samples = tokio::task::spawn_blocking(move || sources::parse_csv(&body, "upload.csv"))
+        .await
+        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
+        .map_err(|err| ApiError(StatusCode::UNPROCESSABLE_ENTITY, err))?;
+    let recording = sources::Replay {
+        source: "uploaded recording".to_owned(),
+        samples,
+        speed,
+    };
+    sources::start_replay(&hub, &handle, recording)?;
+    Ok(StatusCode::ACCEPTED)
+}
+
+/// The robot-driver protocol (`PROTOCOL.md`): newline-delimited JSON samples in a streamed
+/// request body. Bad lines are counted and skipped; the recording goes on.
+async fn stream(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    body: Body,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let feed = runner::start(&handle, &hub.model, "robot stream".to_owned())?;
+    let mut chunks = body.into_data_stream();
+    let mut line = Vec::with_capacity(256);
+    let mut too_long = false;
+    let (mut line_number, mut sent) = (0usize, 0usize);
+    let mut errors = Vec::new();
+    let mut error_count = 0usize;
+    let mut report = |line_number: usize, message: String| {
+        error_count += 1;
+        if errors.len() < REPORTED_ERRORS {
+            errors.push(serde_json::json!({"line": line_number, "error": message}));
+        }
+    };
+    'receive: while let Some(chunk) = chunks.next().await {
+        let Ok(chunk) = chunk else {
+            report(line_number + 1, "the connection broke off".to_owned());
+            break;
+        };
+        for &byte in chunk.iter() {
+            if byte != b'\n' {
+                if line.len() < MAX_STREAM_LINE_BYTES {
+                    line.push(byte);
+                } else {
+                    too_long = true;
+                }
+                continue;
+            }
+            line_number += 1;
+            let text = String::from_utf8_lossy(&line);
+            let text = text.trim();
+            if too_long {
+                report(line_number, format!("line longer than {MAX_STREAM_LINE_BYTES} bytes"));
+            } else if !text.is_empty() {
+                match parse_wire_line(text) {
+                    Ok(sample) => {
+                        if feed.stopped() || !feed.send(sample).await {
+                            break 'receive;
+                        }
+                        sent += 1;
+                    }
+                    Err(err) => report(line_number, err),
+                }
+            }
+            line.clear();
+            too_long = false;
+        }
+    }
+    drop(feed);
+    Ok(Json(serde_json::json!({
+        "lines": line_number,
+        "samples": sent,
+        "bad_lines": error_count,
+        "errors": errors,
+    })))
+}
+
+async fn stop(State(hub): State<Arc<Hub>>, Path(id): Path<String>) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    Ok(Json(serde_json::json!({"stopped": handle.stop()})))
+}
+
+async fn edit(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    Json(request): Json<EditRequest>,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let saved = Arc::clone(&handle);
+    tokio::task::spawn_blocking(move || {
+        let mut session = saved.lock();
+        session.request(request)?;
+        session.save(&saved.directory)
+    })
+    .await
+    .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))??;
+    handle.broadcast_program();
+    let view = handle.lock().program_view();
+    Ok(Json(view))
+}
+
+async fn export(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id.clone()).await?;
+    let program = handle.lock().export();
+    let disposition = format!("attachment; filename=\"task-{id}.json\"");
+    Ok((
+        [(header::CONTENT_DISPOSITION, disposition)],
+        Json(program),
+    ))
+}

@@ -1,0 +1,725 @@
+//! Sessions: the recordings (takes) of one teaching session, what the recogniser made of them,
+//! and the teacher's corrections. Each session lives in its own directory under the sessions
+//! directory and is saved atomically after every change, so a page reload or a server restart
+//! loses nothing.
+
+use crate::edit::{self, Edit, EditError, ProgramSegment, SegmentRef, Takes};
+use crate::plot::{Decimator, PlotPoint};
+use serde::{Deserialize, Serialize};
+use skillseg_core::{Sample, Skill};
+use skillseg_io::{DemoWriter, read_demonstration, write_atomic, write_json};
+use skillseg_recognize::{OnlineRecognizer, RecognizerModel, Stage, TaskProgram, TaskSegment};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, MutexGuard};
+use thiserror::Error;
+use tokio::sync::broadcast;
+
+/// Version of `session.json`.
+const SESSION_FILE_VERSION: u32 = 1;
+/// Name of the session file inside a session directory.
+const SESSION_FILE: &str = "session.json";
+/// Longest session id accepted from a client.
+const MAX_ID_LENGTH: usize = 64;
+
+/// What went wrong with a session request.
+#[derive(Debug, Error)]
+pub enum SessionError {
+    /// The id is not of the form the server hands out.
+    #[error("invalid session id")]
+    InvalidId,
+    /// No session with that id.
+    #[error("no such session")]
+    NotFound,
+    /// A source is already feeding the session.
+    #[error("the session is recording; stop it first")]
+    Busy,
+    /// The main demonstration exists and no segment waits for a replacement.
+    #[error("the session already has a demonstration; mark a segment to replace or start a new session")]
+    AlreadyRecorded,
+    /// The position does not name a segment of the program.
+    #[error("no segment at position {0}")]
+    NoSuchPosition(usize),
+    /// The segment is still being recognised.
+    #[error("segment {0} is not final yet")]
+    NotFinal(usize),
+    /// Nothing to undo or redo.
+    #[error("nothing to {0}")]
+    NothingTo(&'static str),
+    /// The edit does not apply.
+    #[error(transparent)]
+    Edit(#[from] EditError),
+    /// Reading or writing the session's files failed.
+    #[error("{0}")]
+    Storage(String),
+}
+
+/// Checks that `id` can only name a directory directly inside the sessions directory: letters,
+/// digits, `-` and `_`, so no separators, no `..`, nothing hidden.
+pub fn validate_id(id: &str) -> Result<(), SessionError> {
+    let valid = !id.is_empty()
+        && id.len() <= MAX_ID_LENGTH
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-' || b == b'_');
+    if valid {
+        Ok(())
+    } else {
+        Err(SessionError::InvalidId)
+    }
+}
+
+/// One recording of a session: the main demonstration (take 0) or a replacement.
+#[derive(Debug, Default)]
+pub struct Take {
+    /// Where the samples came from, e.g. `simulated stamping, user 4`.
+    pub source: String,
+    /// The accepted samples.
+    pub samples: Vec<Sample>,
+    /// The recogniser's current task representation of this take.
+    pub task: TaskProgram,
+    /// Whether the recording has ended and every segment is final.
+    pub finished: bool,
+    /// Samples the recogniser rejected.
+    pub rejected: usize,
+    /// Why the last one was rejected.
+    pub last_rejection: Option<String>,
+    /// The decimated signals for the page.
+    pub plot: Decimator,
+    /// Number of samples in the take's CSV on disk.
+    saved_samples: usize,
+}
+
+impl Take {
+    /// A take about to be recorded.
+    pub fn new(source: String) -> Take {
+        Take {
+            source,
+            ..Take::default()
+        }
+    }
+}
+
+/// A teaching session.
+#[derive(Debug)]
+pub struct Session {
+    /// Its id, also the name of its directory.
+    pub id: String,
+    /// A name for people.
+    pub name: String,
+    /// Creation time, seconds since the Unix epoch.
+    pub created: u64,
+    /// The recordings; take 0 is the main demonstration.
+    pub takes: Vec<Take>,
+    /// Edits in effect, oldest first.
+    pub done: Vec<Edit>,
+    /// Undone edits, the most recently undone last.
+    pub undone: Vec<Edit>,
+    /// The segment the next recording will replace.
+    pub pending_replace: Option<SegmentRef>,
+    /// The take being recorded.
+    pub live_take: Option<usize>,
+}
+
+impl Takes for Session {
+    fn samples(&self, take: usize) -> &[Sample] {
+        self.takes.get(take).map_or(&[], |t| &t.samples)
+    }
+
+    fn final_segments(&self, take: usize) -> Vec<TaskSegment> {
+        self.takes.get(take).map_or_else(Vec::new, |t| {
+            t.task
+                .segments
+                .iter()
+                .filter(|s| s.stage == Stage::Final)
+                .cloned()
+                .collect()
+        })
+    }
+}
+
+/// A correction or navigation request from the page; segments are named by their position in
+/// the program list the page shows.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(tag = "op", rename_all = "snake_case")]
+pub enum EditRequest {
+    /// Give segment `position` the skill `label`.
+    Relabel {
+        /// Position in the program.
+        position: usize,
+        /// The new skill.
+        label: Skill,
+    },
+    /// Delete segment `position`.
+    Delete {
+        /// Position in the program.
+        position: usize,
+    },
+    /// Merge segment `position` with the next one.
+    Merge {
+        /// Position in the program.
+        position: usize,
+    },
+    /// Split segment `position` at `time` (seconds, the recording's clock).
+    Split {
+        /// Position in the program.
+        position: usize,
+        /// Where to cut.
+        time: f64,
+    },
+    /// The next recording replaces segment `position`.
+    Replace {
+        /// Position in the program.
+        position: usize,
+    },
+    /// Forget a pending replacement.
+    CancelReplace,
+    /// Undo the last edit.
+    Undo,
+    /// Redo the last undone edit.
+    Redo,
+}
+
+/// A segment as the page shows it in the program list.
+#[derive(Clone, Debug, Serialize)]
+pub struct ProgramEntry {
+    /// The take the segment's times refer to.
+    pub take: usize,
+    /// Whether corrections may address it (only final segments).
+    pub editable: bool,
+    /// The segment.
+    #[serde(flatten)]
+    pub segment: TaskSegment,
+}
+
+/// The recording part of a take as the page receives it.
+#[derive(Clone, Debug, Serialize)]
+pub struct TakeView {
+    /// Where the samples came from.
+    pub source: String,
+    /// Accepted samples.
+    pub accepted: usize,
+    /// Rejected samples.
+    pub rejected: usize,
+    /// Why the last one was rejected.
+    pub last_rejection: Option<String>,
+    /// Whether the recording has ended.
+    pub finished: bool,
+    /// The decimated signals.
+    pub points: Vec<PlotPoint>,
+    /// The recogniser's task representation (with its stages).
+    pub task: TaskProgram,
+}
+
+/// Everything the page needs to draw a session.
+#[derive(Clone, Debug, Serialize)]
+pub struct SessionView {
+    /// Session id.
+    pub id: String,
+    /// Session name.
+    pub name: String,
+    /// The recordings.
+    pub takes: Vec<TakeView>,
+    /// The state of the program and its edits.
+    #[serde(flatten)]
+    pub program: ProgramView,
+}
+
+/// The edited program with what can be done to it.
+#[derive(Clone, Debug, Serialize)]
+pub struct ProgramView {
+    /// The edited program followed by the main take's segments that are not final yet.
+    pub program: Vec<ProgramEntry>,
+    /// Whether there is an edit to undo.
+    pub can_undo: bool,
+    /// Whether there is an undone edit to redo.
+    pub can_redo: bool,
+    /// Position of the segment waiting for a replacement.
+    pub pending_replace: Option<usize>,
+    /// The take being recorded.
+    pub live_take: Option<usize>,
+}
+
+/// Summary of a session for the session list.
+#[derive(Clone, Debug, Serialize)]
+pub struct SessionSummary {
+    /// Session id.
+    pub id: String,
+    /// Session name.
+    pub name: String,
+    /// Creation time, seconds since the Unix epoch.
+    pub created: u64,
+    /// Number of segments in the program.
+    pub segments: usize,
+    /// Whether a source is feeding it.
+    pub recording: bool,
+}
+
+impl Session {
+    /// The edited program of final segments.
+    pub fn edited(&self) -> Vec<ProgramSegment> {
+        edit::edited_program(self, &self.done)
+    }
+
+    /// The program list the page shows: the edited program, then the segments of the main take
+    /// that are still preliminary or being predicted.
+    pub fn program_view(&self) -> ProgramView {
+        let edited = self.edited();
+        let pending_replace = self
+            .pending_replace
+            .and_then(|r| edited.iter().position(|s| s.reference() == r));
+        let mut program: Vec<ProgramEntry> = edited
+            .into_iter()
+            .map(|s| ProgramEntry {
+                take: s.take,
+                editable: true,
+                segment: s.segment,
+            })
+            .collect();
+        if let Some(main) = self.takes.first() {
+            program.extend(
+                main.task
+                    .segments
+                    .iter()
+                    .filter(|s| s.stage != Stage::Final)
+                    .map(|segment| ProgramEntry {
+                        take: 0,
+                        editable: false,
+                        segment: segment.clone(),
+                    }),
+            );
+        }
+        ProgramView {
+            program,
+            can_undo: !self.done.is_empty(),
+            can_redo: !self.undone.is_empty(),
+            pending_replace,
+            live_take: self.live_take,
+        }
+    }
+
+    /// The whole session for the page.
+    pub fn view(&self) -> SessionView {
+        SessionView {
+            id: self.id.clone(),
+            name: self.name.clone(),
+            takes: self
+                .takes
+                .iter()
+                .map(|take| TakeView {
+                    source: take.source.clone(),
+                    accepted: take.samples.len(),
+                    rejected: take.rejected,
+                    last_rejection: take.last_rejection.clone(),
+                    finished: take.finished,
+                    points: take.plot.points().collect(),
+                    task: take.task.clone(),
+                })
+                .collect(),
+            program: self.program_view(),
+        }
+    }
+
+    /// The exported task program (engine schema).
+    pub fn export(&self) -> TaskProgram {
+        let segments: Vec<TaskSegment> = self.edited().into_iter().map(|s| s.segment).collect();
+        edit::export(&segments)
+    }
+
+    fn summary(&self) -> SessionSummary {
+        SessionSummary {
+            id: self.id.clone(),
+            name: self.name.clone(),
+            created: self.created,
+            segments: self.edited().len(),
+            recording: self.live_take.is_some(),
+        }
+    }
+
+    /// Applies a request from the page.
+    pub fn request(&mut self, request: EditRequest) -> Result<(), SessionError> {
+        let edited = self.edited();
+        let shown = self.program_view().program.len();
+        let segment_at = |position: usize| -> Result<SegmentRef, SessionError> {
+            match edited.get(position) {
+                Some(segment) => Ok(segment.reference()),
+                None if position < shown => {
+                    Err(SessionError::NotFinal(position))
+                }
+                None => Err(SessionError::NoSuchPosition(position)),
+            }
+        };
+        let edit = match request {
+            EditRequest::Relabel { position, label } => Edit::Relabel {
+                segment: segment_at(position)?,
+                label,
+            },
+            EditRequest::Delete { position } => Edit::Delete {
+                segment: segment_at(position)?,
+            },
+            EditRequest::Merge { position } => Edit::Merge {
+                segment: segment_at(position)?,
+                next: segment_at(position + 1)?,
+            },
+            EditRequest::Split { position, time } => Edit::Split {
+                segment: segment_at(position)?,
+                time,
+            },
+            EditRequest::Replace { position } => {
+                self.pending_replace = Some(segment_at(position)?);
+                return Ok(());
+            }
+            EditRequest::CancelReplace => {
+                self.pending_replace = None;
+                return Ok(());
+            }
+            EditRequest::Undo => {
+                let edit = self.done.pop().ok_or(SessionError::NothingTo("undo"))?;
+                self.undone.push(edit);
+                return Ok(());
+            }
+            EditRequest::Redo => {
+                let edit = self.undone.pop().ok_or(SessionError::NothingTo("redo"))?;
+                self.done.push(edit);
+                return Ok(());
+            }
+        };
+        self.push_edit(edit)
+    }
+
+    /// Checks an edit against the current program and adds it to the log.
+    fn push_edit(&mut self, edit: Edit) -> Result<(), SessionError> {
+        let mut program = self.edited();
+        edit::apply(&mut program, &edit, self)?;
+        self.done.push(edit);
+        self.undone.clear();
+        Ok(())
+    }
+
+    /// Claims the take the next recording goes into and marks the session as recording.
+    pub fn begin_take(&mut self, source: String) -> Result<usize, SessionError> {
+        if self.live_take.is_some() {
+            return Err(SessionError::Busy);
+        }
+        let take = match (self.takes.is_empty(), self.pending_replace) {
+            (true, _) => 0,
+            (false, Some(_)) => self.takes.len(),
+            (false, None) => return Err(SessionError::AlreadyRecorded),
+        };
+        self.takes.push(Take::new(source));
+        self.live_take = Some(take);
+        Ok(take)
+    }
+
+    /// Ends the recording of `take`; a replacement recording takes the place of the segment
+    /// it was recorded for.
+    pub fn end_take(&mut self, take: usize) -> Result<(), SessionError> {
+        self.live_take = None;
+        if let Some(t) = self.takes.get_mut(take) {
+            t.finished = true;
+            t.plot.finish();
+        }
+        if take > 0
+            && let Some(segment) = self.pending_replace.take()
+        {
+            self.push_edit(Edit::Replace { segment, take })?;
+        }
+        Ok(())
+    }
+
+    /// Writes the session: the CSV of every take that grew, then `session.json`, each
+    /// atomically.
+    pub fn save(&mut self, directory: &Path) -> Result<(), SessionError> {
+        let storage = |err: skillseg_io::FileError| SessionError::Storage(err.to_string());
+        std::fs::create_dir_all(directory)
+            .map_err(|err| SessionError::Storage(format!("{}: {err}", directory.display())))?;
+        for (index, take) in self.takes.iter_mut().enumerate() {
+            if take.saved_samples == take.samples.len() && take.saved_samples > 0 {
+                continue;
+            }
+            write_atomic(directory.join(take_file(index)), |output| {
+                let mut writer = DemoWriter::new(output, false)?;
+                for sample in &take.samples {
+                    writer.push(sample, None)?;
+                }
+                writer.into_inner().map(drop)
+            })
+            .map_err(storage)?;
+            take.saved_samples = take.samples.len();
+        }
+        let file = SessionFile {
+            version: SESSION_FILE_VERSION,
+            id: self.id.clone(),
+            name: self.name.clone(),
+            created: self.created,
+            takes: self
+                .takes
+                .iter()
+                .map(|take| TakeFile {
+                    source: take.source.clone(),
+                    finished: take.finished,
+                    rejected: take.rejected,
+                    last_rejection: take.last_rejection.clone(),
+                    task: take.task.clone(),
+                })
+                .collect(),
+            done: self.done.clone(),
+            undone: self.undone.clone(),
+            pending_replace: self.pending_replace,
+        };
+        write_json(directory.join(SESSION_FILE), &file).map_err(storage)
+    }
+
+    /// Reads a saved session. A take whose recording was cut off by a restart is recognised
+    /// again from its saved samples, so it comes back final.
+    fn load(directory: &Path, model: &Arc<RecognizerModel>) -> Result<Session, SessionError> {
+        let file: SessionFile = skillseg_io::read_json(directory.join(SESSION_FILE))
+            .map_err(|err| SessionError::Storage(err.to_string()))?;
+        let mut takes = Vec::with_capacity(file.takes.len());
+        for (index, saved) in file.takes.into_iter().enumerate() {
+            let path = directory.join(take_file(index));
+            // A take that never received a sample has a CSV with a header only.
+            let samples = match read_demonstration(&path) {
+                Ok(demo) => demo.into_parts().1,
+                Err(err) if matches!(err.kind, skillseg_io::ReadErrorKind::NoSamples) => Vec::new(),
+                Err(err) => return Err(SessionError::Storage(err.to_string())),
+            };
+            let mut plot = Decimator::default();
+            samples.iter().for_each(|s| plot.push(s));
+            plot.finish();
+            let task = if saved.finished {
+                saved.task
+            } else {
+                recognise_all(model, &samples)
+            };
+            takes.push(Take {
+                source: saved.source,
+                saved_samples: samples.len(),
+                samples,
+                task,
+                finished: true,
+                rejected: saved.rejected,
+                last_rejection: saved.last_rejection,
+                plot,
+            });
+        }
+        Ok(Session {
+            id: file.id,
+            name: file.name,
+            created: file.created,
+            takes,
+            done: file.done,
+            undone: file.undone,
+            pending_replace: file.pending_replace,
+            live_take: None,
+        })
+    }
+}
+
+/// Runs a whole recording through the online recogniser and finishes it.
+fn recognise_all(model: &Arc<RecognizerModel>, samples: &[Sample]) -> TaskProgram {
+    let mut recognizer = OnlineRecognizer::new(Arc::clone(model));
+    for sample in samples {
+        recognizer.push(sample);
+    }
+    recognizer.finish();
+    recognizer.task()
+}
+
+fn take_file(index: usize) -> String {
+    format!("take-{index}.csv")
+}
+
+#[derive(Serialize, Deserialize)]
+struct TakeFile {
+    source: String,
+    finished: bool,
+    rejected: usize,
+    last_rejection: Option<String>,
+    task: TaskProgram,
+}
+
+/// `session.json`: everything but the samples, which are in one CSV v1 file per take.
+#[derive(Serialize, Deserialize)]
+struct SessionFile {
+    version: u32,
+    id: String,
+    name: String,
+    created: u64,
+    takes: Vec<TakeFile>,
+    done: Vec<Edit>,
+    undone: Vec<Edit>,
+    pending_replace: Option<SegmentRef>,
+}
+
+/// A session in memory, shared by the requests and the recording thread.
+#[derive(Debug)]
+pub struct SessionHandle {
+    /// Its directory.
+    pub directory: PathBuf,
+    state: Mutex<Session>,
+    /// Pushes to the pages watching the session (JSON text of one message each).
+    pub events: broadcast::Sender<Arc<str>>,
+    /// Set to stop the running source.
+    stop: Mutex<Option<Arc<AtomicBool>>>,
+}
+
+impl SessionHandle {
+    fn new(directory: PathBuf, session: Session) -> SessionHandle {
+        SessionHandle {
+            directory,
+            state: Mutex::new(session),
+            events: broadcast::channel(256).0,
+            stop: Mutex::new(None),
+        }
+    }
+
+    /// Locks the session. A panic while it was locked leaves data that is still consistent
+    /// enough to show and save, so the lock is taken over rather than propagating the panic.
+    pub fn lock(&self) -> MutexGuard<'_, Session> {
+        self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// Sends a message to every watching page; nobody watching is fine.
+    pub fn broadcast(&self, message: &impl Serialize) {
+        if let Ok(text) = serde_json::to_string(message) {
+            let _ = self.events.send(text.into());
+        }
+    }
+
+    /// Sends the program and its edit state to the watching pages.
+    pub fn broadcast_program(&self) {
+        let view = self.lock().program_view();
+        self.broadcast(&serde_json::json!({"type": "program", "state": view}));
+    }
+
+    /// Claims a take for a new recording; returns it with the flag that stops it.
+    pub fn begin(&self, source: String) -> Result<(usize, Arc<AtomicBool>), SessionError> {
+        let take = self.lock().begin_take(source)?;
+        let stop = Arc::new(AtomicBool::new(false));
+        *self.stop.lock().unwrap_or_else(|p| p.into_inner()) = Some(Arc::clone(&stop));
+        Ok((take, stop))
+    }
+
+    /// Asks the running source to stop; false if none runs.
+    pub fn stop(&self) -> bool {
+        match self.stop.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            Some(flag) => {
+                flag.store(true, Ordering::Relaxed);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// Saves the session, logging rather than failing: the session goes on in memory.
+    pub fn save(&self) -> Result<(), SessionError> {
+        self.lock().save(&self.directory)
+    }
+}
+
+/// All sessions: those in memory and those saved in the sessions directory.
+#[derive(Debug)]
+pub struct Hub {
+    directory: PathBuf,
+    /// The model every recording is recognised with.
+    pub model: Arc<RecognizerModel>,
+    sessions: Mutex<HashMap<String, Arc<SessionHandle>>>,
+    counter: AtomicU64,
+}
+
+fn now_unix() -> std::time::Duration {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap_or_default()
+}
+
+impl Hub {
+    /// A hub keeping its sessions under `directory`.
+    pub fn new(directory: PathBuf, model: Arc<RecognizerModel>) -> Hub {
+        Hub {
+            directory,
+            model,
+            sessions: Mutex::new(HashMap::new()),
+            counter: AtomicU64::new(0),
+        }
+    }
+
+    fn sessions(&self) -> MutexGuard<'_, HashMap<String, Arc<SessionHandle>>> {
+        self.sessions.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// Creates and saves a new, empty session.
+    pub fn create(&self, name: Option<String>) -> Result<Arc<SessionHandle>, SessionError> {
+        let now = now_unix();
+        let count = self.counter.fetch_add(1, Ordering::Relaxed);
+        // Time first, so ids sort by creation; the counter separates ids of one nanosecond.
+        let id = format!("{:016x}-{count:x}", now.as_nanos() as u64);
+        let name = name
+            .map(|n| n.chars().filter(|c| !c.is_control()).take(80).collect())
+            .filter(|n: &String| !n.trim().is_empty())
+            .unwrap_or_else(|| format!("session {id}"));
+        let session = Session {
+            id: id.clone(),
+            name,
+            created: now.as_secs(),
+            takes: Vec::new(),
+            done: Vec::new(),
+            undone: Vec::new(),
+            pending_replace: None,
+            live_take: None,
+        };
+        let handle = Arc::new(SessionHandle::new(self.directory.join(&id), session));
+        handle.save()?;
+        self.sessions().insert(id, Arc::clone(&handle));
+        Ok(handle)
+    }
+
+    /// The session `id`, loaded from disk on first use.
+    pub fn get(&self, id: &str) -> Result<Arc<SessionHandle>, SessionError> {
+        validate_id(id)?;
+        if let Some(handle) = self.sessions().get(id) {
+            return Ok(Arc::clone(handle));
+        }
+        let directory = self.directory.join(id);
+        if !directory.join(SESSION_FILE).is_file() {
+            return Err(SessionError::NotFound);
+        }
+        let session = Session::load(&directory, &self.model)?;
+        let mut sessions = self.sessions();
+        // Another request may have loaded it meanwhile; keep the first.
+        let handle = sessions
+            .entry(id.to_owned())
+            .or_insert_with(|| Arc::new(SessionHandle::new(directory, session)));
+        Ok(Arc::clone(handle))
+    }
+
+    /// Stops every running source; each recording finishes, becomes final and is saved.
+    pub fn stop_all(&self) {
+        let handles: Vec<_> = self.sessions().values().cloned().collect();
+        for handle in handles {
+            if handle.stop() {
+                // The recording thread notices within its publish interval and saves.
+                while handle.lock().live_take.is_some() {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                }
+            }
+        }
+    }
+
+    /// Every saved session, newest first. Sessions that fail to load are left out.
+    pub fn list(&self) -> Vec<SessionSummary> {
+        let Ok(entries) = std::fs::read_dir(&self.directory) else {
+            return Vec::new();
+        };
+        let mut summaries: Vec<SessionSummary> = entries
+            .filter_map(Result::ok)
+            .filter_map(|entry| entry.file_name().into_string().ok())
+            .filter_map(|id| self.get(&id).ok())
+            .map(|handle| handle.lock().summary())
+            .collect();
+        summaries.sort_by(|a, b| b.id.cmp(&a.id));
+        summaries
+    }
+}

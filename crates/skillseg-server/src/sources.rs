@@ -1,0 +1,135 @@
+//! Where samples come from besides a robot driver: recorded files and the built-in simulated
+//! live demonstration.
+
+use crate::routes::MAX_SPEED;
+use crate::runner;
+use crate::session::{Hub, SessionError, SessionHandle};
+use serde::Deserialize;
+use skillseg_core::Sample;
+use skillseg_io::DemoReader;
+use skillseg_sim::SimParams;
+use std::path::Path;
+use std::sync::Arc;
+
+/// A recording to replay into a session.
+#[derive(Clone, Debug)]
+pub struct Replay {
+    /// Shown in the page, e.g. the file name.
+    pub source: String,
+    /// The samples.
+    pub samples: Vec<Sample>,
+    /// Times real time.
+    pub speed: f64,
+}
+
+impl Replay {
+    /// Reads a CSV v1 file (`.csv` or `.csv.gz`).
+    pub fn from_file(path: &Path, speed: f64) -> Result<Replay, String> {
+        let speed = check_speed(speed)?;
+        let demo = skillseg_io::read_demonstration(path).map_err(|err| err.to_string())?;
+        Ok(Replay {
+            source: path.display().to_string(),
+            samples: demo.into_parts().1,
+            speed,
+        })
+    }
+}
+
+/// Checks a replay speed: positive and at most [`MAX_SPEED`].
+pub fn check_speed(speed: f64) -> Result<f64, String> {
+    if speed > 0.0 && speed <= MAX_SPEED {
+        Ok(speed)
+    } else {
+        Err(format!("speed {speed} is not in (0, {MAX_SPEED}]"))
+    }
+}
+
+/// Reads an uploaded CSV v1 file; the error names the line, column and problem.
+pub fn parse_csv(bytes: &[u8], name: &str) -> Result<Vec<Sample>, String> {
+    let demo = DemoReader::new(bytes, name)
+        .and_then(DemoReader::read_all)
+        .map_err(|err| err.to_string())?;
+    Ok(demo.into_parts().1)
+}
+
+/// The simulated tasks of the paper's user study (§4).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SimulatedTask {
+    /// Stamping: pick the stamp, press it at three spots, put it back (Fig. 10).
+    Stamping,
+    /// Assembly: peg-in-hole, sliding and contour following (Fig. 11).
+    Assembly,
+}
+
+/// The built-in simulated live demonstration.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationRequest {
+    /// Which task.
+    pub task: SimulatedTask,
+    /// The simulated teacher, 1-6 (the default model was trained on 1-3).
+    #[serde(default = "default_user")]
+    pub user: u32,
+    /// Sampling rate, Hz.
+    #[serde(default = "default_rate")]
+    pub rate: f64,
+    /// Times real time.
+    #[serde(default = "default_speed")]
+    pub speed: f64,
+}
+
+fn default_user() -> u32 {
+    4
+}
+
+fn default_rate() -> f64 {
+    50.0
+}
+
+fn default_speed() -> f64 {
+    1.0
+}
+
+/// Seed of the simulated demonstrations, that of the default model's training data.
+const SIMULATION_SEED: u64 = 42;
+/// Highest simulated teacher offered (the simulator's styles repeat beyond the study's six).
+const MAX_USER: u32 = 6;
+
+impl SimulationRequest {
+    /// Simulates the demonstration (takes a moment: run it off the async runtime).
+    pub fn simulate(&self) -> Result<Replay, String> {
+        let speed = check_speed(self.speed)?;
+        if !(1..=MAX_USER).contains(&self.user) {
+            return Err(format!("user {} is not in 1-{MAX_USER}", self.user));
+        }
+        let params = SimParams {
+            users: MAX_USER,
+            seed: SIMULATION_SEED,
+            rate_hz: self.rate,
+            kinds: vec![],
+        };
+        params.check().map_err(|err| err.to_string())?;
+        let demo = match self.task {
+            SimulatedTask::Stamping => skillseg_sim::simulate_stamping(&params, self.user, None),
+            SimulatedTask::Assembly => skillseg_sim::simulate_assembly(&params, self.user, None),
+        }
+        .map_err(|err| err.to_string())?;
+        Ok(Replay {
+            source: format!("simulated {} (user {}, {} Hz)", demo.name, self.user, self.rate),
+            samples: demo.demonstration.into_parts().1,
+            speed,
+        })
+    }
+}
+
+/// Starts replaying `replay` into the session on the async runtime.
+pub fn start_replay(
+    hub: &Hub,
+    handle: &Arc<SessionHandle>,
+    replay: Replay,
+) -> Result<(), SessionError> {
+    let feed = runner::start(handle, &hub.model, replay.source)?;
+    tokio::spawn(runner::replay(replay.samples, replay.speed, feed));
+    Ok(())
+}
