@@ -193,11 +193,13 @@ impl<R: BufRead> DemoReader<R> {
 
     /// Reads every remaining record into a demonstration, with the repairs made on the way.
     pub fn read_all_repaired(mut self) -> Result<(Demonstration, Vec<Repair>), ReadError> {
-        let demo = self.collect_demonstration()?;
+        let demo = self.read_remaining()?;
         Ok((demo, std::mem::take(&mut self.repairs)))
     }
 
-    fn collect_demonstration(&mut self) -> Result<Demonstration, ReadError> {
+    /// Reads every remaining record into a demonstration, keeping the reader (and so its
+    /// [`DemoReader::repairs`]).
+    pub fn read_remaining(&mut self) -> Result<Demonstration, ReadError> {
         let path = self.path.clone();
         let mut samples = Vec::new();
         let mut labels = Vec::new();

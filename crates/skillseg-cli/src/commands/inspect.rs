@@ -1,6 +1,8 @@
 use anyhow::Context;
 use skillseg_core::{DemoSummary, SummaryBuilder, ValueRange};
-use std::path::PathBuf;
+use skillseg_io::{DemoReader, Repair, Repairs};
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
 
 /// Sampling rates the recogniser is designed for; outside them `inspect` warns.
 const SUPPORTED_RATES_HZ: std::ops::RangeInclusive<f64> = 20.0..=2000.0;
@@ -13,16 +15,42 @@ pub struct Args {
     /// Print the summary as JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Repair instead of rejecting: drop a cut-off last line and lines repeating the previous
+    /// one exactly, with a warning (FORMAT.md, Repairs).
+    #[arg(long)]
+    pub repair: bool,
+}
+
+/// Opens a demonstration for streaming, with every repair allowed if `repair`.
+pub fn open_reader(
+    path: &Path,
+    repair: bool,
+) -> anyhow::Result<DemoReader<Box<dyn BufRead + Send>>> {
+    let repairs = if repair {
+        Repairs::ALL
+    } else {
+        Repairs::default()
+    };
+    Ok(DemoReader::open(path)?.with_repairs(repairs))
+}
+
+/// Prints the repairs made while reading `path` as warnings.
+pub fn warn_repairs(path: &Path, repairs: &[Repair]) {
+    for repair in repairs {
+        eprintln!("warning: {}:{repair}", path.display());
+    }
 }
 
 /// Prints a summary of one demonstration file.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Streamed record by record: a multi-gigabyte recording is never held in memory.
     let mut builder = SummaryBuilder::new(None);
-    for record in skillseg_io::DemoReader::open(&args.file)? {
+    let mut reader = open_reader(&args.file, args.repair)?;
+    for record in reader.by_ref() {
         let record = record?;
         builder.push(&record.sample, record.label);
     }
+    warn_repairs(&args.file, reader.repairs());
     // The reader rejects files without samples, so a summary always exists.
     let summary = builder
         .finish()

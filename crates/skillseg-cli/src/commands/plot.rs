@@ -24,11 +24,17 @@ pub struct Args {
     /// Title; the input file's path by default.
     #[arg(long)]
     pub title: Option<String>,
+    /// Repair instead of rejecting, with a warning (as `inspect --repair`).
+    #[arg(long)]
+    pub repair: bool,
 }
 
 /// Draws position z and force over time with the skill bands, like the paper's Fig. 9.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let demo = skillseg_io::read_demonstration(&args.file)?;
+    // The figure needs every sample; plotting does not stream.
+    let (demo, repairs) =
+        super::inspect::open_reader(&args.file, args.repair)?.read_all_repaired()?;
+    super::inspect::warn_repairs(&args.file, &repairs);
     let mut rows: Vec<(String, Vec<Segment>)> = Vec::new();
     for path in &args.segments {
         let segments: Vec<Segment> = skillseg_io::read_json(path)?;

@@ -1,9 +1,18 @@
+use crate::commands::inspect::{open_reader, warn_repairs};
 use crate::commands::train::SearchChoice;
 use crate::{data, default_model};
 use skillseg_core::LabelRun;
+use skillseg_io::DemoReader;
 use skillseg_recognize::task::task_segments;
-use skillseg_recognize::{Stage, TaskProgram, task::TASK_SCHEMA_VERSION};
-use std::path::PathBuf;
+use skillseg_recognize::{
+    OnlineEvent, OnlineRecognizer, RecognizerModel, Stage, TaskProgram, task::TASK_SCHEMA_VERSION,
+};
+use std::io::BufRead;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Dropouts reported one by one; the rest are counted.
+const DROPOUTS_LISTED: usize = 5;
 
 /// Which recogniser's result to print.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -24,7 +33,8 @@ pub struct Args {
     /// Model file from `skillseg train`; without it, the built-in default model.
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Which recogniser's result to print.
+    /// Which recogniser's result to print. `combined` streams the file through the online
+    /// recogniser (any size, constant memory); `symbolic` and `window` load it whole.
     #[arg(long, value_enum, default_value_t = Output::Combined)]
     pub mode: Output,
     /// Override the model's search of the segments pool.
@@ -33,6 +43,9 @@ pub struct Args {
     /// Print the task representation as JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Repair instead of rejecting, with a warning (as `inspect --repair`).
+    #[arg(long)]
+    pub repair: bool,
 }
 
 /// Loads the model named on the command line, or the default one.
@@ -79,22 +92,79 @@ pub fn print_table(program: &TaskProgram) {
 
 /// Runs `skillseg segment`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let demo = skillseg_io::read_demonstration(&args.file)?;
-    let model = std::sync::Arc::new(model_for(args.model.as_ref(), args.search)?);
-    let recognition = model
-        .recognize(demo.samples())
-        .map_err(|err| anyhow::anyhow!("{}: {err}", args.file.display()))?;
-    let program = match args.mode {
-        Output::Combined => recognition.task,
-        Output::Symbolic => plain_program(&recognition.symbolic, &demo),
-        Output::Window => plain_program(&recognition.window_with_gripper(), &demo),
+    // The header is checked before a model is trained or loaded.
+    let mut reader = open_reader(&args.file, args.repair)?;
+    let model = Arc::new(model_for(args.model.as_ref(), args.search)?);
+    let program = if args.mode == Output::Combined {
+        recognise_streaming(&model, &mut reader)?
+    } else {
+        let demo = reader.read_remaining()?;
+        let recognition = model
+            .recognize(demo.samples())
+            .map_err(|err| anyhow::anyhow!("{}: {err}", args.file.display()))?;
+        match args.mode {
+            Output::Symbolic => plain_program(&recognition.symbolic, &demo),
+            _ => plain_program(&recognition.window_with_gripper(), &demo),
+        }
     };
+    warn_repairs(&args.file, reader.repairs());
     if args.json {
         println!("{}", serde_json::to_string_pretty(&program)?);
     } else {
         print_table(&program);
     }
     Ok(())
+}
+
+/// Pushes every record through the online recogniser as it is read; its final segments are
+/// the offline result (offline recognition is built on the same recogniser). Dropouts are
+/// reported as warnings.
+fn recognise_streaming<R: BufRead>(
+    model: &Arc<RecognizerModel>,
+    reader: &mut DemoReader<R>,
+) -> anyhow::Result<TaskProgram> {
+    let path = reader.path().to_owned();
+    let mut recognizer = OnlineRecognizer::new(Arc::clone(model));
+    let mut dropouts = 0;
+    for record in reader.by_ref() {
+        let record = record?;
+        for event in recognizer.push(&record.sample) {
+            match event {
+                // The reader checks everything the recogniser does; kept as an error, not a
+                // panic, should the two ever differ.
+                OnlineEvent::Rejected { reason, .. } => {
+                    anyhow::bail!("{}:{}: {reason}", path.display(), record.line)
+                }
+                OnlineEvent::Dropout { gap_s, .. } => {
+                    dropouts += 1;
+                    if dropouts <= DROPOUTS_LISTED {
+                        warn_dropout(&path, record.line, *gap_s);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    if dropouts > DROPOUTS_LISTED {
+        eprintln!(
+            "warning: {}: {} more dropout(s)",
+            path.display(),
+            dropouts - DROPOUTS_LISTED
+        );
+    }
+    recognizer.finish();
+    Ok(TaskProgram {
+        schema_version: TASK_SCHEMA_VERSION,
+        segments: recognizer.take_finalized(),
+    })
+}
+
+fn warn_dropout(path: &Path, line: u64, gap_s: f64) {
+    eprintln!(
+        "warning: {}:{line}: no samples for {gap_s:.3} s before this one (sensor dropout); \
+         features restart after the gap",
+        path.display()
+    );
 }
 
 fn plain_program(runs: &[LabelRun], demo: &skillseg_core::Demonstration) -> TaskProgram {
