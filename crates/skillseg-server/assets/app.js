@@ -1,0 +1,474 @@
+// The live page of `skillseg serve`: draws the session pushed by the server (server-sent
+// events) and sends corrections. No framework; everything is redrawn at most once per frame,
+// and the plots draw at most one point per pixel column, so 1 kHz input stays smooth.
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const GRIPPER_EVENTS = { pick: "close", close_gripper: "close", place: "open", open_gripper: "open" };
+let colors = {};
+let skills = [];
+let session = null; // the SessionView of the server, kept up to date by the pushes
+let events = null;
+let selected = null; // position of the selected program segment
+let cursorTime = null; // time picked on the plots, where "split" cuts
+let representation = "skills";
+let drawPending = false;
+
+async function api(path, options = {}) {
+  const response = await fetch(path, options);
+  const text = await response.text();
+  const body = text ? JSON.parse(text) : null;
+  if (!response.ok) throw new Error((body && body.error) || response.statusText);
+  return body;
+}
+
+function showError(err) {
+  const box = $("error");
+  box.hidden = !err;
+  box.textContent = err ? String(err.message || err) : "";
+}
+
+function jsonPost(path, body) {
+  return api(path, {
+    method: "POST",
+    headers: { "content-type": "application/json" },
+    body: JSON.stringify(body || {}),
+  });
+}
+
+// ---- sessions ----------------------------------------------------------------------------
+
+async function refreshSessionList(current) {
+  const list = await api("/api/sessions");
+  const select = $("sessions");
+  select.replaceChildren(
+    ...list.map((s) => {
+      const option = document.createElement("option");
+      option.value = s.id;
+      option.textContent = `${s.name} (${s.segments} skills${s.recording ? ", recording" : ""})`;
+      return option;
+    }),
+  );
+  if (current) select.value = current;
+  return list;
+}
+
+async function openSession(id) {
+  if (events) events.close();
+  session = null;
+  selected = null;
+  cursorTime = null;
+  location.hash = id;
+  $("export").href = `/api/sessions/${id}/program.json`;
+  await refreshSessionList(id);
+  events = new EventSource(`/api/sessions/${id}/events`);
+  events.onmessage = (message) => receive(JSON.parse(message.data));
+}
+
+async function newSession() {
+  const created = await jsonPost("/api/sessions", {});
+  await openSession(created.id);
+  return created.id;
+}
+
+async function start() {
+  const info = await api("/api/info");
+  skills = info.skills.map((s) => s.name);
+  info.skills.forEach((s) => (colors[s.name] = s.color));
+  const wanted = location.hash.slice(1);
+  const list = await refreshSessionList();
+  if (wanted && list.some((s) => s.id === wanted)) await openSession(wanted);
+  else if (list.length) await openSession(list[0].id);
+  else await newSession();
+}
+
+// ---- pushes ------------------------------------------------------------------------------
+
+function receive(message) {
+  if (message.type === "state") {
+    session = message.state;
+  } else if (!session) {
+    return; // the full state always comes first; anything before it is stale
+  } else if (message.type === "live") {
+    const take = session.takes[message.take] || (session.takes[message.take] = { points: [] });
+    const last = take.points.length ? take.points[take.points.length - 1][0] : -Infinity;
+    // Points may repeat across the first snapshot and the first update: keep them once.
+    for (const point of message.points) if (point[0] > last) take.points.push(point);
+    Object.assign(take, {
+      task: message.task,
+      accepted: message.accepted,
+      rejected: message.rejected,
+      last_rejection: message.last_rejection,
+      finished: message.finished,
+    });
+    Object.assign(session, message.state);
+  } else if (message.type === "program") {
+    Object.assign(session, message.state);
+  }
+  scheduleDraw();
+}
+
+function scheduleDraw() {
+  if (drawPending) return;
+  drawPending = true;
+  requestAnimationFrame(() => {
+    drawPending = false;
+    draw();
+  });
+}
+
+// ---- drawing -----------------------------------------------------------------------------
+
+/// The take shown in the timeline and plots: the one being recorded, else the main one.
+function shownTake() {
+  if (!session || !session.takes.length) return null;
+  const index = session.live_take ?? 0;
+  return { index, take: session.takes[index] };
+}
+
+function timeRange(shown) {
+  const points = shown ? shown.take.points : [];
+  const segments = shown && shown.take.task ? shown.take.task.segments : [];
+  const start = points.length ? points[0][0] : segments.length ? segments[0].start : 0;
+  let end = points.length ? points[points.length - 1][0] : start;
+  if (segments.length) end = Math.max(end, segments[segments.length - 1].end);
+  return [start, Math.max(end, start + 10)];
+}
+
+/// The segments drawn on the timeline: the edited program of the shown take, so corrections
+/// show at once; a replacement being recorded shows its own recognition.
+function timelineSegments(shown) {
+  if (!shown) return [];
+  if (shown.index !== 0) return shown.take.task.segments.map((s) => ({ ...s, position: null }));
+  return session.program
+    .map((entry, position) => ({ ...entry, position }))
+    .filter((entry) => entry.take === 0);
+}
+
+function draw() {
+  drawStatus();
+  const shown = shownTake();
+  const range = timeRange(shown);
+  drawTimeline(shown, range);
+  drawPlots(shown, range);
+  drawProgram();
+}
+
+function drawStatus() {
+  const take = session && session.takes[session.live_take ?? session.takes.length - 1];
+  let text = "no recording yet: start the simulated demonstration, replay a file or connect a robot driver";
+  if (take) {
+    const state = session.live_take != null ? "recording" : "finished";
+    text = `${take.source}: ${state}, ${take.accepted} samples`;
+    if (take.rejected) text += `, ${take.rejected} rejected (last: ${take.last_rejection})`;
+  }
+  $("status").textContent = text;
+  $("undo").disabled = !session || !session.can_undo;
+  $("redo").disabled = !session || !session.can_redo;
+  const pending = $("pending");
+  pending.hidden = !session || session.pending_replace == null;
+  if (!pending.hidden) {
+    pending.textContent = `skill ${session.pending_replace + 1} will be replaced by the next recording `;
+    const cancel = document.createElement("button");
+    cancel.textContent = "cancel";
+    cancel.onclick = () => edit({ op: "cancel_replace" });
+    pending.append(cancel);
+  }
+}
+
+function svg(tag, attributes, text) {
+  const element = document.createElementNS("http://www.w3.org/2000/svg", tag);
+  for (const [key, value] of Object.entries(attributes)) element.setAttribute(key, value);
+  if (text != null) element.textContent = text;
+  return element;
+}
+
+function drawTimeline(shown, [t0, t1]) {
+  const box = $("timeline");
+  const width = box.clientWidth || 800;
+  const height = box.clientHeight || 70;
+  const x = (t) => ((t - t0) / (t1 - t0)) * width;
+  const children = [];
+  const segments = timelineSegments(shown);
+  if (representation === "skills") {
+    for (const s of segments) {
+      const left = x(s.start);
+      const w = Math.max(1, x(s.end) - left);
+      const group = svg("g", {});
+      const block = svg("rect", {
+        x: left, y: 4, width: w, height: height - 22,
+        class: `block ${s.stage}${s.position != null && s.position === selected ? " selected" : ""}`,
+        "data-stage": s.stage, "data-label": s.label,
+      });
+      block.append(svg("title", {}, `${s.label} ${s.start.toFixed(2)}-${s.end.toFixed(2)} s (${s.stage})`));
+      if (s.position != null) block.onclick = () => select(s.position);
+      group.append(block);
+      // The skill's own colour under the stage colour, so both read at a glance.
+      group.append(svg("rect", { x: left, y: height - 16, width: w, height: 10, fill: colors[s.label] || "#444" }));
+      if (w > 30) group.append(svg("text", { x: left + 3, y: 22 }, s.label.replace(/_/g, " ")));
+      children.push(group);
+    }
+  } else {
+    // The time-line representation of [51]: unlabelled points where the segmentation cuts,
+    // and gripper events; no skills.
+    children.push(svg("line", { x1: 0, x2: width, y1: height / 2, y2: height / 2, stroke: "#999" }));
+    for (const point of timelinePoints(segments)) {
+      const cx = x(point.time);
+      if (point.gripper) {
+        children.push(svg("rect", { x: cx - 6, y: height / 2 - 14, width: 12, height: 28, class: "gripper-event", fill: "#555" }));
+        children.push(svg("text", { x: cx + 8, y: 14 }, `${point.gripper} gripper`));
+      } else {
+        children.push(svg("circle", { cx, cy: height / 2, r: 5, class: "waypoint", fill: "#fff", stroke: "#333", "stroke-width": 2 }));
+      }
+    }
+  }
+  if (cursorTime != null) {
+    children.push(svg("line", { x1: x(cursorTime), x2: x(cursorTime), y1: 0, y2: height, stroke: "#c33" }));
+  }
+  box.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  box.replaceChildren(...children);
+}
+
+/// The time-line representation: a waypoint at every segmentation point and at both ends, a
+/// gripper event for every gripper skill (built from the same segmentation points, as in §4.4).
+function timelinePoints(segments) {
+  const points = [];
+  segments.forEach((s, i) => {
+    const gripper = GRIPPER_EVENTS[s.label];
+    if (gripper) points.push({ time: (s.start + s.end) / 2, gripper, position: s.parameters.start_position });
+    else points.push({ time: s.start, position: s.parameters.start_position });
+    if (i === segments.length - 1) points.push({ time: s.end, position: s.parameters.end_position });
+  });
+  return points;
+}
+
+function drawPlots(shown, [t0, t1]) {
+  const canvas = $("plots");
+  const ratio = window.devicePixelRatio || 1;
+  const width = canvas.clientWidth || 800;
+  const height = canvas.clientHeight || 300;
+  canvas.width = width * ratio;
+  canvas.height = height * ratio;
+  const g = canvas.getContext("2d");
+  g.scale(ratio, ratio);
+  g.clearRect(0, 0, width, height);
+  const points = shown ? shown.take.points : [];
+  const x = (t) => ((t - t0) / (t1 - t0)) * width;
+  const panels = [
+    { top: 0, height: height * 0.45, series: [[1, "#1f4e79", "position z [m]"]] },
+    { top: height * 0.5, height: height * 0.5, series: [[2, "#c0392b", "force z [N]"], [3, "#555", "|f| [N]"]] },
+  ];
+  const bands = timelineSegments(shown);
+  for (const panel of panels) {
+    for (const s of bands) {
+      g.fillStyle = colors[s.label] || "#444";
+      g.globalAlpha = 0.25;
+      g.fillRect(x(s.start), panel.top, Math.max(1, x(s.end) - x(s.start)), panel.height);
+    }
+    g.globalAlpha = 1;
+    let low = Infinity;
+    let high = -Infinity;
+    for (const p of points) for (const [k] of panel.series) { low = Math.min(low, p[k]); high = Math.max(high, p[k]); }
+    if (!(high > low)) { low -= 1; high += 1; }
+    const pad = (high - low) * 0.08;
+    const y = (v) => panel.top + panel.height - ((v - low + pad) / (high - low + 2 * pad)) * panel.height;
+    panel.series.forEach(([k, color, label], i) => {
+      g.strokeStyle = color;
+      g.lineWidth = 1.2;
+      g.beginPath();
+      let column = null;
+      for (const p of points) {
+        const px = Math.round(x(p[0]));
+        if (px === column) continue; // one point per pixel column is all that can show
+        if (column === null) g.moveTo(px, y(p[k]));
+        else g.lineTo(px, y(p[k]));
+        column = px;
+      }
+      g.stroke();
+      g.fillStyle = color;
+      g.font = "11px system-ui, sans-serif";
+      g.fillText(label, 6 + i * 90, panel.top + 12);
+    });
+    g.fillStyle = "#777";
+    g.fillText(high.toFixed(panel.series[0][0] === 1 ? 3 : 1), width - 50, panel.top + 12);
+    g.fillText(low.toFixed(panel.series[0][0] === 1 ? 3 : 1), width - 50, panel.top + panel.height - 4);
+  }
+  g.fillStyle = "#777";
+  g.fillText(`${t0.toFixed(1)} s`, 4, height - 4);
+  g.fillText(`${t1.toFixed(1)} s`, width - 40, height - 16);
+  if (cursorTime != null) {
+    g.strokeStyle = "#c33";
+    g.beginPath();
+    g.moveTo(x(cursorTime), 0);
+    g.lineTo(x(cursorTime), height);
+    g.stroke();
+  }
+}
+
+function cell(row, text, className) {
+  const td = document.createElement("td");
+  if (className) td.className = className;
+  if (text instanceof Node) td.append(text);
+  else td.textContent = text;
+  row.append(td);
+  return td;
+}
+
+function button(label, title, action) {
+  const b = document.createElement("button");
+  b.textContent = label;
+  b.title = title;
+  b.className = label.replace(/\W+/g, "-");
+  b.onclick = (event) => {
+    event.stopPropagation();
+    action();
+  };
+  return b;
+}
+
+function drawProgram() {
+  const table = $("program");
+  const program = session ? session.program : [];
+  if (representation === "timeline") return drawTimelineList(table, program);
+  $("program-title").textContent = `task program: ${program.length} skills`;
+  table.tHead.innerHTML =
+    "<tr><th>#</th><th>skill</th><th>time [s]</th><th>duration [s]</th><th>peak |f| [N]</th><th>mean |f| [N]</th><th>path [mm]</th><th>stage</th><th></th></tr>";
+  const rows = program.map((entry, position) => {
+    const row = document.createElement("tr");
+    row.className = "segment";
+    row.dataset.position = position;
+    row.dataset.label = entry.label;
+    row.dataset.stage = entry.stage;
+    if (position === selected) row.classList.add("selected");
+    if (position === session.pending_replace) row.classList.add("pending");
+    row.onclick = () => select(position);
+    const p = entry.parameters;
+    cell(row, String(position + 1));
+    const label = document.createElement("select");
+    label.className = "relabel";
+    label.disabled = !entry.editable;
+    for (const name of skills) {
+      const option = document.createElement("option");
+      option.value = option.textContent = name;
+      label.append(option);
+    }
+    label.value = entry.label;
+    label.onclick = (event) => event.stopPropagation();
+    label.onchange = () => edit({ op: "relabel", position, label: label.value });
+    const swatch = document.createElement("span");
+    swatch.className = "swatch";
+    swatch.style.background = colors[entry.label];
+    const labelCell = cell(row, swatch);
+    labelCell.append(label);
+    cell(row, `${entry.start.toFixed(2)}–${entry.end.toFixed(2)}${entry.take ? ` (take ${entry.take})` : ""}`, "number");
+    cell(row, p.duration.toFixed(2), "number");
+    cell(row, p.peak_force.toFixed(1), "number");
+    cell(row, p.mean_force.toFixed(1), "number");
+    cell(row, (p.path_length * 1000).toFixed(0), "number");
+    const stage = document.createElement("span");
+    stage.className = `stage ${entry.stage}`;
+    stage.textContent = entry.stage;
+    cell(row, stage);
+    const actions = cell(row, "");
+    if (entry.editable) {
+      const next = program[position + 1];
+      if (next && next.editable && next.take === entry.take) {
+        actions.append(button("merge ↓", "merge with the next skill", () => edit({ op: "merge", position })));
+      }
+      actions.append(
+        button("split", "split at the time picked on the plot (else in the middle)", () => {
+          const inside = cursorTime != null && cursorTime > entry.start && cursorTime < entry.end && entry.take === 0;
+          edit({ op: "split", position, time: inside ? cursorTime : (entry.start + entry.end) / 2 });
+        }),
+        button("delete", "delete this skill", () => edit({ op: "delete", position })),
+        button("replace", "the next recording takes this skill's place", () => edit({ op: "replace", position })),
+      );
+    }
+    return row;
+  });
+  table.tBodies[0].replaceChildren(...rows);
+}
+
+function drawTimelineList(table, program) {
+  const points = timelinePoints(program.filter((entry) => entry.take === 0));
+  $("program-title").textContent = `time-line representation: ${points.length} entries`;
+  table.tHead.innerHTML = "<tr><th>#</th><th>entry</th><th>time [s]</th><th>position [m]</th></tr>";
+  const rows = points.map((point, i) => {
+    const row = document.createElement("tr");
+    row.className = "timeline-entry";
+    cell(row, String(i + 1));
+    cell(row, point.gripper ? `${point.gripper} gripper` : "point");
+    cell(row, point.time.toFixed(2), "number");
+    cell(row, point.position.map((v) => v.toFixed(3)).join(", "), "number");
+    return row;
+  });
+  table.tBodies[0].replaceChildren(...rows);
+}
+
+function select(position) {
+  selected = position === selected ? null : position;
+  scheduleDraw();
+}
+
+async function edit(request) {
+  try {
+    showError(null);
+    const state = await jsonPost(`/api/sessions/${session.id}/edit`, request);
+    Object.assign(session, state);
+    scheduleDraw();
+  } catch (err) {
+    showError(err);
+  }
+}
+
+// ---- controls ----------------------------------------------------------------------------
+
+function speed() {
+  return Number($("speed").value);
+}
+
+async function action(work) {
+  try {
+    showError(null);
+    await work();
+  } catch (err) {
+    showError(err);
+  }
+}
+
+$("new-session").onclick = () => action(newSession);
+$("sessions").onchange = () => action(() => openSession($("sessions").value));
+$("simulate").onclick = () =>
+  action(() =>
+    jsonPost(`/api/sessions/${session.id}/simulate`, {
+      task: $("sim-task").value,
+      user: Number($("sim-user").value),
+      rate: Number($("sim-rate").value),
+      speed: speed(),
+    }),
+  );
+$("replay").onclick = () =>
+  action(async () => {
+    const file = $("replay-file").files[0];
+    if (!file) throw new Error("choose a CSV file first");
+    await api(`/api/sessions/${session.id}/replay?speed=${speed()}`, { method: "POST", body: file });
+  });
+$("stop").onclick = () => action(() => jsonPost(`/api/sessions/${session.id}/stop`));
+$("undo").onclick = () => edit({ op: "undo" });
+$("redo").onclick = () => edit({ op: "redo" });
+for (const radio of document.querySelectorAll("input[name=representation]")) {
+  radio.onchange = () => {
+    representation = radio.value;
+    scheduleDraw();
+  };
+}
+$("plots").onclick = (event) => {
+  const shown = shownTake();
+  if (!shown) return;
+  const [t0, t1] = timeRange(shown);
+  const box = event.target.getBoundingClientRect();
+  cursorTime = t0 + ((event.clientX - box.left) / box.width) * (t1 - t0);
+  scheduleDraw();
+};
+window.onresize = scheduleDraw;
+start().catch(showError);

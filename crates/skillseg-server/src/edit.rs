@@ -264,7 +264,11 @@ mod tests {
         }
         fn final_segments(&self, take: usize) -> Vec<TaskSegment> {
             let runs = match take {
-                0 => vec![(Skill::Move, 0..3), (Skill::Press, 3..6), (Skill::Move, 6..10)],
+                0 => vec![
+                    (Skill::Move, 0..3),
+                    (Skill::Press, 3..6),
+                    (Skill::Move, 6..10),
+                ],
                 1 => vec![(Skill::Slide, 0..4), (Skill::Contour, 4..10)],
                 _ => vec![],
             };

@@ -70,17 +70,23 @@ async fn serve_async(config: ServerConfig) -> Result<(), String> {
         .local_addr()
         .map_err(|err| format!("cannot read the bound address: {err}"))?;
     if !addr.ip().is_loopback() {
-        eprintln!("warning: listening on {addr}, reachable from other machines; the page has no login");
+        eprintln!(
+            "warning: listening on {addr}, reachable from other machines; the page has no login"
+        );
     }
     let mut url = format!("http://{addr}/");
     if let Some(start) = config.start {
         let replay = match start {
             StartSource::Replay(replay) => replay,
-            StartSource::Simulation(request) => tokio::task::spawn_blocking(move || request.simulate())
-                .await
-                .map_err(|err| err.to_string())??,
+            StartSource::Simulation(request) => {
+                tokio::task::spawn_blocking(move || request.simulate())
+                    .await
+                    .map_err(|err| err.to_string())??
+            }
         };
-        let handle = hub.create(Some(replay.source.clone())).map_err(|err| err.to_string())?;
+        let handle = hub
+            .create(Some(replay.source.clone()))
+            .map_err(|err| err.to_string())?;
         sources::start_replay(&hub, &handle, replay).map_err(|err| err.to_string())?;
         url.push_str(&format!("#{}", handle.lock().id));
     }

@@ -37,10 +37,7 @@ impl Decimator {
                 if let Some((_, point)) = self.open.take() {
                     self.points.push(point);
                 }
-                self.open = Some((
-                    sample.time,
-                    PlotPoint(sample.time, z, force_z, force_norm),
-                ));
+                self.open = Some((sample.time, PlotPoint(sample.time, z, force_z, force_norm)));
             }
         }
     }

@@ -67,8 +67,14 @@ type ApiResult<T> = Result<T, ApiError>;
 pub fn router(hub: Arc<Hub>) -> Router {
     Router::new()
         .route("/", get(|| asset("text/html; charset=utf-8", INDEX_HTML)))
-        .route("/app.js", get(|| asset("text/javascript; charset=utf-8", APP_JS)))
-        .route("/app.css", get(|| asset("text/css; charset=utf-8", APP_CSS)))
+        .route(
+            "/app.js",
+            get(|| asset("text/javascript; charset=utf-8", APP_JS)),
+        )
+        .route(
+            "/app.css",
+            get(|| asset("text/css; charset=utf-8", APP_CSS)),
+        )
         .route("/api/info", get(info))
         .route("/api/sessions", get(list).post(create))
         .route("/api/sessions/{id}", get(view))
@@ -113,7 +119,11 @@ async fn info() -> impl IntoResponse {
 }
 
 async fn list(State(hub): State<Arc<Hub>>) -> impl IntoResponse {
-    Json(tokio::task::spawn_blocking(move || hub.list()).await.unwrap_or_default())
+    Json(
+        tokio::task::spawn_blocking(move || hub.list())
+            .await
+            .unwrap_or_default(),
+    )
 }
 
 #[derive(Deserialize, Default)]
@@ -251,7 +261,10 @@ async fn stream(
             let text = String::from_utf8_lossy(&line);
             let text = text.trim();
             if too_long {
-                report(line_number, format!("line longer than {MAX_STREAM_LINE_BYTES} bytes"));
+                report(
+                    line_number,
+                    format!("line longer than {MAX_STREAM_LINE_BYTES} bytes"),
+                );
             } else if !text.is_empty() {
                 match parse_wire_line(text) {
                     Ok(sample) => {
@@ -307,8 +320,5 @@ async fn export(
     let handle = session(&hub, id.clone()).await?;
     let program = handle.lock().export();
     let disposition = format!("attachment; filename=\"task-{id}.json\"");
-    Ok((
-        [(header::CONTENT_DISPOSITION, disposition)],
-        Json(program),
-    ))
+    Ok(([(header::CONTENT_DISPOSITION, disposition)], Json(program)))
 }

@@ -8,8 +8,8 @@ use skillseg_core::{GripperState, Sample};
 use skillseg_recognize::{OnlineEvent, OnlineRecognizer, RecognizerModel};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
 use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 /// How often the page gets the new samples and the task representation while recording.
 const PUBLISH_EVERY: Duration = Duration::from_millis(100);
@@ -74,7 +74,9 @@ pub fn start(
         .spawn(move || recording.run(receiver));
     if let Err(err) = spawned {
         let _ = handle.lock().end_take(take);
-        return Err(SessionError::Storage(format!("cannot start a thread: {err}")));
+        return Err(SessionError::Storage(format!(
+            "cannot start a thread: {err}"
+        )));
     }
     handle.broadcast_program();
     Ok(Feed {
@@ -188,7 +190,10 @@ impl Recording {
         if finished || self.last_checkpoint.elapsed() >= CHECKPOINT_EVERY {
             self.last_checkpoint = Instant::now();
             if let Err(err) = self.handle.save() {
-                eprintln!("warning: session {}: {err}", self.handle.directory.display());
+                eprintln!(
+                    "warning: session {}: {err}",
+                    self.handle.directory.display()
+                );
             }
         }
     }

@@ -36,7 +36,9 @@ pub enum SessionError {
     #[error("the session is recording; stop it first")]
     Busy,
     /// The main demonstration exists and no segment waits for a replacement.
-    #[error("the session already has a demonstration; mark a segment to replace or start a new session")]
+    #[error(
+        "the session already has a demonstration; mark a segment to replace or start a new session"
+    )]
     AlreadyRecorded,
     /// The position does not name a segment of the program.
     #[error("no segment at position {0}")]
@@ -344,9 +346,7 @@ impl Session {
         let segment_at = |position: usize| -> Result<SegmentRef, SessionError> {
             match edited.get(position) {
                 Some(segment) => Ok(segment.reference()),
-                None if position < shown => {
-                    Err(SessionError::NotFinal(position))
-                }
+                None if position < shown => Err(SessionError::NotFinal(position)),
                 None => Err(SessionError::NoSuchPosition(position)),
             }
         };
@@ -578,7 +578,9 @@ impl SessionHandle {
     /// Locks the session. A panic while it was locked leaves data that is still consistent
     /// enough to show and save, so the lock is taken over rather than propagating the panic.
     pub fn lock(&self) -> MutexGuard<'_, Session> {
-        self.state.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+        self.state
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
     /// Sends a message to every watching page; nobody watching is fine.

@@ -7,7 +7,7 @@ use crate::session::{Hub, SessionError, SessionHandle};
 use serde::Deserialize;
 use skillseg_core::Sample;
 use skillseg_io::DemoReader;
-use skillseg_sim::SimParams;
+use skillseg_sim::{SimParams, TaskKind};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -107,7 +107,7 @@ impl SimulationRequest {
             users: MAX_USER,
             seed: SIMULATION_SEED,
             rate_hz: self.rate,
-            kinds: vec![],
+            kinds: vec![TaskKind::Stamping, TaskKind::Assembly],
         };
         params.check().map_err(|err| err.to_string())?;
         let demo = match self.task {
@@ -116,7 +116,10 @@ impl SimulationRequest {
         }
         .map_err(|err| err.to_string())?;
         Ok(Replay {
-            source: format!("simulated {} (user {}, {} Hz)", demo.name, self.user, self.rate),
+            source: format!(
+                "simulated {} (user {}, {} Hz)",
+                demo.name, self.user, self.rate
+            ),
             samples: demo.demonstration.into_parts().1,
             speed,
         })

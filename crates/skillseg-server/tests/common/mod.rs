@@ -1,0 +1,142 @@
+//! Helpers shared by the server's integration tests: a trained model, a held-out
+//! demonstration, scratch directories and requests against the router.
+#![allow(dead_code)] // each test binary uses its own subset
+
+use axum::Router;
+use axum::body::Body;
+use axum::http::{Request, StatusCode};
+use http_body_util::BodyExt;
+use skillseg_core::Demonstration;
+use skillseg_recognize::{RecognizerModel, RecognizerParams};
+use skillseg_server::session::Hub;
+use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, OnceLock};
+use std::time::{Duration, Instant};
+use tower::ServiceExt;
+
+fn simulation(users: u32, kinds: Vec<TaskKind>) -> SimParams {
+    SimParams {
+        users,
+        seed: 7,
+        rate_hz: 50.0,
+        kinds,
+    }
+}
+
+/// A model trained on simulated users 1 and 2, cached in the target directory across runs
+/// (training takes a while; a cache that no longer parses is retrained).
+pub fn model() -> Arc<RecognizerModel> {
+    static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
+    MODEL
+        .get_or_init(|| {
+            let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+                "server-test-model-{}.json",
+                env!("CARGO_PKG_VERSION")
+            ));
+            if let Ok(model) = skillseg_io::read_json::<RecognizerModel>(&cache) {
+                return Arc::new(model);
+            }
+            let params = simulation(
+                2,
+                vec![TaskKind::Batches, TaskKind::Stamping, TaskKind::Assembly],
+            );
+            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
+                .unwrap()
+                .into_iter()
+                .map(|demo| demo.demonstration)
+                .collect();
+            let model = RecognizerParams::default()
+                .fit(&demos, &|_, _, _| {})
+                .unwrap();
+            skillseg_io::write_json(&cache, &model).unwrap();
+            Arc::new(model)
+        })
+        .clone()
+}
+
+/// The stamping task of user 3, whom the model never saw (instructed strategy: pick, three
+/// presses, place).
+pub fn held_out_stamping() -> Demonstration {
+    let params = simulation(3, vec![TaskKind::Stamping]);
+    skillseg_sim::simulate_stamping(&params, 3, Some(StampingStrategy::Instructed))
+        .unwrap()
+        .demonstration
+}
+
+/// A demonstration as CSV v1 text, without labels (as a robot would record it).
+pub fn csv_of(demo: &Demonstration) -> Vec<u8> {
+    let mut writer = skillseg_io::DemoWriter::new(Vec::new(), false).unwrap();
+    for sample in demo.samples() {
+        writer.push(sample, None).unwrap();
+    }
+    writer.into_inner().unwrap()
+}
+
+/// A scratch directory of its own for each test.
+pub fn scratch(name: &str) -> PathBuf {
+    let directory = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&directory);
+    std::fs::create_dir_all(&directory).unwrap();
+    directory
+}
+
+/// A hub over `directory` with the test model.
+pub fn hub(directory: &Path) -> Arc<Hub> {
+    Arc::new(Hub::new(directory.to_owned(), model()))
+}
+
+/// Sends a request to the app; returns the status and the body parsed as JSON (null if empty
+/// or not JSON).
+pub async fn call(
+    app: &Router,
+    method: &str,
+    uri: &str,
+    body: impl Into<Body>,
+) -> (StatusCode, serde_json::Value) {
+    let request = Request::builder()
+        .method(method)
+        .uri(uri)
+        .header("content-type", "application/json")
+        .body(body.into())
+        .unwrap();
+    let response = app.clone().oneshot(request).await.unwrap();
+    let status = response.status();
+    let bytes = response.into_body().collect().await.unwrap().to_bytes();
+    let value = serde_json::from_slice(&bytes).unwrap_or(serde_json::Value::Null);
+    (status, value)
+}
+
+/// Creates a session and returns its id.
+pub async fn new_session(app: &Router) -> String {
+    let (status, body) = call(app, "POST", "/api/sessions", "{}").await;
+    assert_eq!(status, StatusCode::CREATED, "{body}");
+    body["id"].as_str().unwrap().to_owned()
+}
+
+/// Waits until the session records nothing and returns its view.
+pub async fn until_idle(app: &Router, id: &str) -> serde_json::Value {
+    let started = Instant::now();
+    loop {
+        let (status, view) = call(app, "GET", &format!("/api/sessions/{id}"), Body::empty()).await;
+        assert_eq!(status, StatusCode::OK, "{view}");
+        if view["live_take"].is_null() && !view["takes"].as_array().unwrap().is_empty() {
+            return view;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "the recording did not finish"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+/// The labels of the program the page shows.
+pub fn program_labels(view: &serde_json::Value) -> Vec<String> {
+    view["program"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["label"].as_str().unwrap().to_owned())
+        .collect()
+}
