@@ -32,6 +32,8 @@ enum Command {
     Train(commands::train::Args),
     /// Recognise the skills of a demonstration file and print the task representation.
     Segment(commands::segment::Args),
+    /// Serve the live task representation in the browser: watch, check and correct.
+    Serve(commands::serve::Args),
     /// Write simulated, labelled kinesthetic demonstrations and a manifest.json.
     Simulate(commands::simulate::Args),
 }
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => commands::evaluate::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Segment(args) => commands::segment::run(args),
+        Command::Serve(args) => commands::serve::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -21,6 +21,9 @@ pub struct Args {
     /// Print only the final comparison, not the task representation as it evolves.
     #[arg(long)]
     pub quiet: bool,
+    /// Instead, serve the live page with a simulated stamping demonstration and print its URL.
+    #[arg(long)]
+    pub live: bool,
 }
 
 fn sequence_text(skills: &[Skill]) -> String {
@@ -108,6 +111,9 @@ fn run_online(
 
 /// Runs `skillseg demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.live {
+        return crate::commands::serve::live_demo(args.user, args.rate);
+    }
     let started = Instant::now();
     let model = Arc::new(default_model::default_model(!args.retrain)?);
     let params = SimParams {

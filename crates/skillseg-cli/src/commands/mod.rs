@@ -5,5 +5,6 @@ pub mod evaluate;
 pub mod inspect;
 pub mod plot;
 pub mod segment;
+pub mod serve;
 pub mod simulate;
 pub mod train;
