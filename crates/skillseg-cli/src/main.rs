@@ -28,6 +28,12 @@ enum Command {
     Demo(commands::demo::Args),
     /// Measure recognition against labelled demonstrations: accuracy, line F1, confusion.
     Evaluate(commands::evaluate::Args),
+    /// Cross-validate a recogniser: folds by whole files, or by user with --group-by-user.
+    Cv(commands::cv::Args),
+    /// The symbolic, window and combined recognisers and the time-line side by side (Fig. 7).
+    Compare(commands::compare::Args),
+    /// Reproduce the paper's experiments on simulated and real data and write a report.
+    Report(commands::report::Args),
     /// Train a recogniser on labelled demonstrations.
     Train(commands::train::Args),
     /// Recognise the skills of a demonstration file and print the task representation.
@@ -46,6 +52,9 @@ fn main() -> ExitCode {
         Command::Simulate(args) => commands::simulate::run(args),
         Command::Demo(args) => commands::demo::run(args),
         Command::Evaluate(args) => commands::evaluate::run(args),
+        Command::Cv(args) => commands::cv::run(args),
+        Command::Compare(args) => commands::compare::run(args),
+        Command::Report(args) => commands::report::run(args),
         Command::Train(args) => commands::train::run(args),
         Command::Segment(args) => commands::segment::run(args),
         Command::Serve(args) => commands::serve::run(args),

@@ -6,7 +6,7 @@ use crate::ReportError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use skillseg_core::{Demonstration, Segment, Skill};
+use skillseg_core::{Demonstration, Segment, Skill, label_runs, runs_to_segments};
 use skillseg_eval::{CONFUSION_LABELS, ConfusionMatrix, Timeline};
 use skillseg_plot::skill_color;
 use std::ops::Range;
@@ -113,6 +113,11 @@ pub fn confusion_svg(matrix: &ConfusionMatrix, title: &str) -> Result<String, Re
         root.present().map_err(drawing_error)?;
     }
     Ok(svg)
+}
+
+/// The time segments of per-sample labels of `demo`, for band rows.
+pub fn segments_of(demo: &Demonstration, labels: &[Skill]) -> Vec<Segment> {
+    runs_to_segments(&label_runs(labels), &demo.times(), demo.end_time())
 }
 
 /// One band row of the comparison figure.

@@ -19,7 +19,7 @@ pub mod tables;
 
 pub use cv::assign_folds;
 pub use evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
-pub use figures::{ComparisonRow, comparison_svg, confusion_svg};
+pub use figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
 pub use report::{
     ModelChoice, RealFileResult, ReportOutcome, ReportSettings, TargetResult,
     paper_faithful_params, real_file_result, write_report,

@@ -4,13 +4,13 @@
 
 use crate::ReportError;
 use crate::evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
-use crate::figures::{ComparisonRow, comparison_svg, confusion_svg};
+use crate::figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
 use crate::tables::{
     METRICS_HEADER, confusion_table, markdown, metrics_row, per_skill_table, sequence_text,
     timeline_row,
 };
 use rayon::prelude::*;
-use skillseg_core::{Demonstration, LabelRun, Segment, Skill, label_runs, runs_to_segments};
+use skillseg_core::{Demonstration, Segment, Skill};
 use skillseg_eval::{Timeline, contact_onset, contact_share, skill_sequence};
 use skillseg_plot::{BandRow, FigureOptions, demonstration_figure};
 use skillseg_recognize::{RecognizerModel, RecognizerParams, SearchMode, TrainStep};
@@ -260,11 +260,6 @@ fn evaluate_all(
             result
         })
         .collect()
-}
-
-fn segments_of(demo: &Demonstration, labels: &[Skill]) -> Vec<Segment> {
-    let runs: Vec<LabelRun> = label_runs(labels);
-    runs_to_segments(&runs, &demo.times(), demo.end_time())
 }
 
 fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
@@ -576,7 +571,7 @@ pub fn write_report(
                 .zip(&held_out)
                 .map(|((choice, _), files)| {
                     (
-                        format!("4 combined ({})", choice.name()),
+                        choice.name().to_owned(),
                         segments_of(
                             &demo.demonstration,
                             files[i].predicted(Recogniser::Combined),
@@ -600,7 +595,10 @@ pub fn write_report(
             let svg = demonstration_figure(&demo.demonstration, &band_rows, &options)
                 .map_err(|err| ReportError::Figure(err.to_string()))?;
             section.push_str(&figures.add(&format!("{}.svg", demo.name), &demo.name, &svg)?);
-            section.push('\n');
+            let _ = writeln!(
+                section,
+                "\nBands: truth, then the combined recogniser of each model.\n"
+            );
             let instructed = demo.strategy.as_deref() == Some("instructed");
             let exact_ok = held_out[exact_index][i].sequence_exact(Recogniser::Combined);
             if instructed {
@@ -797,18 +795,19 @@ pub fn write_report(
                 )
             );
             if let Some((name, demo)) = real_demos.first() {
-                let segment_rows: Vec<(String, Vec<Segment>)> = models
-                    .iter()
-                    .zip(&real)
-                    .flat_map(|((choice, _), files)| {
-                        [Recogniser::Symbolic, Recogniser::Combined].map(|r| {
-                            (
-                                format!("{} {} ({})", r.stage(), r.name(), choice.name()),
-                                segments_of(demo, files[0].predicted(r)),
-                            )
-                        })
-                    })
-                    .collect();
+                // The band names must fit the plot's label area: the symbolic recogniser is
+                // the same in both models, the combined one is named by its model.
+                let segment_rows: Vec<(String, Vec<Segment>)> = std::iter::once((
+                    "symbolic".to_owned(),
+                    segments_of(demo, real[0][0].predicted(Recogniser::Symbolic)),
+                ))
+                .chain(models.iter().zip(&real).map(|((choice, _), files)| {
+                    (
+                        choice.name().to_owned(),
+                        segments_of(demo, files[0].predicted(Recogniser::Combined)),
+                    )
+                }))
+                .collect();
                 let band_rows: Vec<BandRow<'_>> = segment_rows
                     .iter()
                     .map(|(name, segments)| BandRow { name, segments })
@@ -861,7 +860,7 @@ pub fn write_report(
         target: format!("real HIRO: contact onset within ±{} s", target::ONSET_S),
         measured: worst_onset.map_or_else(
             || "not measured".to_owned(),
-            |w| format!("largest |error| {w:.3} s"),
+            |w| format!("largest onset error {w:.3} s"),
         ),
         met: onset_ok,
     });

@@ -1,10 +1,13 @@
-use crate::commands::segment::model_for;
+use crate::commands::segment::{Output, model_for};
 use crate::commands::train::SearchChoice;
 use crate::{data, progress};
 use rayon::prelude::*;
-use skillseg_core::{LabelRun, Skill};
-use skillseg_eval::{ConfusionMatrix, FileMetrics, LineMatch, skill_sequence};
-use skillseg_recognize::expand;
+use skillseg_core::Demonstration;
+use skillseg_recognize::RecognizerModel;
+use skillseg_report::tables::{
+    METRICS_HEADER, confusion_table, markdown, metrics_row, per_skill_table, timeline_row,
+};
+use skillseg_report::{EvalSettings, FileEvaluation, Recogniser, Totals, confusion_svg};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -23,124 +26,198 @@ pub struct Args {
     /// Override the model's search of the segments pool.
     #[arg(long, value_enum)]
     pub search: Option<SearchChoice>,
-    /// Line-matching tolerance, seconds.
-    #[arg(long, default_value_t = 0.2)]
-    pub tolerance: f64,
+    /// The recognisers to report, e.g. `symbolic,combined`; the last one's confusion matrix and
+    /// per-skill table are printed (and drawn with `-o`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "symbolic,window,combined"
+    )]
+    pub mode: Vec<Output>,
+    #[command(flatten)]
+    pub scoring: ScoringArgs,
     /// Print one line per file.
     #[arg(long)]
     pub per_file: bool,
+    /// Write the confusion matrix of the last recogniser of `--mode` as an SVG heat map.
+    #[arg(long, short)]
+    pub output: Option<PathBuf>,
 }
 
-/// The recognisers compared, in report order.
-const RECOGNISERS: [&str; 3] = ["symbolic", "window", "combined"];
+/// How lines are scored, shared by `evaluate`, `cv` and `compare`.
+#[derive(clap::Args)]
+pub struct ScoringArgs {
+    /// Line-matching tolerance, seconds.
+    #[arg(long, default_value_t = 0.2)]
+    pub tolerance: f64,
+    /// Douglas-Peucker tolerance of the time-line representation, metres.
+    #[arg(long, default_value_t = 0.01)]
+    pub timeline_epsilon: f64,
+}
 
-struct FileResult {
-    name: String,
-    truth: Vec<Skill>,
-    predictions: [Vec<Skill>; 3],
-    metrics: [FileMetrics; 3],
+impl ScoringArgs {
+    /// The settings, checked.
+    pub fn settings(&self) -> anyhow::Result<EvalSettings> {
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            anyhow::bail!("--tolerance must be a non-negative number of seconds");
+        }
+        if !(self.timeline_epsilon.is_finite() && self.timeline_epsilon > 0.0) {
+            anyhow::bail!("--timeline-epsilon must be a positive number of metres");
+        }
+        Ok(EvalSettings {
+            tolerance: self.tolerance,
+            timeline_epsilon: self.timeline_epsilon,
+        })
+    }
+}
+
+/// The recogniser a `--mode` value names.
+pub fn recogniser(output: Output) -> Recogniser {
+    match output {
+        Output::Symbolic => Recogniser::Symbolic,
+        Output::Window => Recogniser::Window,
+        Output::Combined => Recogniser::Combined,
+    }
+}
+
+/// Evaluates named demonstrations in parallel with a progress bar.
+pub fn evaluate_demos(
+    model: &Arc<RecognizerModel>,
+    demos: &[(String, Demonstration)],
+    settings: &EvalSettings,
+    message: &str,
+) -> anyhow::Result<Vec<FileEvaluation>> {
+    let bar = progress::bar(message, demos.len());
+    let results = demos
+        .par_iter()
+        .map(|(name, demo)| {
+            let result = FileEvaluation::compute(model, name, demo, settings);
+            bar.inc(1);
+            result
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    bar.finish_and_clear();
+    Ok(results)
+}
+
+/// Prints every metric of the chosen recognisers over `results`, then the confusion matrix and
+/// per-skill table of the last of them. `model` names the model in the table.
+pub fn print_summary(
+    results: &[FileEvaluation],
+    recognisers: &[Recogniser],
+    settings: &EvalSettings,
+    model: &str,
+) {
+    println!(
+        "{} files, tolerance ±{} s\n",
+        results.len(),
+        settings.tolerance
+    );
+    let mut rows: Vec<Vec<String>> = recognisers
+        .iter()
+        .map(|&r| metrics_row(model, r, &Totals::of(results, r)))
+        .collect();
+    rows.push(timeline_row(&Totals::timeline(results), results.len()));
+    println!("{}", markdown(&METRICS_HEADER, &rows));
+    if let Some(&last) = recognisers.last() {
+        let totals = Totals::of(results, last);
+        println!(
+            "confusion of the {} recogniser (rows: truth, row-normalised):\n\n{}",
+            last.name(),
+            confusion_table(&totals.confusion)
+        );
+        println!(
+            "per skill, {} recogniser:\n\n{}",
+            last.name(),
+            per_skill_table(&totals.confusion, false)
+        );
+    }
+}
+
+fn file_names(files: &[PathBuf]) -> Vec<String> {
+    files
+        .iter()
+        .map(|file| {
+            file.file_name().map_or_else(
+                || file.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
+        })
+        .collect()
+}
+
+/// Reads demonstration files and names each by its file name.
+pub fn read_named(files: &[PathBuf]) -> anyhow::Result<Vec<(String, Demonstration)>> {
+    let demos = data::read_demonstrations(files)?;
+    Ok(file_names(files).into_iter().zip(demos).collect())
 }
 
 /// Runs `skillseg evaluate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    let settings = args.scoring.settings()?;
     let files = data::demonstration_files(&args.data, args.users.as_deref())?;
     let model = Arc::new(model_for(args.model.as_ref(), args.search)?);
-    let bar = progress::bar("evaluating", files.len());
-    let results = files
-        .par_iter()
-        .map(|file| {
-            let demo = skillseg_io::read_demonstration(file)?;
-            let truth = demo
-                .labels()
-                .ok_or_else(|| anyhow::anyhow!("{}: evaluation needs labels", file.display()))?
-                .to_vec();
-            let recognition = model
-                .recognize(demo.samples())
-                .map_err(|err| anyhow::anyhow!("{}: {err}", file.display()))?;
-            let runs: [&[LabelRun]; 3] = [
-                &recognition.symbolic,
-                &recognition.window_with_gripper(),
-                &recognition.combined,
-            ];
-            let predictions = runs.map(expand);
-            let times = demo.times();
-            let metrics = predictions.clone().map(|predicted| {
-                FileMetrics::compute(&times, &truth, &predicted, args.tolerance)
-                    .expect("a file that loaded has samples")
-            });
-            bar.inc(1);
-            anyhow::Ok(FileResult {
-                name: file
-                    .file_name()
-                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
-                truth,
-                predictions,
-                metrics,
-            })
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    bar.finish_and_clear();
+    let demos = read_named(&files)?;
+    let results = evaluate_demos(&model, &demos, &settings, "evaluating")?;
+    let recognisers: Vec<Recogniser> = args.mode.iter().map(|&m| recogniser(m)).collect();
 
     if args.per_file {
-        println!(
-            "{:<36} {:>8} {:>8} {:>8} {:>8}  sequence",
-            "file", "C", "F1", "segs", "true"
-        );
+        let mut rows = Vec::new();
         for result in &results {
-            let m = &result.metrics[2];
-            let exact = skill_sequence(&result.truth) == skill_sequence(&result.predictions[2]);
-            println!(
-                "{:<36} {:>8.3} {:>8.3} {:>8} {:>8}  {}",
-                result.name,
-                m.accuracy,
-                m.lines.f1(),
-                m.predicted_segments,
-                m.true_segments,
-                if exact { "exact" } else { "differs" }
-            );
-        }
-        println!();
-    }
-    println!("{} files, tolerance ±{} s", results.len(), args.tolerance);
-    println!(
-        "{:<10} {:>8} {:>8} {:>10} {:>12}",
-        "recogniser", "C", "line F1", "segments", "exact seqs"
-    );
-    let true_segments: usize = results.iter().map(|r| r.metrics[0].true_segments).sum();
-    for (k, name) in RECOGNISERS.iter().enumerate() {
-        let mut confusion = ConfusionMatrix::default();
-        let mut lines = LineMatch::default();
-        let mut segments = 0;
-        let mut exact = 0;
-        for result in &results {
-            confusion.add(&result.truth, &result.predictions[k]);
-            lines.add(result.metrics[k].lines);
-            segments += result.metrics[k].predicted_segments;
-            exact += usize::from(
-                skill_sequence(&result.truth) == skill_sequence(&result.predictions[k]),
-            );
-        }
-        println!(
-            "{:<10} {:>8.3} {:>8.3} {:>10} {:>7}/{:<4}",
-            name,
-            confusion.accuracy().unwrap_or(0.0),
-            lines.f1(),
-            format!("{segments}/{true_segments}"),
-            exact,
-            results.len()
-        );
-        if k == 2 {
-            println!("\nper-skill recall / precision of the combined recogniser:");
-            for skill in Skill::CONCRETE {
-                let show = |v: Option<f64>| v.map_or("   -".to_owned(), |v| format!("{v:.3}"));
-                println!(
-                    "  {:<14} {} / {}",
-                    skill.name(),
-                    show(confusion.recall(skill)),
-                    show(confusion.precision(skill))
-                );
+            for &r in &recognisers {
+                let m = result.metrics(r);
+                rows.push(vec![
+                    result.name.clone(),
+                    r.name().to_owned(),
+                    format!("{:.3}", m.accuracy),
+                    format!("{:.3}", m.lines.f1()),
+                    format!("{} / {}", m.predicted_segments, m.true_segments),
+                    m.sequence_edit_distance.to_string(),
+                    if result.sequence_exact(r) {
+                        "exact"
+                    } else {
+                        "differs"
+                    }
+                    .to_owned(),
+                ]);
             }
         }
+        println!(
+            "{}",
+            markdown(
+                &[
+                    "file",
+                    "recogniser",
+                    "C",
+                    "line F1",
+                    "segments / true",
+                    "edit distance",
+                    "sequence"
+                ],
+                &rows
+            )
+        );
+    }
+    let model_name = args.model.as_ref().map_or_else(
+        || "default".to_owned(),
+        |path| {
+            path.file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+        },
+    );
+    print_summary(&results, &recognisers, &settings, &model_name);
+    if let (Some(path), Some(&last)) = (&args.output, recognisers.last()) {
+        let totals = Totals::of(&results, last);
+        let title = format!(
+            "{} recogniser, {} files: C = {:.3}",
+            last.name(),
+            totals.files,
+            totals.accuracy()
+        );
+        let svg = confusion_svg(&totals.confusion, &title)?;
+        skillseg_io::write_atomic(path, |out| out.write_all(svg.as_bytes()))?;
+        eprintln!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -1,9 +1,12 @@
 //! One module per subcommand: its clap arguments and its `run` function.
 
+pub mod compare;
+pub mod cv;
 pub mod demo;
 pub mod evaluate;
 pub mod inspect;
 pub mod plot;
+pub mod report;
 pub mod segment;
 pub mod serve;
 pub mod simulate;

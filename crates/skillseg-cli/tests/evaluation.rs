@@ -1,0 +1,246 @@
+//! The evaluation commands end to end: `report --quick`, `evaluate -o`, `cv`, `compare`.
+
+mod common;
+
+use common::{scratch, skillseg, text};
+use std::path::Path;
+
+fn path(p: &Path) -> &str {
+    p.to_str().expect("test paths are UTF-8")
+}
+
+fn assert_svg(file: &Path) {
+    let content =
+        std::fs::read_to_string(file).unwrap_or_else(|err| panic!("{}: {err}", file.display()));
+    assert!(
+        content.starts_with("<svg"),
+        "{} is not an SVG",
+        file.display()
+    );
+    assert!(
+        content.trim_end().ends_with("</svg>"),
+        "{} is cut off",
+        file.display()
+    );
+}
+
+/// The numbers of a Markdown table row's cells, e.g. `C = 0.975 (paper mode 0.965)`.
+fn numbers(cell: &str) -> Vec<f64> {
+    cell.split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter(|s| !s.is_empty() && *s != ".")
+        .map(|s| {
+            s.parse()
+                .unwrap_or_else(|_| panic!("{s} in {cell} is not a number"))
+        })
+        .collect()
+}
+
+#[test]
+fn the_quick_report_has_every_section_with_numbers_and_figures() {
+    let out = scratch("report-quick");
+    let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/real/hiro-snap");
+    let output = skillseg(&[
+        "report",
+        "--quick",
+        "-o",
+        path(&out),
+        "--real-data",
+        path(&real),
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    assert!(stdout.contains("held-out users: C ≥ 0.95"), "{stdout}");
+
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for section in [
+        "## Targets (issue 4)",
+        "## Held-out simulated users",
+        "## Confusion matrix (Fig. 5)",
+        "## Comparison of approaches (Fig. 7)",
+        "## Stamping and assembly tasks (Figs. 9 and 11)",
+        "## Table 3 analogue",
+        "## Table 4 analogue",
+        "## Real data: HIRO snap",
+    ] {
+        assert!(report.contains(section), "missing {section}:\n{report}");
+    }
+    // Every target has a measured number in [0, 1] (or seconds), and a verdict.
+    let targets: Vec<&str> = report
+        .lines()
+        .skip_while(|l| !l.starts_with("## Targets"))
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| target"))
+        .take_while(|l| !l.contains("recogniser"))
+        .collect();
+    assert_eq!(targets.len(), 6, "{targets:?}");
+    for row in &targets {
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        let verdict = cells[3];
+        assert!(
+            ["yes", "**no**", "not measured"].contains(&verdict),
+            "{row}"
+        );
+        if verdict != "not measured" {
+            assert!(!numbers(cells[2]).is_empty(), "{row}");
+        }
+    }
+    // Both models' three recognisers and the time-line, with C and F1 that parse.
+    let metric_rows: Vec<&str> = report
+        .lines()
+        .filter(|l| l.starts_with("| paper | ") || l.starts_with("| exact | "))
+        .collect();
+    assert!(metric_rows.len() >= 6, "{metric_rows:?}");
+    for row in &metric_rows[..6] {
+        let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+        for value in [cells[4], cells[6]] {
+            let v: f64 = value.parse().unwrap_or_else(|_| panic!("{row}"));
+            assert!((0.0..=1.0).contains(&v), "{row}");
+        }
+    }
+    assert!(report.contains("time-line [51]"));
+    assert!(
+        report.contains("0.922") && report.contains("0.87"),
+        "the paper's numbers"
+    );
+    if real.is_dir() {
+        assert!(report.contains("hiro-20121127"), "real files are listed");
+    } else {
+        assert!(report.contains("absent"));
+    }
+    // Every linked figure exists and is an SVG.
+    let links: Vec<&str> = report
+        .lines()
+        .filter_map(|l| l.strip_prefix("![")?.split("](").nth(1)?.strip_suffix(')'))
+        .collect();
+    assert!(links.len() >= 5, "{links:?}");
+    for link in links {
+        assert_svg(&out.join(link));
+    }
+}
+
+#[test]
+fn the_report_says_when_the_real_data_is_absent() {
+    let out = scratch("report-no-real");
+    let missing = out.join("no-such-directory");
+    let output = skillseg(&[
+        "report",
+        "--quick",
+        "-o",
+        path(&out),
+        "--real-data",
+        path(&missing),
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("**The real recordings are absent**"),
+        "{report}"
+    );
+    assert!(report.contains("| not measured |"));
+}
+
+#[test]
+fn evaluate_cv_and_compare_on_simulated_batches() {
+    let dir = scratch("evaluation-commands");
+    let data = dir.join("data");
+    let output = skillseg(&[
+        "simulate",
+        "--out",
+        path(&data),
+        "--users",
+        "2",
+        "--kinds",
+        "batches",
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let model = dir.join("model.json");
+    let output = skillseg(&[
+        "train",
+        "--data",
+        path(&data),
+        "--users",
+        "1",
+        "-o",
+        path(&model),
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+
+    let matrix = dir.join("confusion.svg");
+    let output = skillseg(&[
+        "evaluate",
+        "--data",
+        path(&data),
+        "--users",
+        "2",
+        "--model",
+        path(&model),
+        "--mode",
+        "symbolic,combined",
+        "-o",
+        path(&matrix),
+        "--per-file",
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    assert!(
+        stdout.contains("1a symbolic") && stdout.contains("4 combined"),
+        "{stdout}"
+    );
+    assert!(
+        !stdout.contains("1b window"),
+        "only the recognisers asked for: {stdout}"
+    );
+    assert!(stdout.contains("time-line [51]"));
+    assert!(stdout.contains("user2-batch-press.csv"));
+    assert_svg(&matrix);
+
+    let output = skillseg(&[
+        "cv",
+        "--data",
+        path(&data),
+        "--folds",
+        "2",
+        "--group-by-user",
+        "--mode",
+        "combined",
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    assert!(
+        stdout.contains("2-fold cross-validation by user"),
+        "{stdout}"
+    );
+    // Each fold tests on exactly one user, trained on the other's 10 files.
+    assert!(
+        stdout.contains("| 1 | 10 | 10 | [") && stdout.contains("| 2 | 10 | 10 | ["),
+        "{stdout}"
+    );
+
+    let figure = dir.join("compare.svg");
+    let file = data.join("user2-batch-peg_in_hole.csv");
+    let output = skillseg(&[
+        "compare",
+        path(&file),
+        "--model",
+        path(&model),
+        "-o",
+        path(&figure),
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let stdout = text(&output.stdout);
+    for row in ["1a symbolic", "1b window", "4 combined", "time-line [51]"] {
+        assert!(stdout.contains(row), "{row}: {stdout}");
+    }
+    assert_svg(&figure);
+
+    // Too many folds for the users is a clear error, not a panic.
+    let output = skillseg(&[
+        "cv",
+        "--data",
+        path(&data),
+        "--folds",
+        "3",
+        "--group-by-user",
+    ]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(text(&output.stderr).contains("2 groups cannot fill 3 folds"));
+}
