@@ -114,6 +114,19 @@ pub fn print_summary(
         results.len(),
         settings.tolerance
     );
+    // The headline first, one plain line per recogniser (scripts read these), then every
+    // metric as a table.
+    println!("{:<10} {:>8} {:>8}", "recogniser", "C", "line F1");
+    for &r in recognisers {
+        let totals = Totals::of(results, r);
+        println!(
+            "{:<10} {:>8.3} {:>8.3}",
+            r.name(),
+            totals.accuracy(),
+            totals.f1()
+        );
+    }
+    println!();
     let mut rows: Vec<Vec<String>> = recognisers
         .iter()
         .map(|&r| metrics_row(model, r, &Totals::of(results, r)))
