@@ -94,7 +94,9 @@ function receive(message) {
     const last = take.points.length ? take.points[take.points.length - 1][0] : -Infinity;
     // Points may repeat across the first snapshot and the first update: keep them once.
     for (const point of message.points) if (point[0] > last) take.points.push(point);
+    const ended = message.finished && !take.finished;
     Object.assign(take, {
+      source: message.source,
       task: message.task,
       accepted: message.accepted,
       rejected: message.rejected,
@@ -102,6 +104,7 @@ function receive(message) {
       finished: message.finished,
     });
     Object.assign(session, message.state);
+    if (ended) refreshSessionList(session.id).catch(showError);
   } else if (message.type === "program") {
     Object.assign(session, message.state);
   }
@@ -333,8 +336,19 @@ function drawProgram() {
   $("program-title").textContent = `task program: ${program.length} skills`;
   table.tHead.innerHTML =
     "<tr><th>#</th><th>skill</th><th>time [s]</th><th>duration [s]</th><th>peak |f| [N]</th><th>mean |f| [N]</th><th>path [mm]</th><th>stage</th><th></th></tr>";
-  const rows = program.map((entry, position) => {
+  const body = table.tBodies[0];
+  if (body.dataset.view !== "skills") body.replaceChildren();
+  body.dataset.view = "skills";
+  program.forEach((entry, position) => {
+    const next = program[position + 1];
+    const canMerge = entry.editable && next && next.editable && next.take === entry.take;
+    // Rows are rebuilt only when they change, so a relabel menu open during a recording stays.
+    const key = JSON.stringify([entry.label, entry.stage, entry.start, entry.end, entry.take, entry.editable,
+      canMerge, position === selected, position === session.pending_replace]);
+    const existing = body.rows[position];
+    if (existing && existing.dataset.key === key) return;
     const row = document.createElement("tr");
+    row.dataset.key = key;
     row.className = "segment";
     row.dataset.position = position;
     row.dataset.label = entry.label;
@@ -371,8 +385,7 @@ function drawProgram() {
     cell(row, stage);
     const actions = cell(row, "");
     if (entry.editable) {
-      const next = program[position + 1];
-      if (next && next.editable && next.take === entry.take) {
+      if (canMerge) {
         actions.append(button("merge ↓", "merge with the next skill", () => edit({ op: "merge", position })));
       }
       actions.append(
@@ -384,9 +397,10 @@ function drawProgram() {
         button("replace", "the next recording takes this skill's place", () => edit({ op: "replace", position })),
       );
     }
-    return row;
+    if (existing) existing.replaceWith(row);
+    else body.append(row);
   });
-  table.tBodies[0].replaceChildren(...rows);
+  while (body.rows.length > program.length) body.deleteRow(-1);
 }
 
 function drawTimelineList(table, program) {
@@ -402,6 +416,7 @@ function drawTimelineList(table, program) {
     cell(row, point.position.map((v) => v.toFixed(3)).join(", "), "number");
     return row;
   });
+  table.tBodies[0].dataset.view = "timeline";
   table.tBodies[0].replaceChildren(...rows);
 }
 

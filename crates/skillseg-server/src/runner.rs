@@ -177,6 +177,7 @@ impl Recording {
             serde_json::json!({
                 "type": "live",
                 "take": self.take,
+                "source": take.source,
                 "points": points,
                 "accepted": take.samples.len(),
                 "rejected": take.rejected,

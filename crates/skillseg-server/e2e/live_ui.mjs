@@ -1,0 +1,131 @@
+// End-to-end test of the live page in headless Chromium (Debian's /usr/bin/chromium, driven by
+// playwright-core; no browser download). Run by tests/e2e.rs, which starts the server and
+// passes:
+//   SKILLSEG_URL        the page
+//   SKILLSEG_CSV        a stamping demonstration to replay through the page's upload
+//   SKILLSEG_EXPECTED   its skill sequence, comma-separated
+//   SKILLSEG_ARTIFACTS  where the screenshots go
+import assert from "node:assert/strict";
+import fs from "node:fs";
+import os from "node:os";
+import path from "node:path";
+import { chromium } from "playwright-core";
+
+const env = (name) => {
+  const value = process.env[name];
+  if (!value) throw new Error(`${name} is not set`);
+  return value;
+};
+const url = env("SKILLSEG_URL");
+const csv = env("SKILLSEG_CSV");
+const expected = env("SKILLSEG_EXPECTED").split(",");
+const artifacts = env("SKILLSEG_ARTIFACTS");
+fs.mkdirSync(artifacts, { recursive: true });
+const GRIPPER = new Set(["pick", "place", "open_gripper", "close_gripper"]);
+
+const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), "skillseg-chromium-"));
+const context = await chromium.launchPersistentContext(userDataDir, {
+  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+  headless: true,
+  viewport: { width: 1200, height: 900 },
+  args: [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+  ],
+});
+const step = (text) => console.log(`e2e: ${text}`);
+try {
+  const page = context.pages()[0] || (await context.newPage());
+  const errors = [];
+  page.on("pageerror", (err) => errors.push(err.message));
+
+  step("the page loads with an empty session");
+  await page.goto(url);
+  await page.waitForFunction(() => document.getElementById("status").textContent.includes("no recording"));
+
+  step("replaying the stamping demonstration at 5x");
+  await page.selectOption("#speed", "5");
+  await page.setInputFiles("#replay-file", csv);
+  await page.click("#replay");
+  const stagesSeen = new Set();
+  let liveShot = false;
+  const deadline = Date.now() + 120_000;
+  for (;;) {
+    const { stages, status } = await page.evaluate(() => ({
+      stages: [...document.querySelectorAll("#timeline rect.block")].map((b) => b.dataset.stage),
+      status: document.getElementById("status").textContent,
+    }));
+    stages.forEach((s) => stagesSeen.add(s));
+    if (!liveShot && stages.some((s) => s !== "final") && stages.includes("final")) {
+      await page.screenshot({ path: path.join(artifacts, "live.png"), fullPage: true });
+      liveShot = true;
+    }
+    if (status.includes("finished")) break;
+    assert.ok(Date.now() < deadline, `the replay did not finish: ${status}`);
+    await page.waitForTimeout(50);
+  }
+  step(`stages seen while recording: ${[...stagesSeen].join(", ")}`);
+  assert.ok(stagesSeen.has("preliminary") || stagesSeen.has("predicting"), "no live stage was shown");
+  // The last push can trail the status line by a frame.
+  await page.waitForFunction(
+    (n) => document.querySelectorAll("tr.segment").length === n &&
+      [...document.querySelectorAll("tr.segment")].every((r) => r.dataset.stage === "final"),
+    expected.length,
+    { timeout: 10_000 },
+  ).catch(() => {});
+  const rows = () => page.$$eval("tr.segment", (all) => all.map((r) => ({ label: r.dataset.label, stage: r.dataset.stage })));
+  const finalRows = await rows();
+  assert.deepEqual(finalRows.map((r) => r.label), expected, "recognised sequence");
+  assert.ok(finalRows.every((r) => r.stage === "final"), "every block turned final");
+  const blocks = await page.$$eval("#timeline rect.block", (all) => all.map((b) => b.dataset.stage));
+  assert.ok(blocks.length === expected.length && blocks.every((s) => s === "final"), `timeline ${blocks}`);
+  await page.screenshot({ path: path.join(artifacts, "final.png"), fullPage: true });
+
+  step("relabel the first press as contour");
+  const position = expected.indexOf("press");
+  assert.ok(position >= 0);
+  const row = `tr.segment[data-position="${position}"]`;
+  await page.selectOption(`${row} select.relabel`, "contour");
+  await page.waitForSelector(`${row}[data-label="contour"]`);
+  const exportJson = () => page.evaluate(async () => (await fetch(document.getElementById("export").href)).json());
+  let exported = await exportJson();
+  assert.equal(exported.schema_version, 1);
+  assert.equal(exported.segments[position].label, "contour", "relabel in the exported JSON");
+  assert.equal(exported.segments.length, expected.length);
+
+  step("undo and redo");
+  await page.click("#undo");
+  await page.waitForSelector(`${row}[data-label="press"]`);
+  await page.click("#redo");
+  await page.waitForSelector(`${row}[data-label="contour"]`);
+
+  step("a reload keeps the edit");
+  await page.reload();
+  await page.waitForSelector(`${row}[data-label="contour"]`);
+  assert.equal(await page.$eval(`${row} select.relabel`, (s) => s.value), "contour");
+  exported = await exportJson();
+  assert.equal(exported.segments[position].label, "contour");
+
+  step("switch to the time-line representation");
+  await page.check('input[name=representation][value="timeline"]');
+  await page.waitForSelector("#timeline circle.waypoint");
+  const gripperEvents = await page.$$eval("#timeline rect.gripper-event", (all) => all.length);
+  assert.equal(gripperEvents, expected.filter((s) => GRIPPER.has(s)).length, "gripper events");
+  const entries = await page.$$eval("tr.timeline-entry", (all) => all.length);
+  assert.equal(entries, expected.length + 1);
+  await page.screenshot({ path: path.join(artifacts, "timeline.png"), fullPage: true });
+  await page.check('input[name=representation][value="skills"]');
+  await page.waitForSelector("#timeline rect.block");
+
+  assert.deepEqual(errors, [], "errors in the page");
+  step(`ok; screenshots in ${artifacts}`);
+} finally {
+  await context.close();
+  fs.rmSync(userDataDir, { recursive: true, force: true });
+}

@@ -1,0 +1,77 @@
+//! End-to-end: the page in headless Chromium, driven by `e2e/live_ui.mjs` (playwright-core).
+//!
+//! Needs `/usr/bin/chromium`, `node` and `npm ci` run in `e2e/`; without them the test prints
+//! why and passes, unless `SKILLSEG_E2E=require` (as `.ci/run` sets) makes it fail.
+
+mod common;
+
+use common::*;
+use skillseg_eval::skill_sequence;
+use skillseg_server::routes::router;
+use std::path::Path;
+use std::process::Command;
+
+fn missing_tools(e2e: &Path) -> Option<String> {
+    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".to_owned());
+    if !Path::new(&chromium).exists() {
+        return Some(format!("{chromium} is not installed"));
+    }
+    if Command::new("node").arg("--version").output().is_err() {
+        return Some("node is not installed".to_owned());
+    }
+    if !e2e.join("node_modules/playwright-core").is_dir() {
+        return Some(format!(
+            "playwright-core is not installed: run npm ci in {}",
+            e2e.display()
+        ));
+    }
+    None
+}
+
+#[test]
+fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
+    let e2e = Path::new(env!("CARGO_MANIFEST_DIR")).join("e2e");
+    if let Some(why) = missing_tools(&e2e) {
+        assert!(
+            std::env::var("SKILLSEG_E2E").as_deref() != Ok("require"),
+            "SKILLSEG_E2E=require but {why}"
+        );
+        eprintln!("skipping the browser test: {why}");
+        return;
+    }
+    let directory = scratch("e2e");
+    let demo = held_out_stamping();
+    let csv = directory.join("user3-stamping.csv");
+    std::fs::write(&csv, csv_of(&demo)).unwrap();
+    let expected: Vec<&str> = skill_sequence(demo.labels().unwrap())
+        .iter()
+        .map(|s| s.name())
+        .collect();
+    let artifacts = Path::new(env!("CARGO_TARGET_TMPDIR")).join("e2e-artifacts");
+
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let listener = runtime
+        .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
+        .unwrap();
+    let url = format!("http://{}/", listener.local_addr().unwrap());
+    let app = router(hub(&directory.join("sessions")));
+    runtime.spawn(async move { axum::serve(listener, app).await });
+
+    let output = Command::new("node")
+        .arg("live_ui.mjs")
+        .current_dir(&e2e)
+        .env("SKILLSEG_URL", &url)
+        .env("SKILLSEG_CSV", &csv)
+        .env("SKILLSEG_EXPECTED", expected.join(","))
+        .env("SKILLSEG_ARTIFACTS", &artifacts)
+        .output()
+        .unwrap();
+    println!("{}", String::from_utf8_lossy(&output.stdout));
+    assert!(
+        output.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert!(artifacts.join("final.png").is_file());
+}
