@@ -1,0 +1,135 @@
+//! Live faults and long sessions: dropouts are reported and restart the features, bad samples
+//! are rejected, and a session without gripper events runs in bounded memory.
+
+use skillseg_core::nalgebra::{Quaternion, Vector3};
+use skillseg_core::{GripperState, Sample};
+use skillseg_recognize::{
+    OnlineEvent, OnlineRecognizer, RecognizerModel, RecognizerParams, expand,
+};
+use skillseg_sim::{SimParams, TaskKind};
+use std::sync::{Arc, OnceLock};
+
+/// A model trained once per test binary on two simulated teachers.
+fn model() -> Arc<RecognizerModel> {
+    static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
+    MODEL
+        .get_or_init(|| {
+            let params = SimParams {
+                users: 2,
+                seed: 3,
+                rate_hz: 50.0,
+                kinds: vec![TaskKind::Batches],
+            };
+            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
+                .unwrap()
+                .into_iter()
+                .map(|demo| demo.demonstration)
+                .collect();
+            Arc::new(
+                RecognizerParams::default()
+                    .fit(&demos, &|_, _, _| {})
+                    .unwrap(),
+            )
+        })
+        .clone()
+}
+
+/// Free motion at `time`, with a 2 s press of 15 N every 45 s (from 30 s on).
+fn free_motion(time: f64) -> Sample {
+    let pressing = time >= 30.0 && (time - 30.0) % 45.0 < 2.0;
+    Sample {
+        time,
+        position: Vector3::new(0.4 + 0.1 * (0.3 * time).sin(), 0.1, 0.3),
+        orientation: Quaternion::identity(),
+        force: Vector3::new(0.02, -0.01, if pressing { -15.0 } else { 0.0 }),
+        torque: Vector3::new(0.001, 0.0, 0.0),
+        gripper_width: 0.085,
+        gripper_state: GripperState::NoObject,
+    }
+}
+
+fn dropouts(events: &[OnlineEvent]) -> Vec<(usize, f64)> {
+    events
+        .iter()
+        .filter_map(|event| match event {
+            OnlineEvent::Dropout { index, gap_s, .. } => Some((*index, *gap_s)),
+            _ => None,
+        })
+        .collect()
+}
+
+#[test]
+fn a_dropout_is_reported_once_and_jitter_or_a_rate_change_is_not() {
+    let mut times: Vec<f64> = (0..200).map(|i| i as f64 * 0.01).collect();
+    // Jitter of ±30 % of the period, then a 3 s gap, then a drop from 100 Hz to 20 Hz.
+    times.extend((0..200).map(|i| 2.0 + i as f64 * 0.01 + if i % 2 == 0 { 0.003 } else { 0.0 }));
+    times.extend((0..100).map(|i| 7.0 + i as f64 * 0.05));
+    let mut online = OnlineRecognizer::new(model());
+    let mut seen = Vec::new();
+    for time in &times {
+        seen.extend(dropouts(online.push(&free_motion(*time))));
+    }
+    assert_eq!(seen.len(), 1, "{seen:?}");
+    assert_eq!(seen[0].0, 400);
+    assert!((seen[0].1 - 3.0).abs() < 0.02, "{seen:?}");
+}
+
+#[test]
+fn features_restart_after_a_dropout() {
+    // A press just after a 44 s dropout: the window labels after the gap are those of a fresh
+    // recogniser that never saw the samples before it.
+    let before: Vec<Sample> = (0..1500).map(|i| free_motion(i as f64 * 0.02)).collect();
+    let after: Vec<Sample> = (0..500)
+        .map(|i| free_motion(74.0 + i as f64 * 0.02))
+        .collect();
+    let joined: Vec<Sample> = before.iter().chain(&after).copied().collect();
+    let model = model();
+    let whole = expand(&model.recognize(&joined).unwrap().window);
+    let fresh = expand(&model.recognize(&after).unwrap().window);
+    // Half a window of labels at either edge is attributed backwards; compare the rest.
+    let edge = 20;
+    assert_eq!(
+        &whole[before.len() + edge..joined.len() - edge],
+        &fresh[edge..after.len() - edge]
+    );
+}
+
+#[test]
+fn an_hour_without_gripper_events_runs_in_bounded_memory() {
+    let rate = 100.0;
+    let mut online = OnlineRecognizer::new(model());
+    let mut most_buffered = 0;
+    let mut finals = Vec::new();
+    let samples = (3600.0 * rate) as usize;
+    for i in 0..samples {
+        let events = online.push(&free_motion(i as f64 / rate));
+        assert!(
+            !events
+                .iter()
+                .any(|event| matches!(event, OnlineEvent::Rejected { .. })),
+            "{events:?}"
+        );
+        most_buffered = most_buffered.max(online.buffered());
+        if i % 10_000 == 0 {
+            finals.extend(online.take_finalized());
+        }
+    }
+    online.finish();
+    finals.extend(online.take_finalized());
+    // 60 s buffered plus the 10 s of free motion a cut waits for.
+    assert!(
+        most_buffered <= (70.0 * rate) as usize,
+        "{most_buffered} samples buffered"
+    );
+    assert_eq!(finals.first().map(|s| s.start_index), Some(0));
+    assert_eq!(finals.last().map(|s| s.end_index), Some(samples));
+    for pair in finals.windows(2) {
+        assert_eq!(pair[0].end_index, pair[1].start_index);
+    }
+    let presses = finals
+        .iter()
+        .filter(|segment| !segment.label.is_gripper() && segment.label.name() != "move")
+        .count();
+    // 80 presses in the hour, each recognised as some contact skill.
+    assert!((70..=90).contains(&presses), "{presses} contact segments");
+}
