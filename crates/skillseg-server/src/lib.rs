@@ -95,12 +95,16 @@ async fn serve_async(config: ServerConfig) -> Result<(), String> {
     use std::io::Write;
     let _ = std::io::stdout().flush();
     let app = routes::router(Arc::clone(&hub));
-    axum::serve(listener, app)
-        .with_graceful_shutdown(async {
-            let _ = tokio::signal::ctrl_c().await;
-        })
-        .await
-        .map_err(|err| err.to_string())?;
-    hub.stop_all();
+    // No graceful wait for open connections: a page's event stream or a driver's stream never
+    // ends by itself. Every running recording is stopped, finished and saved instead.
+    tokio::select! {
+        served = axum::serve(listener, app) => served.map_err(|err| err.to_string())?,
+        _ = tokio::signal::ctrl_c() => {
+            eprintln!("stopping: saving the running recordings");
+            tokio::task::spawn_blocking(move || hub.stop_all())
+                .await
+                .map_err(|err| err.to_string())?;
+        }
+    }
     Ok(())
 }

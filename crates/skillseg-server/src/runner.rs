@@ -72,11 +72,14 @@ pub fn start(
     let spawned = std::thread::Builder::new()
         .name(format!("recognizer-{take}"))
         .spawn(move || recording.run(receiver));
-    if let Err(err) = spawned {
-        let _ = handle.lock().end_take(take);
-        return Err(SessionError::Storage(format!(
-            "cannot start a thread: {err}"
-        )));
+    match spawned {
+        Ok(thread) => handle.set_thread(thread),
+        Err(err) => {
+            let _ = handle.lock().end_take(take);
+            return Err(SessionError::Storage(format!(
+                "cannot start a thread: {err}"
+            )));
+        }
     }
     handle.broadcast_program();
     Ok(Feed {

@@ -563,6 +563,8 @@ pub struct SessionHandle {
     pub events: broadcast::Sender<Arc<str>>,
     /// Set to stop the running source.
     stop: Mutex<Option<Arc<AtomicBool>>>,
+    /// The recording thread, joined on shutdown so that its last save completes.
+    thread: Mutex<Option<std::thread::JoinHandle<()>>>,
 }
 
 impl SessionHandle {
@@ -572,6 +574,7 @@ impl SessionHandle {
             state: Mutex::new(session),
             events: broadcast::channel(256).0,
             stop: Mutex::new(None),
+            thread: Mutex::new(None),
         }
     }
 
@@ -602,6 +605,11 @@ impl SessionHandle {
         let stop = Arc::new(AtomicBool::new(false));
         *self.stop.lock().unwrap_or_else(|p| p.into_inner()) = Some(Arc::clone(&stop));
         Ok((take, stop))
+    }
+
+    /// Remembers the thread recording into the session.
+    pub fn set_thread(&self, thread: std::thread::JoinHandle<()>) {
+        *self.thread.lock().unwrap_or_else(|p| p.into_inner()) = Some(thread);
     }
 
     /// Asks the running source to stop; false if none runs.
@@ -701,11 +709,15 @@ impl Hub {
     pub fn stop_all(&self) {
         let handles: Vec<_> = self.sessions().values().cloned().collect();
         for handle in handles {
-            if handle.stop() {
-                // The recording thread notices within its publish interval and saves.
-                while handle.lock().live_take.is_some() {
-                    std::thread::sleep(std::time::Duration::from_millis(20));
-                }
+            handle.stop();
+            // The thread notices within its publish interval, finishes and saves.
+            let thread = handle
+                .thread
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .take();
+            if let Some(thread) = thread {
+                let _ = thread.join();
             }
         }
     }
