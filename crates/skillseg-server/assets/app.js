@@ -12,6 +12,9 @@ let events = null;
 let selected = null; // position of the selected program segment
 let cursorTime = null; // time picked on the plots, where "split" cuts
 let representation = "skills";
+let timelineSource = "segmentation";
+let douglasPeucker = null; // the last time-line fetched from the server: { take, accepted, at, data }
+let douglasPeuckerLoading = false;
 let drawPending = false;
 
 async function api(path, options = {}) {
@@ -215,9 +218,12 @@ function drawTimeline(shown, [t0, t1]) {
     // The time-line representation of [51]: unlabelled points where the segmentation cuts,
     // and gripper events; no skills.
     children.push(svg("line", { x1: 0, x2: width, y1: height / 2, y2: height / 2, stroke: "#999" }));
-    for (const point of timelinePoints(segments)) {
+    for (const point of timelineEntries(shown)) {
       const cx = x(point.time);
-      if (point.gripper) {
+      if (point.gripper === "moving") {
+        // Fingers starting to move: marked, unlabelled, so the open/close labels stay legible.
+        children.push(svg("rect", { x: cx - 2, y: height / 2 - 10, width: 4, height: 20, class: "gripper-event", fill: "#999" }));
+      } else if (point.gripper) {
         children.push(svg("rect", { x: cx - 6, y: height / 2 - 14, width: 12, height: 28, class: "gripper-event", fill: "#555" }));
         children.push(svg("text", { x: cx + 8, y: 14 }, `${point.gripper} gripper`));
       } else {
@@ -232,9 +238,43 @@ function drawTimeline(shown, [t0, t1]) {
   box.replaceChildren(...children);
 }
 
-/// The time-line representation: a waypoint at every segmentation point and at both ends, a
-/// gripper event for every gripper skill (built from the same segmentation points, as in §4.4).
-function timelinePoints(segments) {
+/// The entries of the time-line representation of the shown take, from the chosen source.
+function timelineEntries(shown) {
+  if (timelineSource === "segmentation") return segmentationTimeline(timelineSegments(shown));
+  return douglasPeuckerTimeline(shown);
+}
+
+/// The time-line of [51] as the server computes it (Douglas-Peucker points of the trajectory
+/// and gripper state changes); refetched at most once a second while the take grows.
+function douglasPeuckerTimeline(shown) {
+  if (!shown) return [];
+  const accepted = shown.take.accepted;
+  const cached = douglasPeucker && douglasPeucker.take === shown.index ? douglasPeucker : null;
+  if (!(cached && cached.accepted === accepted) && !douglasPeuckerLoading) {
+    if (cached && Date.now() - cached.at < 1000) {
+      setTimeout(scheduleDraw, 1000);
+    } else {
+      douglasPeuckerLoading = true;
+      api(`/api/sessions/${session.id}/timeline?take=${shown.index}`)
+        .then((data) => (douglasPeucker = { take: shown.index, accepted, at: Date.now(), data }))
+        .catch(showError)
+        .finally(() => {
+          douglasPeuckerLoading = false;
+          scheduleDraw();
+        });
+    }
+  }
+  if (!cached) return [];
+  const change = { holding: "close", no_object: "open", moving: "moving" }; // the state changed to
+  return [
+    ...cached.data.points.map((p) => ({ time: p.time, position: p.position })),
+    ...cached.data.gripper_events.map((p) => ({ time: p.time, position: p.position, gripper: change[p.gripper] })),
+  ].sort((a, b) => a.time - b.time);
+}
+
+/// The time-line representation built from our segmentation points, as the paper did (§4.4):
+/// a waypoint at every segmentation point and at both ends, a gripper event per gripper skill.
+function segmentationTimeline(segments) {
   const points = [];
   segments.forEach((s, i) => {
     const gripper = GRIPPER_EVENTS[s.label];
@@ -332,7 +372,7 @@ function button(label, title, action) {
 function drawProgram() {
   const table = $("program");
   const program = session ? session.program : [];
-  if (representation === "timeline") return drawTimelineList(table, program);
+  if (representation === "timeline") return drawTimelineList(table);
   $("program-title").textContent = `task program: ${program.length} skills`;
   table.tHead.innerHTML =
     "<tr><th>#</th><th>skill</th><th>time [s]</th><th>duration [s]</th><th>peak |f| [N]</th><th>mean |f| [N]</th><th>path [mm]</th><th>stage</th><th></th></tr>";
@@ -403,15 +443,15 @@ function drawProgram() {
   while (body.rows.length > program.length) body.deleteRow(-1);
 }
 
-function drawTimelineList(table, program) {
-  const points = timelinePoints(program.filter((entry) => entry.take === 0));
+function drawTimelineList(table) {
+  const points = timelineEntries(shownTake());
   $("program-title").textContent = `time-line representation: ${points.length} entries`;
   table.tHead.innerHTML = "<tr><th>#</th><th>entry</th><th>time [s]</th><th>position [m]</th></tr>";
   const rows = points.map((point, i) => {
     const row = document.createElement("tr");
     row.className = "timeline-entry";
     cell(row, String(i + 1));
-    cell(row, point.gripper ? `${point.gripper} gripper` : "point");
+    cell(row, point.gripper === "moving" ? "fingers start moving" : point.gripper ? `${point.gripper} gripper` : "point");
     cell(row, point.time.toFixed(2), "number");
     cell(row, point.position.map((v) => v.toFixed(3)).join(", "), "number");
     return row;
@@ -483,6 +523,10 @@ $("plots").onclick = (event) => {
   const [t0, t1] = timeRange(shown);
   const box = event.target.getBoundingClientRect();
   cursorTime = t0 + ((event.clientX - box.left) / box.width) * (t1 - t0);
+  scheduleDraw();
+};
+$("timeline-source").onchange = () => {
+  timelineSource = $("timeline-source").value;
   scheduleDraw();
 };
 window.onresize = scheduleDraw;

@@ -120,6 +120,13 @@ try {
   const entries = await page.$$eval("tr.timeline-entry", (all) => all.length);
   assert.equal(entries, expected.length + 1);
   await page.screenshot({ path: path.join(artifacts, "timeline.png"), fullPage: true });
+  step("the Douglas-Peucker time-line of [51]");
+  await page.selectOption("#timeline-source", "douglas_peucker");
+  await page.waitForFunction(() =>
+    [...document.querySelectorAll("tr.timeline-entry")].some((r) => r.textContent.includes("gripper")) &&
+    document.querySelectorAll("#timeline circle.waypoint").length >= 2);
+  await page.screenshot({ path: path.join(artifacts, "timeline-douglas-peucker.png"), fullPage: true });
+  await page.selectOption("#timeline-source", "segmentation");
   await page.check('input[name=representation][value="skills"]');
   await page.waitForSelector("#timeline rect.block");
 

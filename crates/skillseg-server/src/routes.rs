@@ -26,6 +26,8 @@ pub const MAX_UPLOAD_BYTES: usize = 256 * 1024 * 1024;
 pub const MAX_STREAM_LINE_BYTES: usize = 4096;
 /// Fastest replay, times real time.
 pub const MAX_SPEED: f64 = 1000.0;
+/// Douglas-Peucker tolerance of the time-line representation, metres (as in the evaluation).
+pub const DEFAULT_TIMELINE_EPSILON: f64 = 0.01;
 /// Parse errors of a stream reported back in detail.
 const REPORTED_ERRORS: usize = 10;
 
@@ -88,6 +90,7 @@ pub fn router(hub: Arc<Hub>) -> Router {
         .route("/api/sessions/{id}/stop", post(stop))
         .route("/api/sessions/{id}/edit", post(edit))
         .route("/api/sessions/{id}/program.json", get(export))
+        .route("/api/sessions/{id}/timeline", get(timeline))
         .layer(DefaultBodyLimit::max(MAX_REQUEST_BYTES))
         .with_state(hub)
 }
@@ -321,4 +324,33 @@ async fn export(
     let program = handle.lock().export();
     let disposition = format!("attachment; filename=\"task-{id}.json\"");
     Ok(([(header::CONTENT_DISPOSITION, disposition)], Json(program)))
+}
+
+#[derive(Deserialize)]
+struct TimelineQuery {
+    take: Option<usize>,
+    epsilon: Option<f64>,
+}
+
+/// The time-line representation of [51] of a take (the main one by default).
+async fn timeline(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    Query(query): Query<TimelineQuery>,
+) -> ApiResult<impl IntoResponse> {
+    let epsilon = query.epsilon.unwrap_or(DEFAULT_TIMELINE_EPSILON);
+    if !(epsilon.is_finite() && epsilon > 0.0) {
+        return Err(ApiError(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            format!("epsilon {epsilon} is not a positive number of metres"),
+        ));
+    }
+    let handle = session(&hub, id).await?;
+    let take = query.take.unwrap_or(0);
+    // Douglas-Peucker over a long recording takes a moment: off the runtime.
+    tokio::task::spawn_blocking(move || handle.lock().timeline(take, epsilon))
+        .await
+        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
+        .map(Json)
+        .ok_or_else(|| ApiError(StatusCode::NOT_FOUND, format!("no take {take}")))
 }

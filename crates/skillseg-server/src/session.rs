@@ -6,7 +6,7 @@
 use crate::edit::{self, Edit, EditError, ProgramSegment, SegmentRef, Takes};
 use crate::plot::{Decimator, PlotPoint};
 use serde::{Deserialize, Serialize};
-use skillseg_core::{Sample, Skill};
+use skillseg_core::{GripperState, Sample, Skill};
 use skillseg_io::{DemoWriter, read_demonstration, write_atomic, write_json};
 use skillseg_recognize::{OnlineRecognizer, RecognizerModel, Stage, TaskProgram, TaskSegment};
 use std::collections::HashMap;
@@ -243,6 +243,30 @@ pub struct ProgramView {
     pub live_take: Option<usize>,
 }
 
+/// The time-line representation of [51] of one take: Douglas-Peucker points of the
+/// trajectory and the gripper events, with where they are.
+#[derive(Clone, Debug, Serialize)]
+pub struct TimelineView {
+    /// The Douglas-Peucker tolerance, metres.
+    pub epsilon: f64,
+    /// Notable trajectory points, both ends included.
+    pub points: Vec<TimelinePoint>,
+    /// Changes of the gripper state.
+    pub gripper_events: Vec<TimelinePoint>,
+}
+
+/// A point of the time-line representation.
+#[derive(Clone, Debug, Serialize)]
+pub struct TimelinePoint {
+    /// Time, seconds.
+    pub time: f64,
+    /// Sensor position, metres.
+    pub position: [f64; 3],
+    /// For gripper events, the state the gripper changed to.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub gripper: Option<GripperState>,
+}
+
 /// Summary of a session for the session list.
 #[derive(Clone, Debug, Serialize)]
 pub struct SessionSummary {
@@ -327,6 +351,45 @@ impl Session {
     pub fn export(&self) -> TaskProgram {
         let segments: Vec<TaskSegment> = self.edited().into_iter().map(|s| s.segment).collect();
         edit::export(&segments)
+    }
+
+    /// The time-line representation of [51] of `take`, simplified with `epsilon` metres; `None`
+    /// if there is no such take.
+    pub fn timeline(&self, take: usize, epsilon: f64) -> Option<TimelineView> {
+        let samples = &self.takes.get(take)?.samples;
+        let at = |time: f64, gripper: bool| {
+            // The events are sample times: find the sample to report its position and state.
+            let index = samples
+                .partition_point(|s| s.time < time)
+                .min(samples.len() - 1);
+            let sample = &samples[index];
+            TimelinePoint {
+                time,
+                position: sample.position.into(),
+                gripper: gripper.then_some(sample.gripper_state),
+            }
+        };
+        let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+            return Some(TimelineView {
+                epsilon,
+                points: Vec::new(),
+                gripper_events: Vec::new(),
+            });
+        };
+        let timeline = skillseg_eval::Timeline::of(samples, epsilon);
+        let interior = timeline.notable_points.iter().map(|&t| at(t, false));
+        Some(TimelineView {
+            epsilon,
+            points: std::iter::once(at(first.time, false))
+                .chain(interior)
+                .chain(std::iter::once(at(last.time, false)))
+                .collect(),
+            gripper_events: timeline
+                .gripper_events
+                .iter()
+                .map(|&t| at(t, true))
+                .collect(),
+        })
     }
 
     fn summary(&self) -> SessionSummary {

@@ -118,6 +118,36 @@ async fn a_replayed_stamping_demo_is_recognised_and_corrections_survive_a_restar
     );
     assert_eq!(program.segments.last().unwrap().end_index, demo.len());
 
+    // The time-line representation of [51]: Douglas-Peucker points and the gripper changes
+    // of pick and place (fingers moving, then holding; moving, then empty).
+    let (status, timeline) = call(
+        &app,
+        "GET",
+        &format!("/api/sessions/{id}/timeline"),
+        Body::empty(),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{timeline}");
+    assert!(
+        timeline["points"].as_array().unwrap().len() > 2,
+        "{timeline}"
+    );
+    let changes: Vec<_> = timeline["gripper_events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["gripper"].as_str().unwrap())
+        .collect();
+    assert_eq!(changes, ["moving", "holding", "moving", "no_object"]);
+    let (status, _) = call(
+        &app,
+        "GET",
+        &format!("/api/sessions/{id}/timeline?epsilon=-1"),
+        Body::empty(),
+    )
+    .await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+
     // A new server over the same directory shows the same session.
     let restarted = router(hub(&directory));
     let (status, again) = call(
