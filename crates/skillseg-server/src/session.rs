@@ -89,8 +89,10 @@ pub struct Take {
     pub last_rejection: Option<String>,
     /// The decimated signals for the page.
     pub plot: Decimator,
-    /// Number of samples in the take's CSV on disk.
+    /// Number of samples saved, in [`Take::chunks`] CSV files.
     saved_samples: usize,
+    /// Number of CSV files holding the saved samples, in order.
+    chunks: usize,
 }
 
 impl Take {
@@ -491,25 +493,31 @@ impl Session {
         Ok(())
     }
 
-    /// Writes the session: the CSV of every take that grew, then `session.json`, each
-    /// atomically.
+    /// Writes the session, each file atomically: the samples each take received since the last
+    /// save as one more CSV v1 chunk (so a save costs what is new, not the whole recording),
+    /// then `session.json`, which says how many chunks count.
     pub fn save(&mut self, directory: &Path) -> Result<(), SessionError> {
         let storage = |err: skillseg_io::FileError| SessionError::Storage(err.to_string());
         std::fs::create_dir_all(directory)
             .map_err(|err| SessionError::Storage(format!("{}: {err}", directory.display())))?;
         for (index, take) in self.takes.iter_mut().enumerate() {
-            if take.saved_samples == take.samples.len() && take.saved_samples > 0 {
+            let Some(new) = take
+                .samples
+                .get(take.saved_samples..)
+                .filter(|n| !n.is_empty())
+            else {
                 continue;
-            }
-            write_atomic(directory.join(take_file(index)), |output| {
+            };
+            write_atomic(directory.join(chunk_file(index, take.chunks)), |output| {
                 let mut writer = DemoWriter::new(output, false)?;
-                for sample in &take.samples {
+                for sample in new {
                     writer.push(sample, None)?;
                 }
                 writer.into_inner().map(drop)
             })
             .map_err(storage)?;
             take.saved_samples = take.samples.len();
+            take.chunks += 1;
         }
         let file = SessionFile {
             version: SESSION_FILE_VERSION,
@@ -525,6 +533,7 @@ impl Session {
                     rejected: take.rejected,
                     last_rejection: take.last_rejection.clone(),
                     task: take.task.clone(),
+                    chunks: take.chunks,
                 })
                 .collect(),
             done: self.done.clone(),
@@ -541,13 +550,13 @@ impl Session {
             .map_err(|err| SessionError::Storage(err.to_string()))?;
         let mut takes = Vec::with_capacity(file.takes.len());
         for (index, saved) in file.takes.into_iter().enumerate() {
-            let path = directory.join(take_file(index));
-            // A take that never received a sample has a CSV with a header only.
-            let samples = match read_demonstration(&path) {
-                Ok(demo) => demo.into_parts().1,
-                Err(err) if matches!(err.kind, skillseg_io::ReadErrorKind::NoSamples) => Vec::new(),
-                Err(err) => return Err(SessionError::Storage(err.to_string())),
-            };
+            // A chunk written after the last session.json (a crash in between) is not counted.
+            let mut samples = Vec::new();
+            for chunk in 0..saved.chunks {
+                let demo = read_demonstration(directory.join(chunk_file(index, chunk)))
+                    .map_err(|err| SessionError::Storage(err.to_string()))?;
+                samples.extend(demo.into_parts().1);
+            }
             let mut plot = Decimator::default();
             samples.iter().for_each(|s| plot.push(s));
             plot.finish();
@@ -559,6 +568,7 @@ impl Session {
             takes.push(Take {
                 source: saved.source,
                 saved_samples: samples.len(),
+                chunks: saved.chunks,
                 samples,
                 task,
                 finished: true,
@@ -590,8 +600,9 @@ fn recognise_all(model: &Arc<RecognizerModel>, samples: &[Sample]) -> TaskProgra
     recognizer.task()
 }
 
-fn take_file(index: usize) -> String {
-    format!("take-{index}.csv")
+/// The `chunk`-th CSV file of the samples of take `take`.
+fn chunk_file(take: usize, chunk: usize) -> String {
+    format!("take-{take}-{chunk:06}.csv")
 }
 
 #[derive(Serialize, Deserialize)]
@@ -601,9 +612,10 @@ struct TakeFile {
     rejected: usize,
     last_rejection: Option<String>,
     task: TaskProgram,
+    chunks: usize,
 }
 
-/// `session.json`: everything but the samples, which are in one CSV v1 file per take.
+/// `session.json`: everything but the samples, which are in CSV v1 chunks per take.
 #[derive(Serialize, Deserialize)]
 struct SessionFile {
     version: u32,

@@ -365,3 +365,67 @@ async fn the_page_and_its_assets_are_served() {
     let (_, info) = call(&app, "GET", "/api/info", Body::empty()).await;
     assert_eq!(info["skills"].as_array().unwrap().len(), 10);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_recording_cut_off_by_a_crash_comes_back_final_from_its_last_save() {
+    let directory = scratch("api-crash");
+    let running = hub(&directory);
+    let app = router(running.clone());
+    let id = new_session(&app).await;
+    let demo = held_out_stamping();
+    let replay = format!("/api/sessions/{id}/replay?speed=2");
+    let (status, _) = call(&app, "POST", &replay, csv_of(&demo)).await;
+    assert_eq!(status, StatusCode::ACCEPTED);
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    // What a checkpoint writes; then the "crash": another server opens the directory while
+    // the first one is still recording.
+    let handle = running.get(&id).unwrap();
+    handle.save().unwrap();
+    let saved = handle.lock().takes[0].samples.len();
+    assert!(saved > 0 && saved < demo.len(), "{saved} samples");
+    let restarted = router(hub(&directory));
+    let (status, view) = call(
+        &restarted,
+        "GET",
+        &format!("/api/sessions/{id}"),
+        Body::empty(),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{view}");
+    assert_eq!(view["takes"][0]["accepted"], saved);
+    assert_eq!(view["takes"][0]["finished"], true);
+    let program = view["program"].as_array().unwrap();
+    assert!(!program.is_empty());
+    assert!(program.iter().all(|s| s["stage"] == "final"));
+    assert_eq!(program.last().unwrap()["end_index"], saved);
+    handle.stop();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn one_kilohertz_input_is_pushed_decimated() {
+    let directory = scratch("api-1khz");
+    let app = router(hub(&directory));
+    let id = new_session(&app).await;
+    let simulate = format!("/api/sessions/{id}/simulate");
+    let request = r#"{"task":"stamping","user":3,"rate":1000,"speed":1000}"#;
+    let (status, body) = call(&app, "POST", simulate.as_str(), request).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+    let view = until_idle(&app, &id).await;
+    let take = &view["takes"][0];
+    let samples = take["accepted"].as_u64().unwrap() as f64;
+    let points = take["points"].as_array().unwrap();
+    let seconds = points.last().unwrap()[0].as_f64().unwrap() - points[0][0].as_f64().unwrap();
+    assert!(
+        samples / seconds > 900.0,
+        "{samples} samples in {seconds} s"
+    );
+    let rate = points.len() as f64 / seconds;
+    assert!((45.0..=55.0).contains(&rate), "{rate} points per second");
+    assert!(
+        view["program"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["label"] == "press")
+    );
+}
