@@ -65,6 +65,18 @@ impl IntoResponse for ApiError {
 
 type ApiResult<T> = Result<T, ApiError>;
 
+/// Runs blocking work (file access, simulation, Douglas-Peucker) off the async runtime.
+async fn blocking<T: Send + 'static>(work: impl FnOnce() -> T + Send + 'static) -> ApiResult<T> {
+    tokio::task::spawn_blocking(work)
+        .await
+        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))
+}
+
+/// An answer to input that is well-formed but unusable.
+fn unprocessable(message: String) -> ApiError {
+    ApiError(StatusCode::UNPROCESSABLE_ENTITY, message)
+}
+
 /// The application: page, assets and API over the sessions of `hub`.
 pub fn router(hub: Arc<Hub>) -> Router {
     Router::new()
@@ -121,12 +133,8 @@ async fn info() -> impl IntoResponse {
     }))
 }
 
-async fn list(State(hub): State<Arc<Hub>>) -> impl IntoResponse {
-    Json(
-        tokio::task::spawn_blocking(move || hub.list())
-            .await
-            .unwrap_or_default(),
-    )
+async fn list(State(hub): State<Arc<Hub>>) -> ApiResult<impl IntoResponse> {
+    Ok(Json(blocking(move || hub.list()).await?))
 }
 
 #[derive(Deserialize, Default)]
@@ -147,9 +155,8 @@ async fn create(
 /// Looks a session up off the async runtime: the first access loads it from disk.
 async fn session(hub: &Arc<Hub>, id: String) -> ApiResult<Arc<SessionHandle>> {
     let hub = Arc::clone(hub);
-    tokio::task::spawn_blocking(move || hub.get(&id))
-        .await
-        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
+    blocking(move || hub.get(&id))
+        .await?
         .map_err(ApiError::from)
 }
 
@@ -189,10 +196,9 @@ async fn simulate(
     Json(request): Json<SimulationRequest>,
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
-    let samples = tokio::task::spawn_blocking(move || request.simulate())
-        .await
-        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
-        .map_err(|err| ApiError(StatusCode::UNPROCESSABLE_ENTITY, err))?;
+    let samples = blocking(move || request.simulate())
+        .await?
+        .map_err(unprocessable)?;
     sources::start_replay(&hub, &handle, samples)?;
     Ok(StatusCode::ACCEPTED)
 }
@@ -210,12 +216,10 @@ async fn replay(
     body: Bytes,
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
-    let speed = sources::check_speed(query.speed.unwrap_or(1.0))
-        .map_err(|err| ApiError(StatusCode::UNPROCESSABLE_ENTITY, err))?;
-    let samples = tokio::task::spawn_blocking(move || sources::parse_csv(&body, "upload.csv"))
-        .await
-        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
-        .map_err(|err| ApiError(StatusCode::UNPROCESSABLE_ENTITY, err))?;
+    let speed = sources::check_speed(query.speed.unwrap_or(1.0)).map_err(unprocessable)?;
+    let samples = blocking(move || sources::parse_csv(&body, "upload.csv"))
+        .await?
+        .map_err(unprocessable)?;
     let recording = sources::Replay {
         source: "uploaded recording".to_owned(),
         samples,
@@ -304,13 +308,12 @@ async fn edit(
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
     let saved = Arc::clone(&handle);
-    tokio::task::spawn_blocking(move || {
+    blocking(move || {
         let mut session = saved.lock();
         session.request(request)?;
         session.save(&saved.directory)
     })
-    .await
-    .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))??;
+    .await??;
     handle.broadcast_program();
     let view = handle.lock().program_view();
     Ok(Json(view))
@@ -340,17 +343,15 @@ async fn timeline(
 ) -> ApiResult<impl IntoResponse> {
     let epsilon = query.epsilon.unwrap_or(DEFAULT_TIMELINE_EPSILON);
     if !(epsilon.is_finite() && epsilon > 0.0) {
-        return Err(ApiError(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            format!("epsilon {epsilon} is not a positive number of metres"),
-        ));
+        return Err(unprocessable(format!(
+            "epsilon {epsilon} is not a positive number of metres"
+        )));
     }
     let handle = session(&hub, id).await?;
     let take = query.take.unwrap_or(0);
     // Douglas-Peucker over a long recording takes a moment: off the runtime.
-    tokio::task::spawn_blocking(move || handle.lock().timeline(take, epsilon))
-        .await
-        .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?
+    blocking(move || handle.lock().timeline(take, epsilon))
+        .await?
         .map(Json)
         .ok_or_else(|| ApiError(StatusCode::NOT_FOUND, format!("no take {take}")))
 }
