@@ -55,6 +55,7 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
     for section in [
         "## Targets (issue 4)",
         "## Held-out simulated users",
+        "-fold cross-validation on the training users (§3.1)",
         "## Confusion matrix (Fig. 5)",
         "## Comparison of approaches (Fig. 7)",
         "## Stamping and assembly tasks (Figs. 9 and 11)",

@@ -1,6 +1,11 @@
-//! Cross-validation folds by whole files (paper §3.1: five folds, 80 % training, 20 % test).
+//! Cross-validation by whole files (paper §3.1: five folds, 80 % training, 20 % test).
 
-use crate::ReportError;
+use crate::{EvalSettings, FileEvaluation, ReportError};
+use rayon::prelude::*;
+use skillseg_core::Demonstration;
+use skillseg_recognize::RecognizerParams;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Assigns each file to one of `folds` folds. Without groups, files are dealt round-robin in
 /// the given order, so folds differ in size by at most one. With groups (e.g. the user of each
@@ -61,6 +66,59 @@ pub fn assign_folds(
                 .map_or(0, |&(_, fold)| fold)
         })
         .collect())
+}
+
+/// One fold of a cross-validation.
+#[derive(Clone, Debug)]
+pub struct FoldResult {
+    /// Number of files the fold's model was trained on.
+    pub training_files: usize,
+    /// The fold's test files, evaluated with that model.
+    pub results: Vec<FileEvaluation>,
+}
+
+/// Trains a model on all folds but one and tests it on that one, for every fold; `folds[i]` is
+/// the fold of `demos[i]` (see [`assign_folds`]). Folds run in parallel (each fit is parallel
+/// inside too; rayon shares the cores). `progress(done, total)` counts finished folds.
+pub fn cross_validate(
+    params: &RecognizerParams,
+    demos: &[(String, &Demonstration)],
+    folds: &[usize],
+    settings: &EvalSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<FoldResult>, ReportError> {
+    if folds.len() != demos.len() {
+        return Err(ReportError::Folds(format!(
+            "{} fold numbers for {} files",
+            folds.len(),
+            demos.len()
+        )));
+    }
+    let fold_count = folds.iter().max().map_or(0, |&f| f + 1);
+    let done = AtomicUsize::new(0);
+    (0..fold_count)
+        .into_par_iter()
+        .map(|fold| {
+            let training: Vec<Demonstration> = demos
+                .iter()
+                .zip(folds)
+                .filter(|(_, f)| **f != fold)
+                .map(|((_, demo), _)| (*demo).clone())
+                .collect();
+            let model = Arc::new(params.fit(&training, &|_, _, _| {})?);
+            let results = demos
+                .par_iter()
+                .zip(folds)
+                .filter(|(_, f)| **f == fold)
+                .map(|((name, demo), _)| FileEvaluation::compute(&model, name, demo, settings))
+                .collect::<Result<Vec<_>, _>>()?;
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, fold_count);
+            Ok(FoldResult {
+                training_files: training.len(),
+                results,
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]

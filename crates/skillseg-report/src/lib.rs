@@ -3,7 +3,8 @@
 //! - [`FileEvaluation`] runs a model on one labelled demonstration and scores the symbolic
 //!   (1a), window (1b) and combined (4) recognisers, plus the time-line representation of [51];
 //!   [`Totals`] sums one recogniser over many files. Every metric comes from `skillseg-eval`.
-//! - [`assign_folds`] makes the cross-validation folds by whole files, optionally by user.
+//! - [`assign_folds`] makes the cross-validation folds by whole files, optionally by user;
+//!   [`cross_validate`] trains and tests in every fold.
 //! - [`confusion_svg`] and [`comparison_svg`] draw Fig. 5 and Fig. 7 (with the time-line).
 //! - [`tables`] formats the results as Markdown, shared by the CLI and the report.
 //! - [`write_report`] reproduces the experiments on simulated teachers and the real HIRO
@@ -17,7 +18,7 @@ mod figures;
 mod report;
 pub mod tables;
 
-pub use cv::assign_folds;
+pub use cv::{FoldResult, assign_folds, cross_validate};
 pub use evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
 pub use figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
 pub use report::{

@@ -3,6 +3,7 @@
 //! sim-trained models, and write `report.md` with its SVG figures.
 
 use crate::ReportError;
+use crate::cv::{assign_folds, cross_validate};
 use crate::evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
 use crate::figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
 use crate::tables::{
@@ -81,6 +82,10 @@ impl ReportSettings {
         } else {
             vec![4, 5, 6]
         }
+    }
+
+    fn cv_folds(&self) -> usize {
+        if self.quick { 2 } else { 5 }
     }
 
     fn training_kinds(&self) -> Vec<TaskKind> {
@@ -262,6 +267,23 @@ fn evaluate_all(
         .collect()
 }
 
+/// Evaluates named demonstrations under each model, in the models' order.
+fn evaluate_under(
+    models: &[(ModelChoice, Arc<RecognizerModel>)],
+    demos: &[(String, &Demonstration)],
+    settings: &EvalSettings,
+    what: &str,
+    progress: Progress<'_>,
+) -> Result<Vec<Vec<FileEvaluation>>, ReportError> {
+    models
+        .iter()
+        .map(|(choice, model)| {
+            let stage = format!("{what} {}", choice.name());
+            evaluate_all(model, demos, settings, &stage, progress)
+        })
+        .collect()
+}
+
 fn write_text(path: &Path, text: &str) -> Result<(), ReportError> {
     skillseg_io::write_atomic(path, |out| out.write_all(text.as_bytes()))
         .map_err(|err| ReportError::File(err.to_string()))
@@ -332,17 +354,7 @@ pub fn write_report(
         .iter()
         .map(|d| (d.name.clone(), &d.demonstration))
         .collect();
-    let mut held_out = Vec::new();
-    for (choice, model) in &models {
-        let stage = format!("testing {}", choice.name());
-        held_out.push(evaluate_all(
-            model,
-            &test_named,
-            &settings.eval,
-            &stage,
-            progress,
-        )?);
-    }
+    let held_out = evaluate_under(&models, &test_named, &settings.eval, "testing", progress)?;
 
     // The real recordings, if present, with the same sim-trained models.
     let real_directory = settings.real_data.as_ref().filter(|d| d.is_dir());
@@ -364,17 +376,7 @@ pub fn write_report(
     }
     let real_named: Vec<(String, &Demonstration)> =
         real_demos.iter().map(|(n, d)| (n.clone(), d)).collect();
-    let mut real = Vec::new();
-    for (choice, model) in &models {
-        let stage = format!("real data {}", choice.name());
-        real.push(evaluate_all(
-            model,
-            &real_named,
-            &settings.eval,
-            &stage,
-            progress,
-        )?);
-    }
+    let real = evaluate_under(&models, &real_named, &settings.eval, "real data", progress)?;
 
     let mut figures = Figures {
         directory: out,
@@ -443,6 +445,46 @@ pub fn write_report(
         paper::CV_F1,
         paper::TABLE4_ACCURACY[2],
         paper::TABLE4_F1[2],
+    );
+    // The paper's own protocol (§3.1): cross-validation by file on the training users' data.
+    let training_named: Vec<(String, &Demonstration)> = training
+        .iter()
+        .map(|d| (d.name.clone(), &d.demonstration))
+        .collect();
+    let folds = assign_folds(training_named.len(), None, settings.cv_folds())?;
+    let mut cv_rows = Vec::new();
+    for choice in ModelChoice::ALL {
+        let stage = format!("cross-validating {}", choice.name());
+        let pooled: Vec<FileEvaluation> = cross_validate(
+            &choice.params(),
+            &training_named,
+            &folds,
+            &settings.eval,
+            &|done, total| progress(&stage, done, total),
+        )?
+        .into_iter()
+        .flat_map(|fold| fold.results)
+        .collect();
+        for recogniser in Recogniser::ALL {
+            cv_rows.push(metrics_row(
+                choice.name(),
+                recogniser,
+                &Totals::of(&pooled, recogniser),
+            ));
+        }
+    }
+    let _ = writeln!(
+        section,
+        "## {}-fold cross-validation on the training users (§3.1)\n\nFolds by whole files \
+         over the {} recordings of users {:?}; each fold trains on the others. Test files share \
+         their teachers with the training files, as in the paper's protocol.\n\n{}\nThe \
+         paper: C = {:.3}, line F1 = {:.2}.\n",
+        settings.cv_folds(),
+        training_named.len(),
+        training_users,
+        markdown(&METRICS_HEADER, &cv_rows),
+        paper::CV_ACCURACY,
+        paper::CV_F1,
     );
     let exact_combined = Totals::of(&held_out[exact_index], Recogniser::Combined);
     let paper_combined = Totals::of(&held_out[0], Recogniser::Combined);

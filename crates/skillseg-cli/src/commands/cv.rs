@@ -1,27 +1,20 @@
-use crate::commands::evaluate::{
-    ScoringArgs, evaluate_demos, print_summary, read_named, recogniser,
-};
-use crate::commands::segment::Output;
+use crate::commands::evaluate::{DataArgs, RecogniserArgs, ScoringArgs, print_summary, read_named};
 use crate::commands::train::SearchChoice;
-use crate::{data, progress};
+use crate::progress;
 use anyhow::Context;
-use rayon::prelude::*;
 use skillseg_core::Demonstration;
 use skillseg_report::tables::markdown;
-use skillseg_report::{FileEvaluation, ModelChoice, Recogniser, Totals, assign_folds};
+use skillseg_report::{
+    FileEvaluation, ModelChoice, Recogniser, Totals, assign_folds, cross_validate,
+};
 use skillseg_sim::Manifest;
 use std::path::PathBuf;
-use std::sync::Arc;
 
 /// Arguments of `skillseg cv`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Labelled demonstration files or directories of them.
-    #[arg(long, required = true, num_args = 1..)]
-    pub data: Vec<PathBuf>,
-    /// Only the files of these users (needs the directory's manifest.json).
-    #[arg(long, value_delimiter = ',')]
-    pub users: Option<Vec<u32>>,
+    #[command(flatten)]
+    pub files: DataArgs,
     /// Number of folds (paper: 5).
     #[arg(long, default_value_t = 5)]
     pub folds: usize,
@@ -32,14 +25,8 @@ pub struct Args {
     /// The recogniser trained in each fold: the paper's as written, or the default.
     #[arg(long, value_enum, default_value_t = SearchChoice::Exact)]
     pub search: SearchChoice,
-    /// The recognisers to report; the last one's confusion matrix is printed.
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "symbolic,window,combined"
-    )]
-    pub mode: Vec<Output>,
+    #[command(flatten)]
+    pub recognisers: RecogniserArgs,
     #[command(flatten)]
     pub scoring: ScoringArgs,
 }
@@ -90,9 +77,9 @@ pub fn model_choice(search: SearchChoice) -> ModelChoice {
 /// Runs `skillseg cv`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = args.scoring.settings()?;
-    let files = data::demonstration_files(&args.data, args.users.as_deref())?;
+    let files = args.files.files()?;
     let groups = if args.group_by_user {
-        Some(users_of(&args.data, &files)?)
+        Some(users_of(&args.files.data, &files)?)
     } else {
         None
     };
@@ -100,41 +87,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let demos = read_named(&files)?;
     let choice = model_choice(args.search);
     let params = choice.params();
-    let bar = progress::bar("training folds", args.folds);
-    // Folds train in parallel; each fit is parallel inside too, and rayon shares the cores.
-    let models = (0..args.folds)
-        .into_par_iter()
-        .map(|fold| {
-            let training: Vec<Demonstration> = demos
-                .iter()
-                .zip(&folds)
-                .filter(|(_, f)| **f != fold)
-                .map(|((_, demo), _)| demo.clone())
-                .collect();
-            let model = params
-                .fit(&training, &|_, _, _| {})
-                .with_context(|| format!("training fold {}", fold + 1))?;
-            bar.inc(1);
-            anyhow::Ok(Arc::new(model))
-        })
-        .collect::<anyhow::Result<Vec<_>>>()?;
+    let named: Vec<(String, &Demonstration)> = demos
+        .iter()
+        .map(|(name, demo)| (name.clone(), demo))
+        .collect();
+    let bar = progress::bar("folds", args.folds);
+    let fold_results = cross_validate(&params, &named, &folds, &settings, &|done, _| {
+        bar.set_position(done as u64);
+    });
     bar.finish_and_clear();
 
     let mut pooled: Vec<FileEvaluation> = Vec::new();
     let mut rows = Vec::new();
-    for (fold, model) in models.iter().enumerate() {
-        let test: Vec<(String, Demonstration)> = demos
-            .iter()
-            .zip(&folds)
-            .filter(|(_, f)| **f == fold)
-            .map(|(named, _)| named.clone())
-            .collect();
-        let results = evaluate_demos(
-            model,
-            &test,
-            &settings,
-            &format!("testing fold {}", fold + 1),
-        )?;
+    for (fold, result) in fold_results?.into_iter().enumerate() {
+        let results = result.results;
         let combined = Totals::of(&results, Recogniser::Combined);
         let mut users: Vec<u32> = groups
             .iter()
@@ -149,8 +115,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         users.dedup();
         rows.push(vec![
             (fold + 1).to_string(),
-            (demos.len() - test.len()).to_string(),
-            test.len().to_string(),
+            result.training_files.to_string(),
+            results.len().to_string(),
             if users.is_empty() {
                 "–".to_owned()
             } else {
@@ -182,7 +148,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )
     );
     println!("pooled over the folds' test files:\n");
-    let recognisers: Vec<Recogniser> = args.mode.iter().map(|&m| recogniser(m)).collect();
-    print_summary(&pooled, &recognisers, &settings, choice.name());
+    print_summary(
+        &pooled,
+        &args.recognisers.recognisers(),
+        &settings,
+        choice.name(),
+    );
     Ok(())
 }

@@ -14,27 +14,16 @@ use std::sync::Arc;
 /// Arguments of `skillseg evaluate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Labelled demonstration files or directories of them.
-    #[arg(long, required = true, num_args = 1..)]
-    pub data: Vec<PathBuf>,
-    /// Only the files of these users (needs the directory's manifest.json), e.g. 4,5,6.
-    #[arg(long, value_delimiter = ',')]
-    pub users: Option<Vec<u32>>,
+    #[command(flatten)]
+    pub files: DataArgs,
     /// Model file; without it, the built-in default model.
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Override the model's search of the segments pool.
     #[arg(long, value_enum)]
     pub search: Option<SearchChoice>,
-    /// The recognisers to report, e.g. `symbolic,combined`; the last one's confusion matrix and
-    /// per-skill table are printed (and drawn with `-o`).
-    #[arg(
-        long,
-        value_enum,
-        value_delimiter = ',',
-        default_value = "symbolic,window,combined"
-    )]
-    pub mode: Vec<Output>,
+    #[command(flatten)]
+    pub recognisers: RecogniserArgs,
     #[command(flatten)]
     pub scoring: ScoringArgs,
     /// Print one line per file.
@@ -43,6 +32,45 @@ pub struct Args {
     /// Write the confusion matrix of the last recogniser of `--mode` as an SVG heat map.
     #[arg(long, short)]
     pub output: Option<PathBuf>,
+}
+
+/// The labelled files to score, shared by `evaluate` and `cv`.
+#[derive(clap::Args)]
+pub struct DataArgs {
+    /// Labelled demonstration files or directories of them.
+    #[arg(long, required = true, num_args = 1..)]
+    pub data: Vec<PathBuf>,
+    /// Only the files of these users (needs the directory's manifest.json), e.g. 4,5,6.
+    #[arg(long, value_delimiter = ',')]
+    pub users: Option<Vec<u32>>,
+}
+
+impl DataArgs {
+    /// The files named, restricted to the users asked for.
+    pub fn files(&self) -> anyhow::Result<Vec<PathBuf>> {
+        data::demonstration_files(&self.data, self.users.as_deref())
+    }
+}
+
+/// The recognisers to report, shared by `evaluate` and `cv`.
+#[derive(clap::Args)]
+pub struct RecogniserArgs {
+    /// The recognisers to report, e.g. `symbolic,combined`; the last one's confusion matrix and
+    /// per-skill table are printed (and drawn with `evaluate -o`).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "symbolic,window,combined"
+    )]
+    pub mode: Vec<Output>,
+}
+
+impl RecogniserArgs {
+    /// The recognisers, in the order asked for.
+    pub fn recognisers(&self) -> Vec<Recogniser> {
+        self.mode.iter().map(|&output| recogniser(output)).collect()
+    }
 }
 
 /// How lines are scored, shared by `evaluate`, `cv` and `compare`.
@@ -73,7 +101,7 @@ impl ScoringArgs {
 }
 
 /// The recogniser a `--mode` value names.
-pub fn recogniser(output: Output) -> Recogniser {
+fn recogniser(output: Output) -> Recogniser {
     match output {
         Output::Symbolic => Recogniser::Symbolic,
         Output::Window => Recogniser::Window,
@@ -169,11 +197,11 @@ pub fn read_named(files: &[PathBuf]) -> anyhow::Result<Vec<(String, Demonstratio
 /// Runs `skillseg evaluate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = args.scoring.settings()?;
-    let files = data::demonstration_files(&args.data, args.users.as_deref())?;
+    let files = args.files.files()?;
     let model = Arc::new(model_for(args.model.as_ref(), args.search)?);
     let demos = read_named(&files)?;
     let results = evaluate_demos(&model, &demos, &settings, "evaluating")?;
-    let recognisers: Vec<Recogniser> = args.mode.iter().map(|&m| recogniser(m)).collect();
+    let recognisers = args.recognisers.recognisers();
 
     if args.per_file {
         let mut rows = Vec::new();
