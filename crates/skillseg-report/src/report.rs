@@ -867,6 +867,50 @@ pub fn write_report(
         }
     }
 
+    // Observations: numbers that show where each recogniser stands, computed, not written.
+    let _ = writeln!(section, "## Observations\n");
+    for ((choice, _), files) in models.iter().zip(&held_out) {
+        let window = Totals::of(files, Recogniser::Window);
+        let combined = Totals::of(files, Recogniser::Combined);
+        let symbolic = Totals::of(files, Recogniser::Symbolic);
+        let _ = writeln!(
+            section,
+            "- {}: the window SVM alone finds {:.1}× the true number of segments (F1 {:.3}); the \
+             combination brings that to {:.2}× (F1 {:.3}, C {:.3} against the window's {:.3} and \
+             the symbolic recogniser's {:.3}).",
+            choice.name(),
+            window.predicted_segments as f64 / window.true_segments.max(1) as f64,
+            window.f1(),
+            combined.predicted_segments as f64 / combined.true_segments.max(1) as f64,
+            combined.f1(),
+            combined.accuracy(),
+            window.accuracy(),
+            symbolic.accuracy(),
+        );
+    }
+    let timeline_f1 = Totals::timeline(&held_out[0]).f1();
+    let _ = writeln!(
+        section,
+        "- The time-line representation's lines reach F1 {:.3}: the trajectory's notable points are \
+         mostly not skill boundaries, which is what skill knowledge adds.",
+        timeline_f1
+    );
+    if let Some(files) = real.get(exact_index) {
+        for file in files {
+            let result = real_file_result(file);
+            if result.peg_share.is_some_and(|s| s < target::PEG_SHARE) {
+                let _ = writeln!(
+                    section,
+                    "- Real `{}` (exact): {} of the contact is `peg_in_hole`; the rest is {}.",
+                    file.name,
+                    share(result.peg_share),
+                    other_contact_labels(file)
+                );
+            }
+        }
+    }
+    section.push('\n');
+
     // Targets first in the report, measured on the default (exact) recogniser.
     let mut targets = vec![
         TargetResult {
@@ -943,6 +987,37 @@ pub fn write_report(
         figures: figures.written,
         targets,
     })
+}
+
+/// What the combined recogniser calls the labelled contact samples other than `peg_in_hole`,
+/// largest share first, e.g. `contour 60.1 %, press 6.4 %`.
+fn other_contact_labels(file: &FileEvaluation) -> String {
+    let predicted = file.predicted(Recogniser::Combined);
+    let contact: Vec<Skill> = file
+        .truth
+        .iter()
+        .zip(predicted)
+        .filter(|(t, _)| t.is_contact())
+        .map(|(_, &p)| p)
+        .collect();
+    let mut counts: Vec<(Skill, usize)> = skillseg_eval::CONFUSION_LABELS
+        .iter()
+        .filter(|&&skill| skill != Skill::PegInHole)
+        .map(|&skill| (skill, contact.iter().filter(|&&p| p == skill).count()))
+        .filter(|&(_, n)| n > 0)
+        .collect();
+    counts.sort_by(|a, b| b.1.cmp(&a.1));
+    counts
+        .iter()
+        .map(|&(skill, n)| {
+            format!(
+                "`{}` {}",
+                skill.name(),
+                share(Some(n as f64 / contact.len().max(1) as f64))
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The largest off-diagonal share of the row-normalised confusion matrix.
