@@ -1006,7 +1006,7 @@ fn other_contact_labels(file: &FileEvaluation) -> String {
         .map(|&skill| (skill, contact.iter().filter(|&&p| p == skill).count()))
         .filter(|&(_, n)| n > 0)
         .collect();
-    counts.sort_by(|a, b| b.1.cmp(&a.1));
+    counts.sort_by_key(|&(_, n)| std::cmp::Reverse(n));
     counts
         .iter()
         .map(|&(skill, n)| {
