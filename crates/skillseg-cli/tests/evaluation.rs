@@ -9,6 +9,17 @@ fn path(p: &Path) -> &str {
     p.to_str().expect("test paths are UTF-8")
 }
 
+/// Runs the binary, expects success and returns its standard output.
+fn run_ok(args: &[&str]) -> String {
+    let output = skillseg(args);
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        text(&output.stderr)
+    );
+    text(&output.stdout)
+}
+
 fn assert_svg(file: &Path) {
     let content =
         std::fs::read_to_string(file).unwrap_or_else(|err| panic!("{}: {err}", file.display()));
@@ -39,7 +50,7 @@ fn numbers(cell: &str) -> Vec<f64> {
 fn the_quick_report_has_every_section_with_numbers_and_figures() {
     let out = scratch("report-quick");
     let real = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/real/hiro-snap");
-    let output = skillseg(&[
+    let stdout = run_ok(&[
         "report",
         "--quick",
         "-o",
@@ -47,8 +58,6 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
         "--real-data",
         path(&real),
     ]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
-    let stdout = text(&output.stdout);
     assert!(stdout.contains("held-out users: C ≥ 0.95"), "{stdout}");
 
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
@@ -122,7 +131,7 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
 fn the_report_says_when_the_real_data_is_absent() {
     let out = scratch("report-no-real");
     let missing = out.join("no-such-directory");
-    let output = skillseg(&[
+    run_ok(&[
         "report",
         "--quick",
         "-o",
@@ -130,7 +139,6 @@ fn the_report_says_when_the_real_data_is_absent() {
         "--real-data",
         path(&missing),
     ]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(
         report.contains("**The real recordings are absent**"),
@@ -143,7 +151,7 @@ fn the_report_says_when_the_real_data_is_absent() {
 fn evaluate_cv_and_compare_on_simulated_batches() {
     let dir = scratch("evaluation-commands");
     let data = dir.join("data");
-    let output = skillseg(&[
+    run_ok(&[
         "simulate",
         "--out",
         path(&data),
@@ -152,9 +160,8 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
         "--kinds",
         "batches",
     ]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
     let model = dir.join("model.json");
-    let output = skillseg(&[
+    run_ok(&[
         "train",
         "--data",
         path(&data),
@@ -163,10 +170,9 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
         "-o",
         path(&model),
     ]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
 
     let matrix = dir.join("confusion.svg");
-    let output = skillseg(&[
+    let stdout = run_ok(&[
         "evaluate",
         "--data",
         path(&data),
@@ -180,8 +186,6 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
         path(&matrix),
         "--per-file",
     ]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
-    let stdout = text(&output.stdout);
     assert!(
         stdout.contains("1a symbolic") && stdout.contains("4 combined"),
         "{stdout}"
@@ -194,7 +198,7 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
     assert!(stdout.contains("user2-batch-press.csv"));
     assert_svg(&matrix);
 
-    let output = skillseg(&[
+    let stdout = run_ok(&[
         "cv",
         "--data",
         path(&data),
@@ -204,8 +208,6 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
         "--mode",
         "combined",
     ]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
-    let stdout = text(&output.stdout);
     assert!(
         stdout.contains("2-fold cross-validation by user"),
         "{stdout}"
@@ -218,7 +220,7 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
 
     let figure = dir.join("compare.svg");
     let file = data.join("user2-batch-peg_in_hole.csv");
-    let output = skillseg(&[
+    let stdout = run_ok(&[
         "compare",
         path(&file),
         "--model",
@@ -226,8 +228,6 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
         "-o",
         path(&figure),
     ]);
-    assert!(output.status.success(), "{}", text(&output.stderr));
-    let stdout = text(&output.stdout);
     for row in ["1a symbolic", "1b window", "4 combined", "time-line [51]"] {
         assert!(stdout.contains(row), "{row}: {stdout}");
     }

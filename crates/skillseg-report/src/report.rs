@@ -913,24 +913,18 @@ pub fn write_report(
 
     // Targets first in the report, measured on the default (exact) recogniser.
     let mut targets = vec![
-        TargetResult {
-            target: format!("held-out users: C ≥ {}", target::ACCURACY),
-            measured: format!(
-                "C = {:.3} (paper mode {:.3})",
-                exact_combined.accuracy(),
-                paper_combined.accuracy()
-            ),
-            met: Some(exact_combined.accuracy() >= target::ACCURACY),
-        },
-        TargetResult {
-            target: format!("held-out users: line F1 ≥ {}", target::F1),
-            measured: format!(
-                "F1 = {:.3} (paper mode {:.3})",
-                exact_combined.f1(),
-                paper_combined.f1()
-            ),
-            met: Some(exact_combined.f1() >= target::F1),
-        },
+        at_least(
+            "C",
+            exact_combined.accuracy(),
+            paper_combined.accuracy(),
+            target::ACCURACY,
+        ),
+        at_least(
+            "line F1",
+            exact_combined.f1(),
+            paper_combined.f1(),
+            target::F1,
+        ),
         TargetResult {
             target: "instructed stamping/assembly sequence recognised exactly".into(),
             measured: format!("{followed_ok} / {followed} held-out users"),
@@ -987,6 +981,16 @@ pub fn write_report(
         figures: figures.written,
         targets,
     })
+}
+
+/// The target `metric ≥ target` on the held-out users, measured on the default recogniser with
+/// the paper-faithful one beside it.
+fn at_least(metric: &str, exact: f64, paper: f64, target: f64) -> TargetResult {
+    TargetResult {
+        target: format!("held-out users: {metric} ≥ {target}"),
+        measured: format!("{metric} = {exact:.3} (paper mode {paper:.3})"),
+        met: Some(exact >= target),
+    }
 }
 
 /// What the combined recogniser calls the labelled contact samples other than `peg_in_hole`,
