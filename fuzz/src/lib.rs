@@ -5,6 +5,7 @@ use skillseg_core::nalgebra::{Quaternion, Vector3};
 use skillseg_core::{GripperState, Sample};
 use skillseg_recognize::{OnlineRecognizer, RecognizerModel, RecognizerParams};
 use skillseg_sim::{SimParams, TaskKind};
+use std::f64::consts::FRAC_1_SQRT_2;
 use std::sync::{Arc, OnceLock};
 
 /// A model trained once per fuzzing process on one simulated teacher's batches.
@@ -60,7 +61,7 @@ pub fn decode_samples(data: &[u8]) -> Vec<Sample> {
                 0 => -Quaternion::identity(),
                 1 => Quaternion::new(0.0, 0.0, 0.0, 0.0),
                 2 => Quaternion::new(0.9, 0.0, 0.0, 0.0),
-                3 => Quaternion::new(0.7071068, 0.0, 0.7071068, 0.0),
+                3 => Quaternion::new(FRAC_1_SQRT_2, 0.0, FRAC_1_SQRT_2, 0.0),
                 _ => Quaternion::identity(),
             };
             Sample {
