@@ -836,6 +836,20 @@ pub fn write_report(
                     &rows
                 )
             );
+            // A step no arm can make points at the data, not the recogniser.
+            for (name, demo) in &real_demos {
+                if let Some((time, step, speed)) = largest_position_step(demo)
+                    && step > IMPLAUSIBLE_STEP_M
+                {
+                    let _ = writeln!(
+                        section,
+                        "- `{name}`: the position jumps {step:.3} m between two samples at \
+                         {time:.3} s ({speed:.0} m/s), which no arm does: a data artefact (a \
+                         frame change?) that velocity features see as a spike."
+                    );
+                }
+            }
+            section.push('\n');
             if let Some((name, demo)) = real_demos.first() {
                 // The band names must fit the plot's label area: the symbolic recogniser is
                 // the same in both models, the combined one is named by its model.
@@ -1022,6 +1036,22 @@ fn other_contact_labels(file: &FileEvaluation) -> String {
         })
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// A position change between two consecutive samples larger than this, metres, is reported as
+/// implausible for a robot arm at work (1 cm per sample is 2 m/s at 200 Hz).
+const IMPLAUSIBLE_STEP_M: f64 = 0.01;
+
+/// The largest position change between consecutive samples: when it happens, its size in
+/// metres and the speed it implies in m/s.
+fn largest_position_step(demo: &Demonstration) -> Option<(f64, f64, f64)> {
+    demo.samples()
+        .windows(2)
+        .map(|w| {
+            let step = (w[1].position - w[0].position).norm();
+            (w[1].time, step, step / (w[1].time - w[0].time))
+        })
+        .max_by(|a, b| a.1.total_cmp(&b.1))
 }
 
 /// The largest off-diagonal share of the row-normalised confusion matrix.
