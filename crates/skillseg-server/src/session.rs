@@ -467,6 +467,11 @@ impl Session {
         if self.live_take.is_some() {
             return Err(SessionError::Busy);
         }
+        // A main recording that never got a sample (say, a stream of bad lines) is no
+        // demonstration: record it again.
+        if self.takes.len() == 1 && self.takes[0].samples.is_empty() {
+            self.takes.clear();
+        }
         let take = match (self.takes.is_empty(), self.pending_replace) {
             (true, _) => 0,
             (false, Some(_)) => self.takes.len(),

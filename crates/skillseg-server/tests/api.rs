@@ -210,6 +210,16 @@ async fn a_robot_stream_survives_bad_lines_and_samples_and_can_replace_a_segment
     let labels = program_labels(&view);
     assert!(!labels.is_empty());
 
+    // A recording without a single good sample leaves the session free for a real one.
+    let empty = new_session(&app).await;
+    let stream_into = |id: &str| format!("/api/sessions/{id}/stream");
+    let (status, _) = call(&app, "POST", &stream_into(&empty), "garbage\n").await;
+    assert_eq!(status, StatusCode::OK);
+    until_idle(&app, &empty).await;
+    let (status, _) = call(&app, "POST", &stream_into(&empty), wire_line(0.0)).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(until_idle(&app, &empty).await["takes"][0]["accepted"], 1);
+
     // A second recording is refused unless it replaces a segment.
     let stream = format!("/api/sessions/{id}/stream");
     let (status, _) = call(&app, "POST", &stream, wire_line(0.0)).await;
