@@ -11,6 +11,8 @@
 //! - [`routes`]: the HTTP API, server-sent events and the embedded page;
 //! - [`plot`]: decimation of what the page draws.
 
+#![warn(missing_docs)]
+
 pub mod edit;
 pub mod plot;
 pub mod routes;
