@@ -1,38 +1,13 @@
 //! Live faults and long sessions: dropouts are reported and restart the features, bad samples
 //! are rejected, and a session without gripper events runs in bounded memory.
 
+mod common;
+
+use common::model;
+
 use skillseg_core::nalgebra::{Quaternion, Vector3};
 use skillseg_core::{GripperState, Sample};
-use skillseg_recognize::{
-    OnlineEvent, OnlineRecognizer, RecognizerModel, RecognizerParams, expand,
-};
-use skillseg_sim::{SimParams, TaskKind};
-use std::sync::{Arc, OnceLock};
-
-/// A model trained once per test binary on two simulated teachers.
-fn model() -> Arc<RecognizerModel> {
-    static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
-    MODEL
-        .get_or_init(|| {
-            let params = SimParams {
-                users: 2,
-                seed: 3,
-                rate_hz: 50.0,
-                kinds: vec![TaskKind::Batches],
-            };
-            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
-                .unwrap()
-                .into_iter()
-                .map(|demo| demo.demonstration)
-                .collect();
-            Arc::new(
-                RecognizerParams::default()
-                    .fit(&demos, &|_, _, _| {})
-                    .unwrap(),
-            )
-        })
-        .clone()
-}
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer, expand};
 
 /// Free motion at `time`, with a 2 s press of 15 N every 45 s (from 30 s on).
 fn free_motion(time: f64) -> Sample {

@@ -3,14 +3,16 @@
 //! invariance of the recognised sequence to a rigid transform of the base frame, to quaternion
 //! sign flips and to the sample rate.
 
+mod common;
+
+use common::model;
+
 use proptest::prelude::*;
 use skillseg_core::nalgebra::{Unit, UnitQuaternion, Vector3};
 use skillseg_core::{LabelRun, Sample, Skill};
-use skillseg_recognize::{
-    OnlineEvent, OnlineRecognizer, Recognition, RecognizerModel, RecognizerParams, TaskSegment,
-};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition, TaskSegment};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 fn sim(rate_hz: f64, seed: u64) -> SimParams {
     SimParams {
@@ -19,31 +21,6 @@ fn sim(rate_hz: f64, seed: u64) -> SimParams {
         rate_hz,
         kinds: vec![TaskKind::Stamping],
     }
-}
-
-/// A model trained once per test binary on two simulated teachers.
-fn model() -> Arc<RecognizerModel> {
-    static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
-    MODEL
-        .get_or_init(|| {
-            let params = SimParams {
-                users: 2,
-                seed: 11,
-                rate_hz: 50.0,
-                kinds: vec![TaskKind::Batches, TaskKind::Stamping],
-            };
-            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
-                .unwrap()
-                .into_iter()
-                .map(|demo| demo.demonstration)
-                .collect();
-            Arc::new(
-                RecognizerParams::default()
-                    .fit(&demos, &|_, _, _| {})
-                    .unwrap(),
-            )
-        })
-        .clone()
 }
 
 /// A stamping demonstration of a held-out teacher (3 to 6) at `rate_hz`.
