@@ -1064,3 +1064,61 @@ fn largest_confusion(totals: &Totals) -> Option<(Skill, Skill, f64)> {
         .filter(|(_, _, v)| *v > 0.0)
         .max_by(|a, b| a.2.total_cmp(&b.2))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use Skill::*;
+    use skillseg_eval::{FileMetrics, LineMatch};
+
+    /// A 200 Hz file: `truth` and the combined prediction; symbolic and window are `move`.
+    fn evaluated(truth: Vec<Skill>, combined: Vec<Skill>) -> FileEvaluation {
+        let times: Vec<f64> = (0..truth.len()).map(|i| i as f64 / 200.0).collect();
+        let other = vec![Move; truth.len()];
+        let predictions = [other.clone(), other, combined];
+        let metrics = predictions
+            .clone()
+            .map(|p| FileMetrics::compute(&times, &truth, &p, 0.2).unwrap());
+        FileEvaluation {
+            name: "real".into(),
+            times,
+            truth,
+            predictions,
+            metrics,
+            timeline: LineMatch::default(),
+        }
+    }
+
+    fn run(pieces: &[(Skill, usize)]) -> Vec<Skill> {
+        pieces
+            .iter()
+            .flat_map(|&(skill, n)| std::iter::repeat_n(skill, n))
+            .collect()
+    }
+
+    #[test]
+    fn real_file_results_give_the_signed_onset_error_and_the_peg_share() {
+        // Labelled contact from sample 200 (1.0 s); recognised from 220 (1.1 s), 3/4 of it peg.
+        let truth = run(&[(Move, 200), (PegInHole, 400)]);
+        let combined = run(&[(Move, 220), (PegInHole, 300), (Press, 80)]);
+        let result = real_file_result(&evaluated(truth, combined));
+        assert!((result.combined_onset_error.unwrap() - 0.1).abs() < 1e-9);
+        // The symbolic recogniser here never sees contact.
+        assert_eq!(result.symbolic_onset_error, None);
+        assert!((result.peg_share.unwrap() - 300.0 / 400.0).abs() < 1e-12);
+        assert_eq!(result.contact_samples, 400);
+        // Early recognition is a negative error.
+        let truth = run(&[(Move, 200), (PegInHole, 100)]);
+        let combined = run(&[(Move, 190), (PegInHole, 110)]);
+        let result = real_file_result(&evaluated(truth, combined));
+        assert!((result.combined_onset_error.unwrap() + 0.05).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_other_contact_labels_are_listed_largest_first() {
+        let truth = run(&[(Move, 10), (PegInHole, 100)]);
+        let combined = run(&[(Move, 20), (Contour, 60), (PegInHole, 20), (Press, 10)]);
+        let text = other_contact_labels(&evaluated(truth, combined));
+        assert_eq!(text, "`contour` 60.0 %, `move` 10.0 %, `press` 10.0 %");
+    }
+}
