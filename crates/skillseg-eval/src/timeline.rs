@@ -1,4 +1,4 @@
-//! The time-line task representation of [51] (paper §4.4), the baseline the skill-based
+//! The time-line task representation of \[51\] (paper §4.4), the baseline the skill-based
 //! representation is compared with: unlabelled notable points of the trajectory, found by
 //! Douglas-Peucker line simplification, together with the gripper events.
 //!

@@ -157,7 +157,7 @@ fn time_chart<'a, DB: DrawingBackend>(
 }
 
 /// The comparison of recognisers on one demonstration (paper Fig. 7) with the time-line
-/// representation of [51] under it (Fig. 12, top): position z with the notable points marked,
+/// representation of \[51\] under it (Fig. 12, top): position z with the notable points marked,
 /// one band row per recogniser, and a row of the time-line's unlabelled lines (black) and
 /// gripper events (purple).
 pub fn comparison_svg(

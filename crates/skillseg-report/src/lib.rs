@@ -1,7 +1,7 @@
 //! Evaluation of skillseg recognisers the way the paper measures them (§3, §4.2-4.3).
 //!
 //! - [`FileEvaluation`] runs a model on one labelled demonstration and scores the symbolic
-//!   (1a), window (1b) and combined (4) recognisers, plus the time-line representation of [51];
+//!   (1a), window (1b) and combined (4) recognisers, plus the time-line representation of \[51\];
 //!   [`Totals`] sums one recogniser over many files. Every metric comes from `skillseg-eval`.
 //! - [`assign_folds`] makes the cross-validation folds by whole files, optionally by user;
 //!   [`cross_validate`] trains and tests in every fold.

@@ -28,7 +28,7 @@ pub struct Args {
 }
 
 /// Runs `skillseg compare`: the symbolic (1a), window (1b) and combined (4) recognisers side by
-/// side as in the paper's Fig. 7, with the time-line representation of [51] under them.
+/// side as in the paper's Fig. 7, with the time-line representation of \[51\] under them.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = args.scoring.settings()?;
     let demo = skillseg_io::read_demonstration(&args.file)?;
