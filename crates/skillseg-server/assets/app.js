@@ -128,7 +128,8 @@ function scheduleDraw() {
 /// The take shown in the timeline and plots: the one being recorded, else the main one.
 function shownTake() {
   if (!session || !session.takes.length) return null;
-  const index = session.live_take ?? 0;
+  // A new take is announced before its first samples arrive: show the main one until then.
+  const index = session.takes[session.live_take] ? session.live_take : 0;
   return { index, take: session.takes[index] };
 }
 

@@ -130,6 +130,28 @@ try {
   await page.check('input[name=representation][value="skills"]');
   await page.waitForSelector("#timeline rect.block");
 
+  step("replace a skill with a new (simulated) recording");
+  const replaced = expected.length - 2;
+  await page.click(`tr.segment[data-position="${replaced}"] button.replace`);
+  await page.waitForSelector("#pending:not([hidden])");
+  await page.selectOption("#sim-task", "assembly");
+  await page.selectOption("#speed", "20");
+  await page.click("#simulate");
+  await page.waitForFunction(() => document.getElementById("status").textContent.includes("assembly"));
+  await page.waitForFunction(
+    () => document.getElementById("status").textContent.includes("finished") && document.getElementById("pending").hidden,
+    null,
+    { timeout: 60_000 },
+  );
+  exported = await exportJson();
+  const labels = exported.segments.map((s) => s.label);
+  const before = expected.slice(0, replaced).map((label, i) => (i === position ? "contour" : label));
+  assert.deepEqual(labels.slice(0, replaced), before, "the skills before the replaced one");
+  assert.ok(labels.includes("peg_in_hole") || labels.includes("slide"), `assembly skills in ${labels}`);
+  assert.deepEqual(labels.slice(-1), expected.slice(-1));
+  assert.ok(exported.segments.every((s, i) => i === 0 || s.start_index === exported.segments[i - 1].end_index), "the export tiles");
+  await page.screenshot({ path: path.join(artifacts, "replaced.png"), fullPage: true });
+
   assert.deepEqual(errors, [], "errors in the page");
   step(`ok; screenshots in ${artifacts}`);
 } finally {
