@@ -3,32 +3,22 @@
 
 use skillseg_core::nalgebra::{Quaternion, Vector3};
 use skillseg_core::{GripperState, Sample};
-use skillseg_recognize::{OnlineRecognizer, RecognizerModel, RecognizerParams};
-use skillseg_sim::{SimParams, TaskKind};
+use skillseg_recognize::{ModelFile, OnlineRecognizer, RecognizerModel};
 use std::f64::consts::FRAC_1_SQRT_2;
 use std::sync::{Arc, OnceLock};
 
-/// A model trained once per fuzzing process on one simulated teacher's batches.
+/// The small model of the model loader's seed corpus (one support vector per class, trained
+/// on simulated batches), parsed once per fuzzing process: training one under the sanitizer
+/// would take most of a bounded run.
 pub fn model() -> Arc<RecognizerModel> {
     static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
     MODEL
         .get_or_init(|| {
-            let params = SimParams {
-                users: 1,
-                seed: 1,
-                rate_hz: 50.0,
-                kinds: vec![TaskKind::Batches],
-            };
-            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
-                .expect("the simulation parameters are valid")
-                .into_iter()
-                .map(|demo| demo.demonstration)
-                .collect();
-            Arc::new(
-                RecognizerParams::default()
-                    .fit(&demos, &|_, _, _| {})
-                    .expect("the simulated demonstrations train a model"),
-            )
+            let file: ModelFile =
+                serde_json::from_str(include_str!("../seeds/model_loader/small_model.json"))
+                    .expect("the seed model parses");
+            file.check().expect("the seed model is valid");
+            Arc::new(file.model)
         })
         .clone()
 }
