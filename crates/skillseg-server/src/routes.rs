@@ -238,7 +238,11 @@ async fn stream(
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
     let feed = runner::start(&handle, &hub.model, "robot stream".to_owned())?;
-    let mut chunks = body.into_data_stream();
+    // The end of the body counts as a line end, so a last line without one is not lost.
+    let mut chunks = body
+        .into_data_stream()
+        .map(Some)
+        .chain(tokio_stream::once(None));
     let mut line = Vec::with_capacity(256);
     let mut too_long = false;
     let (mut line_number, mut sent) = (0usize, 0usize);
@@ -250,10 +254,15 @@ async fn stream(
             errors.push(serde_json::json!({"line": line_number, "error": message}));
         }
     };
-    'receive: while let Some(chunk) = chunks.next().await {
-        let Ok(chunk) = chunk else {
-            report(line_number + 1, "the connection broke off".to_owned());
-            break;
+    'receive: while let Some(item) = chunks.next().await {
+        let chunk = match item {
+            Some(Ok(chunk)) => chunk,
+            Some(Err(_)) => {
+                report(line_number + 1, "the connection broke off".to_owned());
+                break;
+            }
+            None if line.is_empty() && !too_long => break,
+            None => Bytes::from_static(b"\n"),
         };
         for &byte in chunk.iter() {
             if byte != b'\n' {

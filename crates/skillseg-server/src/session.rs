@@ -425,7 +425,7 @@ impl Session {
             },
             EditRequest::Merge { position } => Edit::Merge {
                 segment: segment_at(position)?,
-                next: segment_at(position + 1)?,
+                next: segment_at(position.saturating_add(1))?,
             },
             EditRequest::Split { position, time } => Edit::Split {
                 segment: segment_at(position)?,

@@ -94,6 +94,15 @@ async fn a_replayed_stamping_demo_is_recognised_and_corrections_survive_a_restar
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{body}");
     let (status, _) = edit(serde_json::json!({"op": "delete", "position": 999})).await;
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    let (status, _) = edit(serde_json::json!({"op": "merge", "position": usize::MAX})).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    let last_position = truth.len() - 1;
+    let (status, _) = edit(serde_json::json!({"op": "merge", "position": last_position})).await;
+    assert_eq!(
+        status,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "the last skill has no next one"
+    );
     let (status, _) =
         edit(serde_json::json!({"op": "relabel", "position": 0, "label": "dance"})).await;
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
@@ -233,8 +242,12 @@ async fn a_robot_stream_survives_bad_lines_and_samples_and_can_replace_a_segment
     let replacement: Vec<String> = (0..100)
         .map(|i| wire_line(10.0 + i as f64 * 0.02))
         .collect();
-    let (status, _) = call(&app, "POST", &stream, replacement.join("\n")).await;
-    assert_eq!(status, StatusCode::OK);
+    // No newline after the last line: it counts all the same.
+    let (status, report) = call(&app, "POST", &stream, replacement.join("\n")).await;
+    assert_eq!(
+        (status, &report["samples"]),
+        (StatusCode::OK, &serde_json::json!(100))
+    );
     let view = until_idle(&app, &id).await;
     assert!(view["pending_replace"].is_null());
     assert_eq!(view["program"][0]["take"], 1);
@@ -390,8 +403,11 @@ async fn a_recording_cut_off_by_a_crash_comes_back_final_from_its_last_save() {
     // What a checkpoint writes; then the "crash": another server opens the directory while
     // the first one is still recording.
     let handle = running.get(&id).unwrap();
-    handle.save().unwrap();
-    let saved = handle.lock().takes[0].samples.len();
+    let saved = {
+        let mut session = handle.lock();
+        session.save(&handle.directory).unwrap();
+        session.takes[0].samples.len()
+    };
     assert!(saved > 0 && saved < demo.len(), "{saved} samples");
     let restarted = router(hub(&directory));
     let (status, view) = call(
