@@ -637,6 +637,9 @@ impl OnlineRecognizer {
                 if let Some(history) = &mut self.history {
                     history.symbolic.push(segment.to_label_run());
                 }
+                if segment.skill == Skill::Contact {
+                    self.open_contact = None;
+                }
                 // A move that began before a forced cut keeps only its part after it.
                 let mut run = segment.to_label_run();
                 run.range.start = run.range.start.max(self.base);
@@ -644,9 +647,6 @@ impl OnlineRecognizer {
                     return;
                 }
                 self.symbolic.push(run.clone());
-                if segment.skill == Skill::Contact {
-                    self.open_contact = None;
-                }
                 if segment.skill.is_gripper() {
                     self.finalize_until(segment.end, segment.end_time);
                 } else {

@@ -6,12 +6,17 @@ mod common;
 use common::model;
 
 use skillseg_core::nalgebra::{Quaternion, Vector3};
-use skillseg_core::{GripperState, Sample};
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer, expand};
+use skillseg_core::{GripperState, Sample, Skill};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer, TaskSegment, expand};
 
 /// Free motion at `time`, with a 2 s press of 15 N every 45 s (from 30 s on).
 fn free_motion(time: f64) -> Sample {
-    let pressing = time >= 30.0 && (time - 30.0) % 45.0 < 2.0;
+    pressing_every(45.0, time)
+}
+
+/// Free motion at `time`, with a 2 s press of 15 N every `period` seconds (from 30 s on).
+fn pressing_every(period: f64, time: f64) -> Sample {
+    let pressing = time >= 30.0 && (time - 30.0) % period < 2.0;
     Sample {
         time,
         position: Vector3::new(0.4 + 0.1 * (0.3 * time).sin(), 0.1, 0.3),
@@ -69,15 +74,16 @@ fn features_restart_after_a_dropout() {
     );
 }
 
-#[test]
-fn an_hour_without_gripper_events_runs_in_bounded_memory() {
+/// Pushes `seconds` of 100 Hz samples from `sample` (time to sample), draining final segments
+/// as a live session does; returns the most samples buffered and the final segments.
+fn session(seconds: f64, sample: impl Fn(f64) -> Sample) -> (usize, Vec<TaskSegment>) {
     let rate = 100.0;
     let mut online = OnlineRecognizer::new(model());
     let mut most_buffered = 0;
     let mut finals = Vec::new();
-    let samples = (3600.0 * rate) as usize;
+    let samples = (seconds * rate) as usize;
     for i in 0..samples {
-        let events = online.push(&free_motion(i as f64 / rate));
+        let events = online.push(&sample(i as f64 / rate));
         assert!(
             !events
                 .iter()
@@ -91,20 +97,37 @@ fn an_hour_without_gripper_events_runs_in_bounded_memory() {
     }
     online.finish();
     finals.extend(online.take_finalized());
-    // 60 s buffered plus the 10 s of free motion a cut waits for.
-    assert!(
-        most_buffered <= (70.0 * rate) as usize,
-        "{most_buffered} samples buffered"
-    );
     assert_eq!(finals.first().map(|s| s.start_index), Some(0));
     assert_eq!(finals.last().map(|s| s.end_index), Some(samples));
     for pair in finals.windows(2) {
         assert_eq!(pair[0].end_index, pair[1].start_index);
     }
-    let presses = finals
+    (most_buffered, finals)
+}
+
+fn contacts(finals: &[TaskSegment]) -> usize {
+    finals
         .iter()
-        .filter(|segment| !segment.label.is_gripper() && segment.label.name() != "move")
-        .count();
+        .filter(|segment| !segment.label.is_gripper() && segment.label != Skill::Move)
+        .count()
+}
+
+#[test]
+fn an_hour_without_gripper_events_runs_in_bounded_memory() {
+    let (most_buffered, finals) = session(3600.0, free_motion);
+    // 60 s buffered plus the 10 s of free motion a cut waits for, at 100 Hz.
+    assert!(most_buffered <= 7000, "{most_buffered} samples buffered");
     // 80 presses in the hour, each recognised as some contact skill.
+    let presses = contacts(&finals);
     assert!((70..=90).contains(&presses), "{presses} contact segments");
+}
+
+#[test]
+fn presses_too_close_for_a_quiet_cut_still_run_in_bounded_memory() {
+    // 6 s of free motion between presses never makes the 10 s a cut first waits for; past
+    // 300 s buffered, the reach of a contact onset (about 3 s) is enough.
+    let (most_buffered, finals) = session(1200.0, |time| pressing_every(8.0, time));
+    assert!(most_buffered <= 31_000, "{most_buffered} samples buffered");
+    let presses = contacts(&finals);
+    assert!((130..=150).contains(&presses), "{presses} contact segments");
 }
