@@ -215,6 +215,17 @@ function drawTimeline(shown, [t0, t1]) {
       if (w > 30) group.append(svg("text", { x: left + 3, y: 22 }, s.label.replace(/_/g, " ")));
       children.push(group);
     }
+    // Parts of the recording the teacher deleted or replaced: outlined, so the gap is explained.
+    if (shown && shown.index === 0 && shown.take.task) {
+      for (const s of shown.take.task.segments) {
+        const middle = (s.start + s.end) / 2;
+        if (segments.some((d) => d.start <= middle && middle < d.end)) continue;
+        const left = x(s.start);
+        const w = Math.max(1, x(s.end) - left);
+        children.push(svg("rect", { x: left + 1, y: 5, width: w - 2, height: height - 12, class: "removed" }));
+        if (w > 40) children.push(svg("text", { x: left + 3, y: 22 }, "removed"));
+      }
+    }
   } else {
     // The time-line representation of [51]: unlabelled points where the segmentation cuts,
     // and gripper events; no skills.

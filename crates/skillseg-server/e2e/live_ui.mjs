@@ -150,6 +150,7 @@ try {
   assert.ok(labels.includes("peg_in_hole") || labels.includes("slide"), `assembly skills in ${labels}`);
   assert.deepEqual(labels.slice(-1), expected.slice(-1));
   assert.ok(exported.segments.every((s, i) => i === 0 || s.start_index === exported.segments[i - 1].end_index), "the export tiles");
+  assert.equal(await page.$$eval("#timeline rect.removed", (all) => all.length), 1, "the replaced part is marked");
   await page.screenshot({ path: path.join(artifacts, "replaced.png"), fullPage: true });
 
   assert.deepEqual(errors, [], "errors in the page");
