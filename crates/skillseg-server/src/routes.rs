@@ -344,7 +344,7 @@ struct TimelineQuery {
     epsilon: Option<f64>,
 }
 
-/// The time-line representation of [51] of a take (the main one by default).
+/// The time-line representation of \[51\] of a take (the main one by default).
 async fn timeline(
     State(hub): State<Arc<Hub>>,
     Path(id): Path<String>,

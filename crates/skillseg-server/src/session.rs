@@ -245,7 +245,7 @@ pub struct ProgramView {
     pub live_take: Option<usize>,
 }
 
-/// The time-line representation of [51] of one take: Douglas-Peucker points of the
+/// The time-line representation of \[51\] of one take: Douglas-Peucker points of the
 /// trajectory and the gripper events, with where they are.
 #[derive(Clone, Debug, Serialize)]
 pub struct TimelineView {
@@ -355,7 +355,7 @@ impl Session {
         edit::export(&segments)
     }
 
-    /// The time-line representation of [51] of `take`, simplified with `epsilon` metres; `None`
+    /// The time-line representation of \[51\] of `take`, simplified with `epsilon` metres; `None`
     /// if there is no such take.
     pub fn timeline(&self, take: usize, epsilon: f64) -> Option<TimelineView> {
         let samples = &self.takes.get(take)?.samples;
