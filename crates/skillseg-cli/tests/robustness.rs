@@ -160,6 +160,7 @@ fn segment_and_inspect_stream_a_recording_larger_than_their_memory() {
         assert!(output.status.success(), "{name}: {stderr}");
         assert!(bytes > 90_000_000, "{bytes} bytes");
         assert!(peak_kb > 0, "{name}: the peak memory was read");
+        println!("{name}: peak memory {peak_kb} kB while reading {bytes} bytes");
         assert!(
             peak_kb < 80_000,
             "{name}: peak memory {peak_kb} kB for {bytes} bytes of input"
