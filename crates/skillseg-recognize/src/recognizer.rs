@@ -447,6 +447,28 @@ impl OnlineRecognizer {
         }
     }
 
+    /// Starts a new demonstration with the same model, keeping the buffers' capacity, so a
+    /// recogniser that has seen one demonstration pushes the next without allocating.
+    pub fn reset(&mut self) {
+        self.front = FrontEnd::new(&self.model);
+        self.pushed = 0;
+        self.accepted = 0;
+        self.base = 0;
+        self.samples.clear();
+        self.derived.clear();
+        self.window.clear();
+        self.symbolic.clear();
+        self.last_end_time = 0.0;
+        self.quiet_since = None;
+        self.open_contact = None;
+        self.preliminary.clear();
+        self.finalized.clear();
+        self.events.clear();
+        if let Some(history) = &mut self.history {
+            *history = History::default();
+        }
+    }
+
     /// The model in use.
     pub fn model(&self) -> &Arc<RecognizerModel> {
         &self.model
