@@ -1,11 +1,13 @@
 //! Train on simulated teachers, recognise demonstrations of a teacher never seen in training,
 //! offline and online.
 
-use skillseg_core::{LabelRun, Sample, Skill, label_runs};
+mod common;
+
+use common::runs_of;
+
+use skillseg_core::{Sample, Skill, label_runs};
 use skillseg_eval::{FileMetrics, skill_sequence};
-use skillseg_recognize::{
-    OnlineEvent, OnlineRecognizer, RecognizerModel, RecognizerParams, Stage, expand,
-};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer, RecognizerModel, Stage, expand};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::sync::{Arc, OnceLock};
 
@@ -23,19 +25,10 @@ fn model() -> Arc<RecognizerModel> {
     static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
     MODEL
         .get_or_init(|| {
-            let params = simulation(
+            Arc::new(common::train(&simulation(
                 2,
                 vec![TaskKind::Batches, TaskKind::Stamping, TaskKind::Assembly],
-            );
-            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
-                .unwrap()
-                .into_iter()
-                .map(|demo| demo.demonstration)
-                .collect();
-            let model = RecognizerParams::default()
-                .fit(&demos, &|_, _, _| {})
-                .unwrap();
-            Arc::new(model)
+            )))
         })
         .clone()
 }
@@ -47,16 +40,6 @@ fn held_out() -> Vec<skillseg_sim::SimulatedDemo> {
         .unwrap()
         .into_iter()
         .filter(|demo| demo.user == 3)
-        .collect()
-}
-
-fn runs_of(segments: &[skillseg_recognize::TaskSegment]) -> Vec<LabelRun> {
-    segments
-        .iter()
-        .map(|s| LabelRun {
-            label: s.label,
-            range: s.start_index..s.end_index,
-        })
         .collect()
 }
 

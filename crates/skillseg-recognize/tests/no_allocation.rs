@@ -2,10 +2,11 @@
 //! demonstration, pushing it again after `reset` allocates only on the pushes that report
 //! events (preliminary and final segments carry their parameters and scores).
 
-use skillseg_recognize::{OnlineRecognizer, RecognizerParams};
+mod common;
+
+use skillseg_recognize::OnlineRecognizer;
 use skillseg_sim::{SimParams, TaskKind};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct CountingAllocator;
@@ -33,22 +34,13 @@ static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn pushes_without_events_do_not_allocate() {
+    let model = common::model();
     let params = SimParams {
         users: 1,
         seed: 11,
         rate_hz: 50.0,
-        kinds: vec![TaskKind::Batches, TaskKind::Stamping],
+        kinds: vec![TaskKind::Stamping],
     };
-    let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
-        .unwrap()
-        .into_iter()
-        .map(|demo| demo.demonstration)
-        .collect();
-    let model = Arc::new(
-        RecognizerParams::default()
-            .fit(&demos, &|_, _, _| {})
-            .unwrap(),
-    );
     let stamping = skillseg_sim::simulate_stamping(&params, 1, None).unwrap();
     let samples = stamping.demonstration.samples();
 

@@ -5,12 +5,12 @@
 
 mod common;
 
-use common::model;
+use common::{model, runs_of};
 
 use proptest::prelude::*;
 use skillseg_core::nalgebra::{Unit, UnitQuaternion, Vector3};
 use skillseg_core::{LabelRun, Sample, Skill};
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition, TaskSegment};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::sync::Arc;
 
@@ -31,16 +31,6 @@ fn stamping(rate_hz: f64, seed: u64, user: u32, strategy: usize) -> Vec<Sample> 
         .demonstration
         .samples()
         .to_vec()
-}
-
-fn runs_of(segments: &[TaskSegment]) -> Vec<LabelRun> {
-    segments
-        .iter()
-        .map(|s| LabelRun {
-            label: s.label,
-            range: s.start_index..s.end_index,
-        })
-        .collect()
 }
 
 fn assert_tiles(runs: &[LabelRun], len: usize, what: &str) {

@@ -1,30 +1,45 @@
-//! Helpers shared by the property and fault tests.
+//! Helpers shared by the integration tests.
+#![allow(dead_code)] // each test binary uses its own subset
 
-use skillseg_recognize::{RecognizerModel, RecognizerParams};
+use skillseg_core::LabelRun;
+use skillseg_recognize::{RecognizerModel, RecognizerParams, TaskSegment};
 use skillseg_sim::{SimParams, TaskKind};
 use std::sync::{Arc, OnceLock};
+
+/// A recogniser with default parameters trained on everything `params` simulates.
+pub fn train(params: &SimParams) -> RecognizerModel {
+    let demos: Vec<_> = skillseg_sim::simulate(params, &|_, _| {})
+        .unwrap()
+        .into_iter()
+        .map(|demo| demo.demonstration)
+        .collect();
+    RecognizerParams::default()
+        .fit(&demos, &|_, _, _| {})
+        .unwrap()
+}
 
 /// A model trained once per test binary on two simulated teachers (batches and stamping).
 pub fn model() -> Arc<RecognizerModel> {
     static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
     MODEL
         .get_or_init(|| {
-            let params = SimParams {
+            Arc::new(train(&SimParams {
                 users: 2,
                 seed: 11,
                 rate_hz: 50.0,
                 kinds: vec![TaskKind::Batches, TaskKind::Stamping],
-            };
-            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
-                .unwrap()
-                .into_iter()
-                .map(|demo| demo.demonstration)
-                .collect();
-            Arc::new(
-                RecognizerParams::default()
-                    .fit(&demos, &|_, _, _| {})
-                    .unwrap(),
-            )
+            }))
         })
         .clone()
+}
+
+/// The sample ranges and labels of task segments.
+pub fn runs_of(segments: &[TaskSegment]) -> Vec<LabelRun> {
+    segments
+        .iter()
+        .map(|s| LabelRun {
+            label: s.label,
+            range: s.start_index..s.end_index,
+        })
+        .collect()
 }
