@@ -2,23 +2,8 @@
 
 mod common;
 
-use common::{scratch, skillseg, text};
+use common::{path, run_ok, scratch, simulate_and_train, skillseg, text};
 use std::path::Path;
-
-fn path(p: &Path) -> &str {
-    p.to_str().expect("test paths are UTF-8")
-}
-
-/// Runs the binary, expects success and returns its standard output.
-fn run_ok(args: &[&str]) -> String {
-    let output = skillseg(args);
-    assert!(
-        output.status.success(),
-        "{args:?}: {}",
-        text(&output.stderr)
-    );
-    text(&output.stdout)
-}
 
 fn assert_svg(file: &Path) {
     let content =
@@ -150,26 +135,7 @@ fn the_report_says_when_the_real_data_is_absent() {
 #[test]
 fn evaluate_cv_and_compare_on_simulated_batches() {
     let dir = scratch("evaluation-commands");
-    let data = dir.join("data");
-    run_ok(&[
-        "simulate",
-        "--out",
-        path(&data),
-        "--users",
-        "2",
-        "--kinds",
-        "batches",
-    ]);
-    let model = dir.join("model.json");
-    run_ok(&[
-        "train",
-        "--data",
-        path(&data),
-        "--users",
-        "1",
-        "-o",
-        path(&model),
-    ]);
+    let (data, model, _) = simulate_and_train(&dir, &["--users", "2", "--kinds", "batches"], "1");
 
     let matrix = dir.join("confusion.svg");
     let stdout = run_ok(&[

@@ -3,14 +3,10 @@
 
 mod common;
 
-use common::{scratch, skillseg, text};
+use common::{path, scratch, skillseg, text};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
-
-fn path(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 fn corpus(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -3,16 +3,11 @@
 
 mod common;
 
-use common::{scratch, skillseg, text};
+use common::{path, scratch, simulate_and_train, skillseg, text};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn path(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
 
 /// A running `skillseg serve`, killed when dropped.
 struct Server {
@@ -73,29 +68,12 @@ fn get(server: &Server, route: &str) -> serde_json::Value {
 #[test]
 fn serve_replays_a_file_and_keeps_the_session_across_a_restart() {
     let out = scratch("serve-replay");
-    let data = out.join("data");
-    let model = out.join("model.json");
     let sessions = out.join("sessions");
-    let simulated = skillseg(&[
-        "simulate",
-        "--out",
-        path(&data),
-        "--users",
-        "3",
-        "--kinds",
-        "batches,stamping",
-    ]);
-    assert!(simulated.status.success(), "{}", text(&simulated.stderr));
-    let trained = skillseg(&[
-        "train",
-        "--data",
-        path(&data),
-        "--users",
+    let (data, model, _) = simulate_and_train(
+        &out,
+        &["--users", "3", "--kinds", "batches,stamping"],
         "1,2",
-        "-o",
-        path(&model),
-    ]);
-    assert!(trained.status.success(), "{}", text(&trained.stderr));
+    );
     let file = data.join("user3-stamping.csv");
 
     let server = serve(&[

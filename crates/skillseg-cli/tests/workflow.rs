@@ -3,12 +3,7 @@
 
 mod common;
 
-use common::{scratch, skillseg, text};
-use std::path::Path;
-
-fn path(p: &Path) -> &str {
-    p.to_str().expect("scratch paths are UTF-8")
-}
+use common::{path, scratch, simulate_and_train, skillseg, text};
 
 #[test]
 fn simulate_writes_loadable_labelled_files_and_a_manifest() {
@@ -72,31 +67,12 @@ fn simulate_at_1_khz() {
 #[test]
 fn train_then_segment_and_evaluate_a_held_out_teacher() {
     let out = scratch("train-segment");
-    let data = out.join("data");
-    let model = out.join("model.json");
-    let result = skillseg(&[
-        "simulate",
-        "--out",
-        path(&data),
-        "--users",
-        "3",
-        "--kinds",
-        "batches,stamping",
-        "--seed",
-        "5",
-    ]);
-    assert!(result.status.success(), "{}", text(&result.stderr));
-    let result = skillseg(&[
-        "train",
-        "--data",
-        path(&data),
-        "--users",
+    let (data, model, trained) = simulate_and_train(
+        &out,
+        &["--users", "3", "--kinds", "batches,stamping", "--seed", "5"],
         "1,2",
-        "-o",
-        path(&model),
-    ]);
-    assert!(result.status.success(), "{}", text(&result.stderr));
-    assert!(text(&result.stdout).contains("support vectors"));
+    );
+    assert!(trained.contains("support vectors"));
 
     let held_out = data.join("user3-stamping.csv");
     let result = skillseg(&[

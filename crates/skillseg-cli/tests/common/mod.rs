@@ -24,3 +24,44 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&directory).unwrap();
     directory
 }
+
+/// A scratch path as a command-line argument.
+pub fn path(p: &Path) -> &str {
+    p.to_str().expect("test paths are UTF-8")
+}
+
+/// Runs the binary, expects success and returns its standard output.
+pub fn run_ok(args: &[&str]) -> String {
+    let output = skillseg(args);
+    assert!(
+        output.status.success(),
+        "{args:?}: {}",
+        text(&output.stderr)
+    );
+    text(&output.stdout)
+}
+
+/// Simulates `users` teachers' `kinds` into `directory/data` and trains a model on the
+/// `train_users` among them into `directory/model.json`; returns both paths and what `train`
+/// printed.
+pub fn simulate_and_train(
+    directory: &Path,
+    simulate: &[&str],
+    train_users: &str,
+) -> (PathBuf, PathBuf, String) {
+    let data = directory.join("data");
+    let model = directory.join("model.json");
+    let mut args = vec!["simulate", "--out", path(&data)];
+    args.extend_from_slice(simulate);
+    run_ok(&args);
+    let printed = run_ok(&[
+        "train",
+        "--data",
+        path(&data),
+        "--users",
+        train_users,
+        "-o",
+        path(&model),
+    ]);
+    (data, model, printed)
+}
