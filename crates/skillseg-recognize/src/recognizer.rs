@@ -734,17 +734,11 @@ impl OnlineRecognizer {
             &symbolic,
             &self.window,
         );
-        let local_samples = &self.samples[..];
-        let stretch = Stretch {
-            base: self.base,
-            derived: &self.derived,
-            end_time,
-        };
         let mut segments = task_segments(
             &model,
             &mut self.segment_workspace,
             stretch,
-            local_samples,
+            &self.samples,
             &combined,
             Stage::Final,
         );
