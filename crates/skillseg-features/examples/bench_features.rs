@@ -8,8 +8,7 @@
 use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
 use skillseg_core::{GripperState, Sample};
 use skillseg_features::{
-    FEATURE_COUNT, KinematicsTracker, SlidingWindow, WindowConfig, derive_kinematics,
-    segment_features,
+    FEATURE_COUNT, KinematicsTracker, SlidingWindow, WindowConfig, segment_features,
 };
 use std::hint::black_box;
 use std::time::Instant;
@@ -58,7 +57,7 @@ fn main() {
         black_box(tracker.push(black_box(sample)));
     }
     let kinematics_s = start.elapsed().as_secs_f64();
-    let derived = derive_kinematics(&samples);
+    let derived = KinematicsTracker::new().derive(&samples);
 
     let config = WindowConfig::new(WINDOW_SAMPLES as f64 / RATE_HZ, RATE_HZ).unwrap();
     let mut window = SlidingWindow::new(&config);

@@ -220,12 +220,28 @@ impl CompensatedSum {
 /// The 35 features of a segment (or one window) of derived samples; see the crate docs for
 /// the definitions. A segment of one sample is valid (spreads and slopes are 0, the duration
 /// one design period); an empty slice gives all zeros.
+///
+/// Only samples on the feature grid ([`DerivedSample::on_grid`]) count: the others repeat the
+/// latest grid sample. A slice between two grid points is described by its first sample,
+/// which holds the channels of the grid sample before it.
 pub fn segment_features(samples: &[DerivedSample], out: &mut [f64; FEATURE_COUNT]) {
-    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+    let on_grid = samples.iter().filter(|sample| sample.on_grid);
+    match on_grid.clone().count() {
+        0 => summarise(samples.iter().take(1), samples.len().min(1), out),
+        count => summarise(on_grid, count, out),
+    }
+}
+
+/// [`segment_features`] of the `count` samples `samples` yields.
+fn summarise<'a>(
+    samples: impl Iterator<Item = &'a DerivedSample> + Clone,
+    count: usize,
+    out: &mut [f64; FEATURE_COUNT],
+) {
+    let (Some(first), Some(last)) = (samples.clone().next(), samples.clone().last()) else {
         *out = [0.0; FEATURE_COUNT];
         return;
     };
-    let count = samples.len();
     let n = count as f64;
 
     // Median scratch: on the stack for window-sized inputs, on the heap for long segments.
@@ -253,7 +269,7 @@ pub fn segment_features(samples: &[DerivedSample], out: &mut [f64; FEATURE_COUNT
     for channel in 0..CHANNEL_COUNT {
         let mut total = CompensatedSum::default();
         let (mut minimum, mut maximum) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (slot, sample) in scratch.iter_mut().zip(samples) {
+        for (slot, sample) in scratch.iter_mut().zip(samples.clone()) {
             let x = channels(sample)[channel];
             *slot = x;
             total.add(x);

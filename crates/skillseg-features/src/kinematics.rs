@@ -2,7 +2,7 @@
 //!
 //! Everything here is causal: a [`DerivedSample`] depends only on its own [`Sample`] and the
 //! ones before it, so the online recogniser (one [`KinematicsTracker::push`] per sample) and the
-//! offline path ([`derive_kinematics`], built on the tracker) give bit-identical values.
+//! offline path ([`KinematicsTracker::derive`], built on `push`) give bit-identical values.
 
 use skillseg_core::Sample;
 use skillseg_core::nalgebra::{Quaternion, UnitQuaternion, Vector3};
@@ -34,6 +34,9 @@ pub struct DerivedSample {
     pub translation_power: f64,
     /// Rotation power `τ_base · ω`, watts.
     pub rotation_power: f64,
+    /// Whether the sample is on the feature grid. A sample between grid points carries the
+    /// channels of the latest grid sample (only `time` is its own): see [`KinematicsTracker`].
+    pub on_grid: bool,
 }
 
 /// Streaming computation of [`DerivedSample`]s, one sample at a time.
@@ -52,9 +55,91 @@ pub struct DerivedSample {
 /// `v = ω = 0`. A step `Δt ≤ 0` (repeated timestamp) or a non-finite step keeps the previous
 /// velocities instead of dividing by zero. An orientation of zero or non-finite norm keeps the
 /// previous orientation (identity at the start) instead of producing NaN.
+///
+/// # Feature grid
+/// [`KinematicsTracker::on_grid`] reduces the stream to a fixed rate first, so that the
+/// channels (and every feature computed from them) describe the motion the same way whatever
+/// the sensor rate: a velocity differenced over 2 ms of a 500 Hz stream carries ten times the
+/// noise of one over 20 ms, and the extremes of ten times as many noisy samples lie further
+/// out. Grid points fall every `1/rate` seconds from the first sample; the first sample at or
+/// less than 0.7 input periods (at most 0.7 grid periods) before the next grid point is taken.
+/// So a 500 Hz stream and the same stream decimated to 50 Hz keep exactly the same samples, a
+/// stream at the grid rate or slower keeps all of them despite jitter, and a dropped sample
+/// does not shift the grid. The differences above are then taken between consecutive grid samples.
+/// A sample between grid points is not lost: it gets the latest grid sample's channels with its
+/// own time, so that every sample still has a [`DerivedSample`] and a feature over a span of
+/// samples weighs each grid sample by the time it stands for.
 #[derive(Clone, Debug, Default)]
 pub struct KinematicsTracker {
     previous: Option<Previous>,
+    grid: Option<Grid>,
+    /// Time of the latest sample pushed, on the grid or not.
+    last_time: Option<f64>,
+    /// The latest grid sample's channels.
+    held: Option<DerivedSample>,
+}
+
+/// Grid points `anchor + n · period`, `n = 0, 1, …`, from the first sample.
+#[derive(Clone, Copy, Debug)]
+struct Grid {
+    period: f64,
+    /// Time of the first sample, once there is one.
+    anchor: Option<f64>,
+    /// Index of the next grid point to take a sample for.
+    next: u64,
+    /// Running estimate of the input's sample period, seconds.
+    typical_step: Option<f64>,
+}
+
+/// How early, in input periods, a sample may come and still count for the next grid point:
+/// a stream at the grid rate keeps every sample despite ±35 % jitter, and a 500 Hz stream
+/// still waits for the sample on the grid point (the one 1 period early, at 0.1 grid periods,
+/// is too early).
+const GRID_EARLINESS: f64 = 0.7;
+
+impl Grid {
+    fn new(period: f64) -> Grid {
+        Grid {
+            period,
+            anchor: None,
+            next: 0,
+            typical_step: None,
+        }
+    }
+
+    /// Whether the sample at `time`, `step` seconds after the previous one, is the one to take
+    /// for the next grid point (and if so, moves on to the grid point after the latest one it
+    /// has reached). The grid keeps its phase: a dropped sample shifts no later grid point.
+    fn admits(&mut self, time: f64, step: f64) -> bool {
+        self.track_step(step);
+        let Some(anchor) = self.anchor else {
+            self.anchor = Some(time);
+            self.next = 1;
+            return true;
+        };
+        let early = GRID_EARLINESS * self.typical_step.unwrap_or(0.0).min(self.period);
+        if time + early < anchor + self.next as f64 * self.period {
+            return false;
+        }
+        // After a long step several grid points may have passed: this sample stands for the
+        // latest of them.
+        let reached = ((time - anchor) / self.period).floor() as u64;
+        self.next = reached.max(self.next) + 1;
+        true
+    }
+
+    /// Follows the input period with a slow running mean; a step ten times longer than usual
+    /// is a gap and does not enter it.
+    fn track_step(&mut self, step: f64) {
+        if !(step > 0.0 && step.is_finite()) {
+            return;
+        }
+        self.typical_step = Some(match self.typical_step {
+            None => step,
+            Some(typical) if step > 10.0 * typical => typical,
+            Some(typical) => typical + (step - typical) / 16.0,
+        });
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -67,18 +152,60 @@ struct Previous {
 }
 
 impl KinematicsTracker {
-    /// A tracker with no history.
+    /// A tracker with no history that takes every sample (no feature grid).
     pub fn new() -> Self {
         Self::default()
     }
 
-    /// Forgets the history, e.g. before the next demonstration.
+    /// A tracker with no history on a feature grid of `rate_hz` (see the type's docs).
+    ///
+    /// # Panics
+    /// If `rate_hz` is not a positive finite number; callers check configured rates first.
+    pub fn on_grid(rate_hz: f64) -> Self {
+        assert!(
+            rate_hz > 0.0 && rate_hz.is_finite(),
+            "feature grid rate {rate_hz} Hz is not a positive number"
+        );
+        Self {
+            grid: Some(Grid::new(1.0 / rate_hz)),
+            ..Self::default()
+        }
+    }
+
+    /// Forgets the history, e.g. before the next demonstration; the grid restarts at the next
+    /// sample.
     pub fn reset(&mut self) {
         self.previous = None;
+        self.last_time = None;
+        self.held = None;
+        if let Some(grid) = &mut self.grid {
+            *grid = Grid::new(grid.period);
+        }
+    }
+
+    /// The derived channels of a whole recording, pushed one by one through this tracker (so
+    /// the result equals the online path sample for sample).
+    pub fn derive(mut self, samples: &[Sample]) -> Vec<DerivedSample> {
+        samples.iter().map(|s| self.push(s)).collect()
     }
 
     /// Derives the channels of `sample` from it and the samples pushed before.
     pub fn push(&mut self, sample: &Sample) -> DerivedSample {
+        let step = self
+            .last_time
+            .replace(sample.time)
+            .map_or(0.0, |t| sample.time - t);
+        let on_grid = match &mut self.grid {
+            None => true,
+            Some(grid) => grid.admits(sample.time, step),
+        };
+        if let (false, Some(held)) = (on_grid, self.held) {
+            return DerivedSample {
+                time: sample.time,
+                on_grid: false,
+                ..held
+            };
+        }
         let fallback_rotation = self
             .previous
             .map_or_else(UnitQuaternion::identity, |p| p.rotation);
@@ -109,7 +236,7 @@ impl KinematicsTracker {
 
         let force_base = rotation * sample.force;
         let torque_base = rotation * sample.torque;
-        DerivedSample {
+        let derived = DerivedSample {
             time: sample.time,
             position: sample.position,
             velocity,
@@ -122,15 +249,11 @@ impl KinematicsTracker {
             torque_norm: sample.torque.norm(),
             translation_power: force_base.dot(&velocity),
             rotation_power: torque_base.dot(&angular_velocity),
-        }
+            on_grid: true,
+        };
+        self.held = Some(derived);
+        derived
     }
-}
-
-/// The derived channels of a whole recording, by pushing every sample through a fresh
-/// [`KinematicsTracker`] (so the result equals the online path sample for sample).
-pub fn derive_kinematics(samples: &[Sample]) -> Vec<DerivedSample> {
-    let mut tracker = KinematicsTracker::new();
-    samples.iter().map(|s| tracker.push(s)).collect()
 }
 
 /// `q / |q|`, or `None` when `q` has no direction (zero, infinite or NaN norm).
@@ -194,7 +317,7 @@ mod tests {
             .iter()
             .map(|&t| sample(t, start + velocity * t, Quaternion::identity()))
             .collect();
-        let derived = derive_kinematics(&samples);
+        let derived = KinematicsTracker::new().derive(&samples);
         assert_eq!(derived[0].velocity, Vector3::zeros());
         for d in &derived[1..] {
             assert!((d.velocity - velocity).norm() < 1e-9, "{:?}", d.velocity);
@@ -217,7 +340,7 @@ mod tests {
                 sample(t, Vector3::zeros(), q.into_inner())
             })
             .collect();
-        let derived = derive_kinematics(&samples);
+        let derived = KinematicsTracker::new().derive(&samples);
         for d in &derived[1..] {
             assert!((d.angular_speed - rate).abs() < 1e-9, "{}", d.angular_speed);
             assert!((d.angular_velocity - axis.into_inner() * rate).norm() < 1e-9);
@@ -238,7 +361,7 @@ mod tests {
                 sample(t, Vector3::zeros(), q * (sign * scale))
             })
             .collect();
-        for d in &derive_kinematics(&samples)[1..] {
+        for d in &KinematicsTracker::new().derive(&samples)[1..] {
             assert!((d.angular_speed - rate).abs() < 1e-9, "{}", d.angular_speed);
         }
     }
@@ -292,5 +415,86 @@ mod tests {
             Quaternion::new(0.0, 0.0, 0.0, 0.0),
         ));
         assert!(degenerate.angular_speed == 0.0 && degenerate.speed.is_finite());
+    }
+
+    /// A moving, rotating, pushing sample at `t`, the same function of time at every rate.
+    fn motion(t: f64) -> Sample {
+        let q = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.9 * t).into_inner();
+        let mut s = sample(t, Vector3::new(0.1 * t, (3.0 * t).sin() * 0.02, 0.3), q);
+        s.force = Vector3::new(0.0, (7.0 * t).cos(), 4.0 + (11.0 * t).sin());
+        s
+    }
+
+    #[test]
+    fn on_a_grid_a_500_hz_stream_derives_what_its_50_hz_decimation_does() {
+        let fast: Vec<Sample> = (0..5000).map(|k| motion(k as f64 / 500.0)).collect();
+        let slow: Vec<Sample> = fast.iter().step_by(10).copied().collect();
+        let fast_derived = KinematicsTracker::on_grid(50.0).derive(&fast);
+        let slow_derived = KinematicsTracker::on_grid(50.0).derive(&slow);
+        assert!(slow_derived.iter().all(|d| d.on_grid));
+        let on_grid: Vec<DerivedSample> =
+            fast_derived.iter().filter(|d| d.on_grid).copied().collect();
+        assert_eq!(on_grid, slow_derived);
+        // Between grid points a sample holds the latest grid sample's channels, at its own time.
+        for (k, d) in fast_derived.iter().enumerate() {
+            let grid = &fast_derived[k - k % 10];
+            assert_eq!(d.time, fast[k].time);
+            assert_eq!((d.velocity, d.force_norm), (grid.velocity, grid.force_norm));
+        }
+        // Features skip the held samples, so both rates describe a span identically.
+        let (mut fast_features, mut slow_features) = ([0.0; 35], [0.0; 35]);
+        crate::segment_features(&fast_derived[1200..3605], &mut fast_features);
+        crate::segment_features(&slow_derived[120..361], &mut slow_features);
+        assert_eq!(fast_features, slow_features);
+        let mut window = crate::SlidingWindow::new(&crate::WindowConfig::default());
+        let fast_window = fast_derived
+            .iter()
+            .map(|d| *window.push(*d))
+            .last()
+            .unwrap();
+        window.reset();
+        let slow_window = slow_derived
+            .iter()
+            .map(|d| *window.push(*d))
+            .last()
+            .unwrap();
+        assert_eq!(fast_window, slow_window);
+    }
+
+    #[test]
+    fn a_jittery_stream_at_the_grid_rate_or_slower_keeps_every_sample() {
+        for rate in [50.0, 33.0, 7.5] {
+            let samples: Vec<Sample> = (0..600)
+                .map(|k| {
+                    // ±30 % jitter of the period, deterministic.
+                    let jitter = 0.3 * (((k * 7919) % 101) as f64 / 50.0 - 1.0);
+                    motion((k as f64 + jitter) / rate)
+                })
+                .collect();
+            let derived = KinematicsTracker::on_grid(50.0).derive(&samples);
+            assert!(derived.iter().all(|d| d.on_grid), "{rate} Hz");
+            assert_eq!(derived, KinematicsTracker::new().derive(&samples));
+        }
+    }
+
+    #[test]
+    fn after_a_gap_the_grid_takes_the_next_sample_and_keeps_its_phase() {
+        let mut times: Vec<f64> = (0..50).map(|k| k as f64 / 1000.0).collect();
+        // 0.7 s missing, then 1 kHz again from 0.7502 s.
+        times.extend((0..100).map(|k| 0.7502 + k as f64 / 1000.0));
+        let samples: Vec<Sample> = times.iter().map(|&t| motion(t)).collect();
+        let taken: Vec<f64> = KinematicsTracker::on_grid(50.0)
+            .derive(&samples)
+            .iter()
+            .filter(|d| d.on_grid)
+            .map(|d| d.time)
+            .collect();
+        let expected = [
+            0.0, 0.02, 0.04, 0.7502, 0.7602, 0.7802, 0.8002, 0.8202, 0.8402,
+        ];
+        assert_eq!(taken.len(), expected.len(), "{taken:?}");
+        for (t, e) in taken.iter().zip(expected) {
+            assert!((t - e).abs() < 1e-9, "{taken:?}");
+        }
     }
 }

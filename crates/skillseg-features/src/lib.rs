@@ -4,7 +4,9 @@
 //! # Pipeline
 //! 1. [`KinematicsTracker::push`] turns each [`skillseg_core::Sample`] into a
 //!    [`DerivedSample`]: velocities by causal finite differences, the wrench in the base frame,
-//!    magnitudes and powers ([`derive_kinematics`] does a whole recording the same way).
+//!    magnitudes and powers ([`KinematicsTracker::derive`] does a whole recording the same way).
+//!    [`KinematicsTracker::on_grid`] first reduces the stream to a fixed feature rate, so that
+//!    the features of a 500 Hz stream equal those of the same motion at 50 Hz.
 //! 2. [`SlidingWindow::push`] keeps the 35 features of the last `W` seconds (default 0.4 s)
 //!    up to date at sensor rate, incrementally; [`segment_features`] computes the same 35 on
 //!    any slice (a window, or a whole segment candidate).
@@ -98,6 +100,6 @@ mod scaler;
 mod window;
 
 pub use features::{DESIGN_RATE_HZ, FEATURE_COUNT, FEATURE_NAMES, segment_features};
-pub use kinematics::{DerivedSample, KinematicsTracker, derive_kinematics};
+pub use kinematics::{DerivedSample, KinematicsTracker};
 pub use scaler::{Scaler, ScalerError, StandardScaler};
 pub use window::{SlidingWindow, WindowConfig, WindowConfigError};

@@ -323,8 +323,13 @@ impl SlidingWindow {
     }
 
     /// Adds a sample, drops those now `W` or more seconds old, and returns the window's
-    /// features in [`crate::FEATURE_NAMES`] order.
+    /// features in [`crate::FEATURE_NAMES`] order. A sample off the feature grid
+    /// ([`DerivedSample::on_grid`] false) only repeats the latest grid sample and is skipped,
+    /// as in [`crate::segment_features`].
     pub fn push(&mut self, sample: DerivedSample) -> &[f64; FEATURE_COUNT] {
+        if !sample.on_grid {
+            return &self.features;
+        }
         let entry = Entry {
             time: sample.time,
             position: sample.position,

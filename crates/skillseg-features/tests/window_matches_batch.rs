@@ -6,7 +6,7 @@ use common::{Rng, close};
 use skillseg_core::nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use skillseg_core::{GripperState, Sample};
 use skillseg_features::{
-    FEATURE_COUNT, FEATURE_NAMES, SlidingWindow, WindowConfig, derive_kinematics, segment_features,
+    FEATURE_COUNT, FEATURE_NAMES, KinematicsTracker, SlidingWindow, WindowConfig, segment_features,
 };
 
 /// A long recording at about `rate_hz` that exercises the numerics: loud motion and contact,
@@ -80,7 +80,7 @@ fn recording(rate_hz: f64, seconds: f64, seed: u64) -> Vec<Sample> {
 /// the same samples, printing the largest relative error seen on values above 1e-9 of the
 /// feature's scale.
 fn compare(rate_hz: f64, seconds: f64, length_s: f64, seed: u64) {
-    let derived = derive_kinematics(&recording(rate_hz, seconds, seed));
+    let derived = KinematicsTracker::new().derive(&recording(rate_hz, seconds, seed));
     let config = WindowConfig::new(length_s, rate_hz * 1.5).unwrap();
     let mut window = SlidingWindow::new(&config);
     let mut incremental = Vec::with_capacity(derived.len());
@@ -153,7 +153,7 @@ fn window_equals_batch_at_2_khz_with_a_longer_window() {
 #[test]
 fn window_grows_past_its_preallocation_and_stays_correct() {
     // Sized for 50 Hz but fed 400 Hz: the buffers grow instead of dropping samples.
-    let derived = derive_kinematics(&recording(400.0, 3.0, 4));
+    let derived = KinematicsTracker::new().derive(&recording(400.0, 3.0, 4));
     let mut window = SlidingWindow::new(&WindowConfig::new(0.4, 50.0).unwrap());
     for sample in &derived {
         window.push(*sample);
@@ -181,7 +181,7 @@ fn single_sample_and_repeated_timestamps_give_finite_features() {
         gripper_width: 0.0,
         gripper_state: GripperState::Holding,
     };
-    let derived = derive_kinematics(&[still, still, still]);
+    let derived = KinematicsTracker::new().derive(&[still, still, still]);
     let mut window = SlidingWindow::new(&WindowConfig::default());
     let first = *window.push(derived[0]);
     assert!(first.iter().all(|x| x.is_finite()));
@@ -205,7 +205,7 @@ fn a_non_finite_sample_stops_mattering_once_it_leaves_the_window() {
     let mut samples = recording(50.0, 3.0, 5);
     samples[40].force.x = f64::NAN;
     samples[41].position.y = f64::INFINITY;
-    let derived = derive_kinematics(&samples);
+    let derived = KinematicsTracker::new().derive(&samples);
     let mut window = SlidingWindow::new(&WindowConfig::default());
     for sample in &derived {
         window.push(*sample);

@@ -1,6 +1,6 @@
 //! Speed of recognition, printed as figures (not a timed test):
-//! online `push` latency at 1 kHz with a window prediction on every sample, and offline
-//! combined recognition of 50 Hz data as a multiple of real time.
+//! online `push` latency at 50 Hz and 1 kHz (the window SVM runs on the 50 Hz feature grid),
+//! and offline combined recognition as a multiple of real time.
 //!
 //! `cargo run --release -p skillseg-recognize --example bench_recognizer`
 

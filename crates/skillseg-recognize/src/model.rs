@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use skillseg_core::{Demonstration, Skill, label_runs};
 use skillseg_features::{
-    FEATURE_COUNT, SlidingWindow, WindowConfig, derive_kinematics, segment_features,
+    FEATURE_COUNT, KinematicsTracker, SlidingWindow, WindowConfig, segment_features,
 };
 use skillseg_svm::SvmParams;
 use skillseg_symbolic::SymbolicParams;
@@ -70,6 +70,12 @@ impl SearchMode {
 /// Everything that configures training and recognition. Defaults follow the paper's Table 2.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RecognizerParams {
+    /// Rate of the feature grid, hertz: both SVMs see the stream reduced to this rate (see
+    /// [`KinematicsTracker::on_grid`]), so a model describes motion the same way at any sensor
+    /// rate. The paper's data and the simulator's default are 50 Hz. Model files written
+    /// before this setting existed load with the default.
+    #[serde(default = "default_feature_rate_hz")]
+    pub feature_rate_hz: f64,
     /// The sliding window (paper: W = 0.4 s).
     pub window: WindowConfig,
     /// Attribute each window's label to the sample in its middle rather than its newest sample
@@ -97,6 +103,10 @@ pub struct RecognizerParams {
     pub mode: SearchMode,
 }
 
+fn default_feature_rate_hz() -> f64 {
+    skillseg_features::DESIGN_RATE_HZ
+}
+
 impl Default for RecognizerParams {
     fn default() -> Self {
         let mut window_svm = SvmParams::new(100.0, 0.01);
@@ -104,6 +114,7 @@ impl Default for RecognizerParams {
         let mut segment_svm = SvmParams::new(100.0, 0.01);
         segment_svm.probability = true;
         RecognizerParams {
+            feature_rate_hz: default_feature_rate_hz(),
             window: WindowConfig::default(),
             centre_window_labels: true,
             training_stride_s: 0.1,
@@ -232,11 +243,20 @@ fn keep_evenly(members: &[usize], limit: usize, keep: &mut [bool]) {
 }
 
 impl RecognizerParams {
+    /// A kinematics tracker with no history on this model's feature grid: what both training
+    /// and recognition derive the SVMs' channels with.
+    pub fn kinematics(&self) -> KinematicsTracker {
+        KinematicsTracker::on_grid(self.feature_rate_hz)
+    }
+
     /// Checks every parameter once.
     pub fn check(&self) -> Result<(), TrainError> {
         let bad = |why: String| Err(TrainError::Params(why));
         if !(self.training_stride_s > 0.0 && self.training_stride_s.is_finite()) {
             return bad(format!("training_stride_s = {}", self.training_stride_s));
+        }
+        if !(self.feature_rate_hz > 0.0 && self.feature_rate_hz.is_finite()) {
+            return bad(format!("feature_rate_hz = {}", self.feature_rate_hz));
         }
         if !(self.min_skill_s >= 0.0 && self.min_skill_s.is_finite()) {
             return bad(format!("min_skill_s = {}", self.min_skill_s));
@@ -279,7 +299,7 @@ impl RecognizerParams {
         let labels = demo.labels().ok_or_else(|| TrainError::Unlabelled {
             source: demo.meta.source.clone(),
         })?;
-        let derived = derive_kinematics(demo.samples());
+        let derived = self.kinematics().derive(demo.samples());
         let mut set = TrainingSet::default();
         let mut window = SlidingWindow::new(&self.window);
         let runs: Vec<_> = label_runs(labels)
@@ -345,7 +365,7 @@ impl RecognizerParams {
         let full = self.window.length_s() * 0.9;
         let mut next_take = start_time + full;
         window.reset();
-        for sample in &derived[range] {
+        for sample in derived[range].iter().filter(|sample| sample.on_grid) {
             let features = window.push(*sample);
             if sample.time + 1e-9 >= next_take {
                 set.windows.push(*features);

@@ -14,6 +14,7 @@ use crate::task::{Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, skill_pa
 use skillseg_core::{LabelRun, Sample, Skill, label_runs};
 use skillseg_features::{DerivedSample, KinematicsTracker, SlidingWindow};
 use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer};
+use std::collections::VecDeque;
 use std::ops::Range;
 use std::sync::Arc;
 
@@ -48,7 +49,7 @@ struct Step {
     /// The window SVM's label.
     label: Skill,
     /// How many samples back from this one the label belongs (half the window when labels
-    /// are attributed to the window's centre).
+    /// are attributed to the window's centre, counted from the latest grid sample).
     lag: usize,
     events: Events,
     /// The time step before this sample and the typical period, when it was a dropout.
@@ -56,6 +57,9 @@ struct Step {
 }
 
 /// The per-sample front end shared by offline and online recognition.
+///
+/// The symbolic recogniser sees every sample; the window and its SVM only the samples on the
+/// feature grid, whose label holds until the next grid sample.
 struct FrontEnd {
     kinematics: KinematicsTracker,
     window: SlidingWindow,
@@ -64,18 +68,31 @@ struct FrontEnd {
     last_time: Option<f64>,
     /// Running estimate of the sample period, seconds; dropouts do not enter it.
     typical_period: Option<f64>,
+    /// Accepted-sample indices of the grid samples in the window, oldest first.
+    window_indices: VecDeque<usize>,
+    /// The latest window label, and how many samples it lags behind its grid sample.
+    label: Skill,
+    lag: usize,
 }
 
 impl FrontEnd {
     fn new(model: &RecognizerModel) -> FrontEnd {
+        let window = model.params.window;
         FrontEnd {
-            kinematics: KinematicsTracker::new(),
-            window: SlidingWindow::new(&model.params.window),
+            kinematics: model.params.kinematics(),
+            window: SlidingWindow::new(&window),
             symbolic: SymbolicRecognizer::new(model.params.symbolic.clone())
                 .expect("parameters were checked when the model was built"),
             window_workspace: model.window.workspace(),
             last_time: None,
             typical_period: None,
+            // One more than the window can hold: the newest index is pushed before the
+            // oldest is dropped.
+            window_indices: VecDeque::with_capacity(
+                (window.length_s() * window.max_rate_hz()).ceil() as usize + 4,
+            ),
+            label: Skill::Move,
+            lag: 0,
         }
     }
 
@@ -96,41 +113,60 @@ impl FrontEnd {
         }
     }
 
-    /// Feeds one sample. A sample the symbolic recogniser rejects (non-finite, time not
-    /// increasing, zero quaternion) leaves every part unchanged.
+    /// Feeds the sample that will have accepted index `index`. A sample the symbolic
+    /// recogniser rejects (non-finite, time not increasing, zero quaternion) leaves every part
+    /// unchanged.
     ///
     /// After a dropout the kinematics and the window start afresh, as after a gap longer than
     /// the window: a velocity across the gap or a window spanning it would describe motion
     /// nobody measured.
-    fn push(&mut self, model: &RecognizerModel, sample: &Sample) -> Result<Step, InputError> {
+    fn push(
+        &mut self,
+        model: &RecognizerModel,
+        sample: &Sample,
+        index: usize,
+    ) -> Result<Step, InputError> {
         let events = self.symbolic.push(sample)?;
         let dropout = self.track_period(sample.time);
         if dropout.is_some() {
             self.kinematics.reset();
             self.window.reset();
+            self.window_indices.clear();
         }
         let derived = self.kinematics.push(sample);
+        if derived.on_grid {
+            self.classify_window(model, derived, index);
+        }
+        Ok(Step {
+            derived,
+            label: self.label,
+            lag: self.lag,
+            events,
+            dropout,
+        })
+    }
+
+    /// Slides the window on to the grid sample `derived` (accepted index `index`) and labels it.
+    fn classify_window(&mut self, model: &RecognizerModel, derived: DerivedSample, index: usize) {
         let features = *self.window.push(derived);
-        let lag = if model.params.centre_window_labels {
-            self.window.len() / 2
+        self.window_indices.push_back(index);
+        while self.window_indices.len() > self.window.len() {
+            self.window_indices.pop_front();
+        }
+        self.lag = if model.params.centre_window_labels {
+            let centre = self.window_indices.len() - 1 - self.window.len() / 2;
+            index - self.window_indices[centre]
         } else {
             0
         };
         // A window the SVM cannot classify (only possible with non-finite features) is
         // free motion until evidence says otherwise.
-        let label = model
+        self.label = model
             .window
             .predict(&mut self.window_workspace, &features)
             .ok()
             .flatten()
             .unwrap_or(Skill::Move);
-        Ok(Step {
-            derived,
-            label,
-            lag,
-            events,
-            dropout,
-        })
     }
 }
 
@@ -505,7 +541,7 @@ impl OnlineRecognizer {
         self.events.clear();
         let input_index = self.pushed;
         self.pushed += 1;
-        let step = match self.front.push(&self.model, sample) {
+        let step = match self.front.push(&self.model, sample, self.accepted) {
             Ok(step) => step,
             Err(reason) => {
                 self.events.push(OnlineEvent::Rejected {

@@ -105,11 +105,17 @@ fn session(seconds: f64, sample: impl Fn(f64) -> Sample) -> (usize, Vec<TaskSegm
     (most_buffered, finals)
 }
 
+/// Runs of contact segments: each synthetic press is one, whether it comes out as one skill
+/// or as two (a press turning into `user` as the hand's sideways motion changes).
 fn contacts(finals: &[TaskSegment]) -> usize {
-    finals
-        .iter()
-        .filter(|segment| !segment.label.is_gripper() && segment.label != Skill::Move)
-        .count()
+    let is_contact =
+        |segment: &TaskSegment| !segment.label.is_gripper() && segment.label != Skill::Move;
+    let starts = finals.first().is_some_and(is_contact);
+    usize::from(starts)
+        + finals
+            .windows(2)
+            .filter(|pair| !is_contact(&pair[0]) && is_contact(&pair[1]))
+            .count()
 }
 
 #[test]
@@ -117,7 +123,7 @@ fn an_hour_without_gripper_events_runs_in_bounded_memory() {
     let (most_buffered, finals) = session(3600.0, free_motion);
     // 60 s buffered plus the 10 s of free motion a cut waits for, at 100 Hz.
     assert!(most_buffered <= 7000, "{most_buffered} samples buffered");
-    // 80 presses in the hour, each recognised as some contact skill.
+    // 80 presses in the hour, each recognised as contact.
     let presses = contacts(&finals);
     assert!((70..=90).contains(&presses), "{presses} contact segments");
 }

@@ -33,6 +33,43 @@ use crate::SymbolicParams;
 use skillseg_core::nalgebra::Vector3;
 use skillseg_core::{GripperState, Sample};
 
+/// The wrench a sample is measured by: force in the base frame, torque in the sensor frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Wrench {
+    pub(crate) force_base: Vector3<f64>,
+    pub(crate) torque_sensor: Vector3<f64>,
+}
+
+/// A first-order low-pass of the wrench with a time constant in seconds (see
+/// [`SymbolicParams::wrench_smoothing_s`]), on the actual time steps.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct WrenchFilter {
+    state: Option<Wrench>,
+}
+
+impl WrenchFilter {
+    pub(crate) fn reset(&mut self) {
+        self.state = None;
+    }
+
+    /// The filtered wrench, given the next raw one `step` seconds after the previous.
+    pub(crate) fn push(&mut self, raw: Wrench, step: f64, time_constant: f64) -> Wrench {
+        let filtered = match self.state {
+            Some(state) if time_constant > 0.0 => {
+                let alpha = 1.0 - (-step / time_constant).exp();
+                Wrench {
+                    force_base: state.force_base + (raw.force_base - state.force_base) * alpha,
+                    torque_sensor: state.torque_sensor
+                        + (raw.torque_sensor - state.torque_sensor) * alpha,
+                }
+            }
+            _ => raw,
+        };
+        self.state = Some(filtered);
+        filtered
+    }
+}
+
 /// A sample's deviation from the baseline.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Deviation {
@@ -114,15 +151,10 @@ impl WrenchBaseline {
 
     /// Feeds a sample to the warm-up while acquiring; completes the acquisition once the warm-up
     /// time has passed or the buffer is full.
-    pub(crate) fn acquire(
-        &mut self,
-        sample: &Sample,
-        force_base: &Vector3<f64>,
-        params: &SymbolicParams,
-    ) {
+    pub(crate) fn acquire(&mut self, sample: &Sample, wrench: &Wrench, params: &SymbolicParams) {
         let start = *self.warmup_start.get_or_insert(sample.time);
         if self.warmup.len() < self.warmup.capacity() {
-            let (f, t) = (force_base, &sample.torque);
+            let (f, t) = (&wrench.force_base, &wrench.torque_sensor);
             self.warmup.push([f.x, f.y, f.z, t.x, t.y, t.z]);
         }
         let done = sample.time - start >= params.baseline_warmup_s
@@ -145,21 +177,22 @@ impl WrenchBaseline {
         }
     }
 
-    /// The deviation of a sample from the baseline, with a held object's weight excused.
+    /// The deviation of a sample's wrench from the baseline, with a held object's weight
+    /// excused.
     pub(crate) fn deviation(
         &self,
         sample: &Sample,
-        force_base: &Vector3<f64>,
+        wrench: &Wrench,
         params: &SymbolicParams,
     ) -> Deviation {
-        let mut force = force_base - self.force_base;
+        let mut force = wrench.force_base - self.force_base;
         if self.payload_excused && sample.gripper_state == GripperState::Holding {
             let along = force.dot(&self.payload_direction);
             if along > 0.0 {
                 force -= self.payload_direction * along.min(params.max_payload_n);
             }
         }
-        let torque = sample.torque - self.torque_sensor;
+        let torque = wrench.torque_sensor - self.torque_sensor;
         Deviation {
             force,
             torque,

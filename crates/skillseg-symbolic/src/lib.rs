@@ -9,7 +9,9 @@
 //! # Design
 //!
 //! * **Contact level.** Contact is measured as the deviation of the wrench from a baseline, in
-//!   units of the thresholds: `max(|Δf| / 5 N, |Δτ| / 2 Nm)`. The baseline is the empty
+//!   units of the thresholds: `max(|Δf| / 5 N, |Δτ| / 2 Nm)`, on the wrench low-passed with a
+//!   10 ms time constant (`wrench_smoothing_s`), so that a threshold crossing means the same at
+//!   50 Hz and at 1 kHz, where ten or twenty times as many noisy samples could cross it. The baseline is the empty
 //!   gripper's wrench — force in the base frame (where gravity is constant whatever the
 //!   orientation), torque in the sensor frame (where the sensor's bias lives) — acquired as a
 //!   median over the first 0.2 s and then following slow drift with a 5 s exponential average,

@@ -17,6 +17,14 @@ pub struct SymbolicParams {
     /// edge, below the threshold for a falling edge) before the edge counts, seconds. Rejects
     /// single-sample spikes and short dips.
     pub debounce_s: f64,
+    /// Time constant of a first-order low-pass on the wrench before its deviation is measured,
+    /// seconds; 0 measures the raw samples. Sensor noise is white per sample, so without it a
+    /// 500 Hz stream gives ten times as many noisy samples the chance to cross a threshold
+    /// within the debounce time as the same motion at 50 Hz; 10 ms evens that out while
+    /// delaying a real edge by about as much. Model files written before this setting existed
+    /// load with the default.
+    #[serde(default = "default_wrench_smoothing_s")]
+    pub wrench_smoothing_s: f64,
     /// The baseline band as a fraction of the thresholds: a confirmed contact starts where the
     /// wrench deviation last rose above `onset_level ×` threshold and ends where it first drops
     /// back below it. Also the "quiet" gate below which the baseline may adapt.
@@ -52,6 +60,10 @@ pub struct SymbolicParams {
     pub max_rate_hz: f64,
 }
 
+fn default_wrench_smoothing_s() -> f64 {
+    0.01
+}
+
 impl Default for SymbolicParams {
     fn default() -> Self {
         SymbolicParams {
@@ -59,6 +71,7 @@ impl Default for SymbolicParams {
             torque_threshold_nm: 2.0,
             hysteresis: 0.2,
             debounce_s: 0.02,
+            wrench_smoothing_s: default_wrench_smoothing_s(),
             onset_level: 0.15,
             max_refine_s: 2.0,
             merge_gap_s: 0.5,
@@ -137,6 +150,12 @@ impl SymbolicParams {
             "debounce_s",
             p.debounce_s,
             p.debounce_s >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "wrench_smoothing_s",
+            p.wrench_smoothing_s,
+            p.wrench_smoothing_s >= 0.0,
             "finite and >= 0",
         )?;
         require(

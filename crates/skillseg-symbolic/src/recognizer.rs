@@ -2,7 +2,7 @@
 //! (documented on [`SymbolicRecognizer`]).
 
 use crate::InputError;
-use crate::baseline::WrenchBaseline;
+use crate::baseline::{Wrench, WrenchBaseline, WrenchFilter};
 use crate::contact::{ContactDetector, ContactEdge, History, Mark};
 use crate::events::{Events, SymbolicEvent, SymbolicSegment};
 use crate::gripper::{self, GripperChange, GripperTracker};
@@ -82,6 +82,7 @@ enum ActiveSkill {
 pub struct SymbolicRecognizer {
     params: SymbolicParams,
     baseline: WrenchBaseline,
+    wrench_filter: WrenchFilter,
     history: History,
     contact: ContactDetector,
     gripper: GripperTracker,
@@ -100,6 +101,7 @@ impl SymbolicRecognizer {
         params.check()?;
         Ok(SymbolicRecognizer {
             baseline: WrenchBaseline::new(&params),
+            wrench_filter: WrenchFilter::default(),
             history: History::new(params.history_capacity()),
             contact: ContactDetector::new(),
             gripper: GripperTracker::default(),
@@ -200,15 +202,21 @@ impl SymbolicRecognizer {
             None => {}
         }
 
-        let force_base = sample.force_in_base();
+        let raw = Wrench {
+            force_base: sample.force_in_base(),
+            torque_sensor: sample.torque,
+        };
+        let wrench = self
+            .wrench_filter
+            .push(raw, step, self.params.wrench_smoothing_s);
         let deviation = if moving {
             self.baseline.interrupt_offset();
             None
         } else if self.baseline.is_acquiring() {
-            self.baseline.acquire(sample, &force_base, &self.params);
+            self.baseline.acquire(sample, &wrench, &self.params);
             None
         } else {
-            Some(self.baseline.deviation(sample, &force_base, &self.params))
+            Some(self.baseline.deviation(sample, &wrench, &self.params))
         };
         // Samples without a level cannot belong to a refined onset.
         self.history
@@ -334,6 +342,7 @@ impl SymbolicRecognizer {
 
     fn reset(&mut self) {
         self.baseline.reset();
+        self.wrench_filter.reset();
         self.history.reset();
         self.contact.reset();
         self.gripper = GripperTracker::default();

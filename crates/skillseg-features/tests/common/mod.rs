@@ -50,6 +50,7 @@ pub fn derived(
         torque_norm: magnitudes[3],
         translation_power: powers[0],
         rotation_power: powers[1],
+        on_grid: true,
     }
 }
 

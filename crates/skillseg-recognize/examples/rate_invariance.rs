@@ -1,0 +1,105 @@
+//! How far recognition is invariant to the sample rate, printed as figures: held-out simulated
+//! stamping demonstrations at 500 Hz against the same motion at 50 Hz (the samples on every
+//! 20 ms), recognised with one model trained at 50 Hz.
+//!
+//! `cargo run --release -p skillseg-recognize --example rate_invariance [CASES]`
+
+use skillseg_core::Sample;
+use skillseg_recognize::{Recognition, RecognizerParams, expand};
+use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
+use std::sync::Arc;
+
+/// The samples within half a 500 Hz period of every 20 ms from the first.
+fn at_50_hz(fast: &[Sample]) -> Vec<Sample> {
+    let start = fast[0].time;
+    fast.iter()
+        .filter(|sample| {
+            let ticks = (sample.time - start) / 0.02;
+            (ticks - ticks.round()).abs() * 0.02 < 0.001
+        })
+        .copied()
+        .collect()
+}
+
+/// Share of the slow samples whose combined label equals the fast one at the same time.
+fn time_agreement(slow: &[Sample], a: &Recognition, fast: &[Sample], b: &Recognition) -> f64 {
+    let (slow_labels, fast_labels) = (expand(&a.combined), expand(&b.combined));
+    let mut fast_index = 0;
+    let mut agree = 0;
+    for (sample, label) in slow.iter().zip(&slow_labels) {
+        while fast[fast_index].time < sample.time {
+            fast_index += 1;
+        }
+        agree += usize::from(fast_labels[fast_index] == *label);
+    }
+    agree as f64 / slow.len() as f64
+}
+
+fn main() {
+    let cases: u64 = std::env::args()
+        .nth(1)
+        .map_or(100, |arg| arg.parse().expect("CASES is a number"));
+    let training = SimParams {
+        users: 3,
+        seed: 42,
+        rate_hz: 50.0,
+        kinds: TaskKind::ALL.to_vec(),
+    };
+    let demos: Vec<_> = skillseg_sim::simulate(&training, &|_, _| {})
+        .expect("valid parameters")
+        .into_iter()
+        .map(|demo| demo.demonstration)
+        .collect();
+    let model = Arc::new(
+        RecognizerParams::default()
+            .fit(&demos, &|_, _, _| {})
+            .expect("training succeeds"),
+    );
+    let (mut same_symbolic, mut same_combined) = (0, 0);
+    let mut agreements = Vec::new();
+    for case in 0..cases {
+        let (seed, user) = (1000 + case, 4 + (case % 3) as u32);
+        let strategy = StampingStrategy::ALL[case as usize % StampingStrategy::ALL.len()];
+        let params = SimParams {
+            users: 6,
+            seed,
+            rate_hz: 500.0,
+            kinds: vec![TaskKind::Stamping],
+        };
+        let fast = skillseg_sim::simulate_stamping(&params, user, Some(strategy))
+            .expect("valid user")
+            .demonstration
+            .samples()
+            .to_vec();
+        let slow = at_50_hz(&fast);
+        let a = model.recognize(&slow).expect("simulated samples are valid");
+        let b = model.recognize(&fast).expect("simulated samples are valid");
+        let symbolic = |r: &Recognition| r.symbolic.iter().map(|run| run.label).collect::<Vec<_>>();
+        let sequence = |r: &Recognition| {
+            let mut skills = r.task.sequence();
+            skills.dedup();
+            skills
+        };
+        same_symbolic += usize::from(symbolic(&a) == symbolic(&b));
+        let same = sequence(&a) == sequence(&b);
+        same_combined += usize::from(same);
+        let agreement = time_agreement(&slow, &a, &fast, &b);
+        if !same {
+            println!(
+                "differs: seed {seed}, user {user}, {strategy:?}; labels agree on {:.1} % of the time",
+                100.0 * agreement
+            );
+        }
+        agreements.push(agreement);
+    }
+    let mean = agreements.iter().sum::<f64>() / agreements.len() as f64;
+    let worst = agreements.iter().copied().fold(1.0, f64::min);
+    println!("{cases} stamping demonstrations of held-out users 4-6, 500 Hz against 50 Hz:");
+    println!("  symbolic sequence equal   {same_symbolic} / {cases}");
+    println!("  combined sequence equal   {same_combined} / {cases}");
+    println!(
+        "  combined labels agree     {:.2} % of the time on average, {:.1} % at worst",
+        100.0 * mean,
+        100.0 * worst
+    );
+}
