@@ -24,10 +24,17 @@ impl Drop for Server {
 }
 
 fn serve(args: &[&str]) -> Server {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_skillseg"))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_skillseg"));
+    command
         .arg("serve")
         .args(["--addr", "127.0.0.1:0"])
-        .args(args)
+        .args(args);
+    start(command)
+}
+
+/// Starts a server command and waits for the line with its address.
+fn start(mut command: Command) -> Server {
+    let mut child = command
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -127,4 +134,51 @@ fn serve_refuses_a_bad_replay_file_before_training() {
     let message = text(&result.stderr);
     assert!(message.contains("bad.csv"), "{message}");
     assert!(!message.contains("training"), "{message}");
+}
+
+#[test]
+fn demo_live_streams_the_simulated_demonstration_into_a_saved_session() {
+    let out = scratch("demo-live");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_skillseg"));
+    command
+        .args(["demo", "--live", "--addr", "127.0.0.1:0", "--user", "5"])
+        .env("SKILLSEG_CACHE", out.join("cache"))
+        .current_dir(&out);
+    let server = start(command);
+    let (_, id) = server
+        .url
+        .split_once('#')
+        .expect("the URL names the live session");
+    let id = id.to_owned();
+    // The demonstration plays at real time: watch it grow for a few seconds.
+    let accepted = |view: &serde_json::Value| view["takes"][0]["accepted"].as_u64().unwrap_or(0);
+    let started = Instant::now();
+    let first = loop {
+        let view = get(&server, &format!("/api/sessions/{id}"));
+        if accepted(&view) >= 50 {
+            break view;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(120),
+            "nothing recorded: {view}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    assert_eq!(first["live_take"], 0, "{first}");
+    assert!(
+        first["takes"][0]["source"]
+            .as_str()
+            .is_some_and(|source| source.contains("user5")),
+        "{first}"
+    );
+    std::thread::sleep(Duration::from_millis(1500));
+    let later = get(&server, &format!("/api/sessions/{id}"));
+    assert!(accepted(&later) >= accepted(&first) + 50, "{later}");
+    // The session lives where the command was started.
+    assert!(
+        out.join("skillseg-sessions")
+            .join(&id)
+            .join("session.json")
+            .is_file()
+    );
 }

@@ -3,6 +3,7 @@ use skillseg_core::{Skill, label_runs};
 use skillseg_eval::{FileMetrics, skill_sequence};
 use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition, TaskSegment, expand};
 use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
+use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -24,6 +25,9 @@ pub struct Args {
     /// Instead, serve the live page with a simulated stamping demonstration and print its URL.
     #[arg(long)]
     pub live: bool,
+    /// Address the live page listens on (port 0 picks a free port).
+    #[arg(long, default_value = skillseg_server::DEFAULT_ADDR, requires = "live")]
+    pub addr: SocketAddr,
 }
 
 fn sequence_text(skills: &[Skill]) -> String {
@@ -112,7 +116,7 @@ fn run_online(
 /// Runs `skillseg demo`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     if args.live {
-        return crate::commands::serve::live_demo(args.user, args.rate);
+        return crate::commands::serve::live_demo(args.user, args.rate, args.addr);
     }
     let started = Instant::now();
     let model = Arc::new(default_model::default_model(!args.retrain)?);

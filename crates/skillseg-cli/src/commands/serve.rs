@@ -39,11 +39,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     serve(args, start)
 }
 
-/// Starts the server with the built-in simulated live demonstration (`skillseg demo --live`).
-pub fn live_demo(user: u32, rate: f64) -> anyhow::Result<()> {
+/// Starts the server with the built-in simulated live demonstration (`skillseg demo --live`),
+/// its sessions in `./skillseg-sessions`.
+pub fn live_demo(user: u32, rate: f64, addr: SocketAddr) -> anyhow::Result<()> {
     let args = Args {
         model: None,
-        addr: skillseg_server::DEFAULT_ADDR.parse()?,
+        addr,
         replay: None,
         speed: 1.0,
         sessions: PathBuf::from("skillseg-sessions"),
