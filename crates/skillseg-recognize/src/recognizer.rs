@@ -427,12 +427,13 @@ pub enum OnlineEvent {
 ///   final. So that a session without gripper events runs in bounded memory, a region is also
 ///   made final early ("forced cut") once 60 s of it are buffered and the teacher has moved
 ///   freely (no contact, no finger motion) for 10 s, or, past 300 s buffered, for just the
-///   onset reach of a contact (`max_refine_s + debounce_s`) plus 1 s. The cut lies that reach
-///   before the current sample, so no later contact can begin before it. A cut is a fixed
-///   segmentation point like a gripper skill: the free motion around it is reported as two
-///   `move` segments. Offline recognition runs through the same code, so it cuts at the same
-///   samples. Only an unbroken contact (or contacts less than the onset reach apart) for
-///   longer than that keeps growing the buffer.
+///   onset reach of a contact (`max_refine_s + debounce_s`) plus 1 s. The cut lies where that
+///   free motion began, a fixed segmentation point like a gripper skill, so the free motion
+///   stays one `move` segment; only a free motion that alone lasts past 60 s buffered is cut
+///   inside, the onset reach before the current sample (so no later contact can begin before
+///   it), and is then reported as two `move` segments. Offline recognition runs through the
+///   same code, so it cuts at the same samples. Only an unbroken contact (or contacts less
+///   than the onset reach apart) for longer than that keeps growing the buffer.
 /// * Final segments accumulate in [`OnlineRecognizer::finalized`] until a caller that has
 ///   consumed them takes them out with [`OnlineRecognizer::take_finalized`].
 pub struct OnlineRecognizer {
@@ -624,13 +625,19 @@ impl OnlineRecognizer {
         if now - quiet_since < quiet_needed {
             return;
         }
-        let cut_time = now - reach;
-        let cut = self.base
-            + self
-                .samples
-                .partition_point(|sample| sample.time < cut_time);
+        // Cut where the current free motion began, so that it stays one `move` segment; only
+        // a free motion that alone fills the buffer is cut inside, the onset reach back.
         let done_until = self.symbolic.last().map_or(self.base, |run| run.range.end);
-        if cut > self.base && cut >= done_until {
+        let cut = if done_until > self.base {
+            done_until
+        } else {
+            let cut_time = now - reach;
+            self.base
+                + self
+                    .samples
+                    .partition_point(|sample| sample.time < cut_time)
+        };
+        if cut > self.base {
             self.finalize_until(cut, self.samples[cut - self.base].time);
         }
     }

@@ -126,6 +126,13 @@ fn an_hour_without_gripper_events_runs_in_bounded_memory() {
     // 80 presses in the hour, each recognised as contact.
     let presses = contacts(&finals);
     assert!((70..=90).contains(&presses), "{presses} contact segments");
+    // The cuts fall where a free motion begins: none is split into two `move` segments.
+    for pair in finals.windows(2) {
+        assert!(
+            !(pair[0].label == Skill::Move && pair[1].label == Skill::Move),
+            "{pair:?}"
+        );
+    }
 }
 
 #[test]
