@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{scratch, skillseg, text};
+use common::{path, run_ok, scratch, skillseg, text};
 use std::path::{Path, PathBuf};
 
 fn hiro_file() -> Option<PathBuf> {
@@ -97,6 +97,60 @@ fn plot_writes_an_svg_with_truth_and_extra_rows() {
             "no text {name}"
         );
     }
+}
+
+#[test]
+fn plot_draws_what_segment_json_printed_and_names_a_bad_segments_file() {
+    let directory = scratch("plot_task");
+    let data = directory.join("data");
+    run_ok(&[
+        "simulate",
+        "--out",
+        path(&data),
+        "--users",
+        "1",
+        "--kinds",
+        "stamping",
+    ]);
+    let file = data.join("user1-stamping.csv");
+    let program = directory.join("combined.json");
+    // The default model, trained into a cache of this test's own.
+    let printed = std::process::Command::new(env!("CARGO_BIN_EXE_skillseg"))
+        .args(["segment", path(&file), "--json"])
+        .env("SKILLSEG_CACHE", directory.join("cache"))
+        .output()
+        .unwrap();
+    assert!(printed.status.success(), "{}", text(&printed.stderr));
+    std::fs::write(&program, &printed.stdout).unwrap();
+    let figure = directory.join("fig.svg");
+    let plot = |segments: &std::path::Path| {
+        skillseg(&[
+            "plot",
+            path(&file),
+            "-o",
+            path(&figure),
+            "--segments",
+            path(segments),
+        ])
+    };
+    let output = plot(&program);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let svg = std::fs::read_to_string(&figure).unwrap();
+    assert!(
+        svg.contains("\ncombined\n</text>"),
+        "no row named after the file"
+    );
+    assert!(svg.contains("\npress\n</text>"), "no press band");
+
+    let wrong = directory.join("wrong.json");
+    std::fs::write(&wrong, r#"{"segments": 3}"#).unwrap();
+    let output = plot(&wrong);
+    assert_eq!(output.status.code(), Some(2));
+    let message = text(&output.stderr);
+    assert!(
+        message.contains("wrong.json") && message.contains("skillseg segment --json"),
+        "{message}"
+    );
 }
 
 #[test]

@@ -11,8 +11,9 @@ pub struct Args {
     /// The SVG file to write.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// JSON list of segments (`[{"label":"move","start":0.0,"end":1.2}, ...]`) to draw as an
-    /// extra band row under the ground truth, named after the file; may be repeated.
+    /// Segments to draw as an extra band row under the ground truth, named after the file; may
+    /// be repeated. Either the task JSON of `skillseg segment --json` or a plain JSON list
+    /// (`[{"label":"move","start":0.0,"end":1.2}, ...]`).
     #[arg(long = "segments", value_name = "JSON")]
     pub segments: Vec<PathBuf>,
     /// Figure width, pixels.
@@ -29,6 +30,19 @@ pub struct Args {
     pub repair: bool,
 }
 
+/// What `--segments` reads: the fields of a task program's segments beyond label and times
+/// are ignored.
+#[derive(serde::Deserialize)]
+#[serde(
+    untagged,
+    expecting = "a task program (`skillseg segment --json`) or a JSON list of \
+    segments with label, start and end"
+)]
+enum SegmentsFile {
+    List(Vec<Segment>),
+    Task { segments: Vec<Segment> },
+}
+
 /// Draws position z and force over time with the skill bands, like the paper's Fig. 9.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // The figure needs every sample; plotting does not stream.
@@ -37,7 +51,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     super::inspect::warn_repairs(&args.file, &repairs);
     let mut rows: Vec<(String, Vec<Segment>)> = Vec::new();
     for path in &args.segments {
-        let segments: Vec<Segment> = skillseg_io::read_json(path)?;
+        let segments = match skillseg_io::read_json(path)? {
+            SegmentsFile::List(segments) | SegmentsFile::Task { segments } => segments,
+        };
         let name = path.file_stem().map_or_else(
             || "segments".into(),
             |stem| stem.to_string_lossy().into_owned(),
