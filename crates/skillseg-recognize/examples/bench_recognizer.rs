@@ -4,7 +4,11 @@
 //!
 //! `cargo run --release -p skillseg-recognize --example bench_recognizer`
 
-use skillseg_recognize::{OnlineRecognizer, RecognizerParams, expand};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::train;
+use skillseg_recognize::{OnlineRecognizer, expand};
 use skillseg_sim::{SimParams, TaskKind};
 use std::sync::Arc;
 use std::time::Instant;
@@ -21,19 +25,10 @@ fn main() {
         rate_hz: 50.0,
         kinds: TaskKind::ALL.to_vec(),
     };
-    let demos: Vec<_> = skillseg_sim::simulate(&training, &|_, _| {})
-        .expect("valid parameters")
-        .into_iter()
-        .map(|demo| demo.demonstration)
-        .collect();
-    let model = Arc::new(
-        RecognizerParams::default()
-            .fit(&demos, &|_, _, _| {})
-            .expect("training succeeds"),
-    );
+    let model = Arc::new(train(&training));
     println!(
-        "model: trained on {} simulated demonstrations in {:.1} s; window SVM {} SVs, segment SVM {} SVs",
-        demos.len(),
+        "model: trained on {} simulated users' demonstrations in {:.1} s; window SVM {} SVs, segment SVM {} SVs",
+        training.users,
         started.elapsed().as_secs_f64(),
         model.window.support_vectors(),
         model.segment.support_vectors()

@@ -12,8 +12,12 @@
 //! cargo run --release -p skillseg-recognize --example long_run -- [--hours 8] [--no-gripper]
 //! ```
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::train;
 use skillseg_core::{GripperState, Sample};
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer, RecognizerParams};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer};
 use skillseg_sim::{SimParams, TaskKind};
 use std::sync::Arc;
 use std::time::Instant;
@@ -50,16 +54,7 @@ fn main() {
         rate_hz: 50.0,
         kinds: vec![TaskKind::Batches, TaskKind::Stamping],
     };
-    let demos: Vec<_> = skillseg_sim::simulate(&training, &|_, _| {})
-        .unwrap()
-        .into_iter()
-        .map(|demo| demo.demonstration)
-        .collect();
-    let model = Arc::new(
-        RecognizerParams::default()
-            .fit(&demos, &|_, _, _| {})
-            .unwrap(),
-    );
+    let model = Arc::new(train(&training));
     let source = SimParams {
         users: 6,
         seed: 2,

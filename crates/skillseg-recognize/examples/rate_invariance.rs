@@ -4,36 +4,13 @@
 //!
 //! `cargo run --release -p skillseg-recognize --example rate_invariance [CASES]`
 
-use skillseg_core::Sample;
-use skillseg_recognize::{Recognition, RecognizerParams, expand};
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use common::{at_50_hz, time_agreement, train};
+use skillseg_recognize::Recognition;
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::sync::Arc;
-
-/// The samples within half a 500 Hz period of every 20 ms from the first.
-fn at_50_hz(fast: &[Sample]) -> Vec<Sample> {
-    let start = fast[0].time;
-    fast.iter()
-        .filter(|sample| {
-            let ticks = (sample.time - start) / 0.02;
-            (ticks - ticks.round()).abs() * 0.02 < 0.001
-        })
-        .copied()
-        .collect()
-}
-
-/// Share of the slow samples whose combined label equals the fast one at the same time.
-fn time_agreement(slow: &[Sample], a: &Recognition, fast: &[Sample], b: &Recognition) -> f64 {
-    let (slow_labels, fast_labels) = (expand(&a.combined), expand(&b.combined));
-    let mut fast_index = 0;
-    let mut agree = 0;
-    for (sample, label) in slow.iter().zip(&slow_labels) {
-        while fast[fast_index].time < sample.time {
-            fast_index += 1;
-        }
-        agree += usize::from(fast_labels[fast_index] == *label);
-    }
-    agree as f64 / slow.len() as f64
-}
 
 fn main() {
     let cases: u64 = std::env::args()
@@ -45,16 +22,7 @@ fn main() {
         rate_hz: 50.0,
         kinds: TaskKind::ALL.to_vec(),
     };
-    let demos: Vec<_> = skillseg_sim::simulate(&training, &|_, _| {})
-        .expect("valid parameters")
-        .into_iter()
-        .map(|demo| demo.demonstration)
-        .collect();
-    let model = Arc::new(
-        RecognizerParams::default()
-            .fit(&demos, &|_, _, _| {})
-            .expect("training succeeds"),
-    );
+    let model = Arc::new(train(&training));
     let (mut same_symbolic, mut same_combined) = (0, 0);
     let mut agreements = Vec::new();
     for case in 0..cases {

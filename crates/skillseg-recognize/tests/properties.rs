@@ -5,13 +5,13 @@
 
 mod common;
 
-use common::{model, runs_of};
+use common::{at_50_hz, model, runs_of, time_agreement};
 
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use skillseg_core::nalgebra::{Unit, UnitQuaternion, Vector3};
 use skillseg_core::{LabelRun, Sample, Skill};
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition, expand};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::sync::Arc;
 
@@ -69,21 +69,10 @@ fn moved(sample: &Sample, rotation: &UnitQuaternion<f64>, shift: &Vector3<f64>) 
     }
 }
 
-/// A stamping demonstration at 500 Hz, and the same motion at 50 Hz: the samples within half
-/// a 500 Hz period of every 20 ms from the first. (The simulator drops a sample now and then,
-/// as real drivers do, so every tenth sample would drift off the 50 Hz clock.)
+/// A stamping demonstration at 500 Hz, and the same motion at 50 Hz.
 fn both_rates(seed: u64, user: u32, strategy: usize) -> (Vec<Sample>, Vec<Sample>) {
     let fast = stamping(500.0, seed, user, strategy);
-    let start = fast[0].time;
-    let slow = fast
-        .iter()
-        .filter(|sample| {
-            let ticks = (sample.time - start) / 0.02;
-            (ticks - ticks.round()).abs() * 0.02 < 0.001
-        })
-        .copied()
-        .collect();
-    (slow, fast)
+    (at_50_hz(&fast), fast)
 }
 
 fn config() -> ProptestConfig {
@@ -179,7 +168,7 @@ proptest! {
         prop_assert_eq!(original.combined, flipped.combined);
     }
 
-    /// The same motion at both rates (see [`both_rates`]; simulating at 50 and 500 Hz with one
+    /// The same motion at both rates (see [`at_50_hz`]; simulating at 50 and 500 Hz with one
     /// seed does not give the same motion: the simulator's random draws depend on the rate).
     /// Both SVMs see the stream on the model's 50 Hz feature grid, and the symbolic recogniser
     /// works in seconds on a low-passed wrench, so the combined labels agree nearly everywhere;
@@ -189,18 +178,7 @@ proptest! {
         seed in 0u64..1000, user in 3u32..=6, strategy in 0usize..3,
     ) {
         let (slow, fast) = both_rates(seed, user, strategy);
-        let slow_labels = expand(&recognize(&slow).combined);
-        let fast_labels = expand(&recognize(&fast).combined);
-        // Every slow sample is a fast one: walk both in time.
-        let mut fast_index = 0;
-        let mut agree = 0;
-        for (sample, label) in slow.iter().zip(&slow_labels) {
-            while fast[fast_index].time < sample.time {
-                fast_index += 1;
-            }
-            agree += usize::from(fast_labels[fast_index] == *label);
-        }
-        let share = agree as f64 / slow.len() as f64;
+        let share = time_agreement(&slow, &recognize(&slow), &fast, &recognize(&fast));
         prop_assert!(share >= 0.95, "labels agree on {:.1} % of the time", 100.0 * share);
     }
     /// The features are all norms and dot products, but the symbolic recogniser must know which
