@@ -12,7 +12,7 @@ use skillseg_recognize::{OnlineRecognizer, RecognizerModel, Stage, TaskProgram, 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::{Arc, Mutex, MutexGuard, TryLockError};
 use thiserror::Error;
 use tokio::sync::broadcast;
 
@@ -544,6 +544,7 @@ impl Session {
             done: self.done.clone(),
             undone: self.undone.clone(),
             pending_replace: self.pending_replace,
+            segments: Some(self.edited().len()),
         };
         write_json(directory.join(SESSION_FILE), &file).map_err(storage)
     }
@@ -631,6 +632,20 @@ struct SessionFile {
     done: Vec<Edit>,
     undone: Vec<Edit>,
     pending_replace: Option<SegmentRef>,
+    /// Length of the edited program, so the session list need not load the session; absent
+    /// in older files.
+    #[serde(default)]
+    segments: Option<usize>,
+}
+
+/// The part of `session.json` the session list needs, so listing skips the takes and edits.
+#[derive(Deserialize)]
+struct SessionFileSummary {
+    id: String,
+    name: String,
+    created: u64,
+    #[serde(default)]
+    segments: Option<usize>,
 }
 
 /// A session in memory, shared by the requests and the recording thread.
@@ -664,6 +679,16 @@ impl SessionHandle {
         self.state
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// Locks the session if nobody else has it locked (a poisoned lock is taken over, as in
+    /// [`SessionHandle::lock`]).
+    fn try_lock(&self) -> Option<MutexGuard<'_, Session>> {
+        match self.state.try_lock() {
+            Ok(session) => Some(session),
+            Err(TryLockError::Poisoned(poisoned)) => Some(poisoned.into_inner()),
+            Err(TryLockError::WouldBlock) => None,
+        }
     }
 
     /// Sends a message to every watching page; nobody watching is fine.
@@ -709,14 +734,76 @@ impl SessionHandle {
     }
 }
 
+/// How many sessions [`Hub::new`] keeps in memory; busy sessions stay beyond it.
+pub const DEFAULT_RESIDENT_LIMIT: usize = 8;
+
 /// All sessions: those in memory and those saved in the sessions directory.
+///
+/// A session is loaded on first use and stays in memory while it is used. Only a bounded
+/// number stay resident: after every [`Hub::get`] and [`Hub::create`], the least recently used
+/// sessions beyond the limit are saved and dropped, provided they are idle (no request, no
+/// recording, no page watching them); one whose save fails stays. An evicted session is loaded
+/// again on its next use. [`Hub::list`] reads only `session.json` of sessions not in memory.
 #[derive(Debug)]
 pub struct Hub {
     directory: PathBuf,
     /// The model every recording is recognised with.
     pub model: Arc<RecognizerModel>,
-    sessions: Mutex<HashMap<String, Arc<SessionHandle>>>,
+    residents: Mutex<Residents>,
     counter: AtomicU64,
+    resident_limit: usize,
+}
+
+/// The sessions in memory, with when each was last handed out.
+#[derive(Debug, Default)]
+struct Residents {
+    by_id: HashMap<String, Resident>,
+    /// Advances at every `get` and `create`; orders the `last_used` stamps.
+    clock: u64,
+}
+
+/// A session in memory.
+#[derive(Debug)]
+struct Resident {
+    handle: Arc<SessionHandle>,
+    /// [`Residents::clock`] when it was last handed out.
+    last_used: u64,
+}
+
+impl Residents {
+    /// Hands out the resident session `id`, stamped as the most recently used.
+    fn hand_out(&mut self, id: &str) -> Option<Arc<SessionHandle>> {
+        let resident = self.by_id.get_mut(id)?;
+        self.clock += 1;
+        resident.last_used = self.clock;
+        Some(Arc::clone(&resident.handle))
+    }
+
+    /// Makes `handle` the resident session `id`, unless another request loaded it meanwhile,
+    /// and hands out the resident one, stamped as the most recently used.
+    fn insert(&mut self, id: &str, handle: Arc<SessionHandle>) -> Arc<SessionHandle> {
+        self.clock += 1;
+        let resident = self.by_id.entry(id.to_owned()).or_insert(Resident {
+            handle,
+            last_used: 0,
+        });
+        resident.last_used = self.clock;
+        Arc::clone(&resident.handle)
+    }
+}
+
+impl Resident {
+    /// Whether the session can be dropped: the hub holds the only reference (so no request,
+    /// recording thread or event stream has it), nobody is subscribed, nothing is recording
+    /// and its lock is free. Called under the hub lock, so it must not wait for the session.
+    fn is_idle(&self) -> bool {
+        Arc::strong_count(&self.handle) == 1
+            && self.handle.events.receiver_count() == 0
+            && self
+                .handle
+                .try_lock()
+                .is_some_and(|session| session.live_take.is_none())
+    }
 }
 
 fn now_unix() -> std::time::Duration {
@@ -726,18 +813,36 @@ fn now_unix() -> std::time::Duration {
 }
 
 impl Hub {
-    /// A hub keeping its sessions under `directory`.
+    /// A hub keeping its sessions under `directory` and at most [`DEFAULT_RESIDENT_LIMIT`] of
+    /// them in memory, busy ones aside.
     pub fn new(directory: PathBuf, model: Arc<RecognizerModel>) -> Hub {
         Hub {
             directory,
             model,
-            sessions: Mutex::new(HashMap::new()),
+            residents: Mutex::new(Residents::default()),
             counter: AtomicU64::new(0),
+            resident_limit: DEFAULT_RESIDENT_LIMIT,
         }
     }
 
-    fn sessions(&self) -> MutexGuard<'_, HashMap<String, Arc<SessionHandle>>> {
-        self.sessions.lock().unwrap_or_else(|p| p.into_inner())
+    /// The same hub keeping at most `limit` sessions in memory, busy ones aside (0: only the
+    /// busy ones).
+    pub fn with_resident_limit(self, limit: usize) -> Hub {
+        Hub {
+            resident_limit: limit,
+            ..self
+        }
+    }
+
+    /// Number of sessions in memory now, busy ones included (for tests and monitoring).
+    pub fn resident_sessions(&self) -> usize {
+        self.residents().by_id.len()
+    }
+
+    /// Locks the resident sessions. Never held while waiting for a session's lock: a request
+    /// holding a session may come here.
+    fn residents(&self) -> MutexGuard<'_, Residents> {
+        self.residents.lock().unwrap_or_else(|p| p.into_inner())
     }
 
     /// Creates and saves a new, empty session.
@@ -760,34 +865,90 @@ impl Hub {
             pending_replace: None,
             live_take: None,
         };
-        let handle = Arc::new(SessionHandle::new(self.directory.join(&id), session));
+        let directory = self.directory.join(&id);
+        let handle = Arc::new(SessionHandle::new(directory, session));
         handle.save()?;
-        self.sessions().insert(id, Arc::clone(&handle));
+        let handle = self.residents().insert(&id, handle);
+        self.evict_idle_beyond_limit();
         Ok(handle)
     }
 
-    /// The session `id`, loaded from disk on first use.
+    /// The session `id`, loaded from disk if it is not in memory.
     pub fn get(&self, id: &str) -> Result<Arc<SessionHandle>, SessionError> {
         validate_id(id)?;
-        if let Some(handle) = self.sessions().get(id) {
-            return Ok(Arc::clone(handle));
+        let resident = self.residents().hand_out(id);
+        let handle = match resident {
+            Some(handle) => handle,
+            None => {
+                let directory = self.directory.join(id);
+                if !directory.join(SESSION_FILE).is_file() {
+                    return Err(SessionError::NotFound);
+                }
+                let session = Session::load(&directory, &self.model)?;
+                let handle = Arc::new(SessionHandle::new(directory, session));
+                self.residents().insert(id, handle)
+            }
+        };
+        // Our reference keeps `handle` itself from being evicted.
+        self.evict_idle_beyond_limit();
+        Ok(handle)
+    }
+
+    /// Saves and drops the least recently used idle sessions beyond the resident limit. The
+    /// saves run outside the hub lock (they write and sync files); a session is dropped only
+    /// if nobody was handed it meanwhile, and kept if its save fails.
+    fn evict_idle_beyond_limit(&self) {
+        let candidates: Vec<(String, u64, Arc<SessionHandle>)> = {
+            let residents = self.residents();
+            let excess = residents.by_id.len().saturating_sub(self.resident_limit);
+            if excess == 0 {
+                return;
+            }
+            let mut idle: Vec<_> = residents
+                .by_id
+                .iter()
+                .filter(|(_, resident)| resident.is_idle())
+                .map(|(id, resident)| {
+                    (id.clone(), resident.last_used, Arc::clone(&resident.handle))
+                })
+                .collect();
+            idle.sort_unstable_by_key(|&(_, last_used, _)| last_used);
+            idle.truncate(excess);
+            idle
+        };
+        for (id, last_used, handle) in candidates {
+            // Locked by now means handed out meanwhile: it is in use, keep it.
+            let Some(saved) = handle
+                .try_lock()
+                .map(|mut session| session.save(&handle.directory))
+            else {
+                continue;
+            };
+            if let Err(err) = saved {
+                eprintln!("warning: session {id} stays in memory, saving it failed: {err}");
+                continue;
+            }
+            let mut residents = self.residents();
+            // Every new user gets the session through `get`, which moves `last_used`: if it
+            // has not moved, nothing changed since the save.
+            if residents
+                .by_id
+                .get(&id)
+                .is_some_and(|resident| resident.last_used == last_used)
+            {
+                residents.by_id.remove(&id);
+            }
         }
-        let directory = self.directory.join(id);
-        if !directory.join(SESSION_FILE).is_file() {
-            return Err(SessionError::NotFound);
-        }
-        let session = Session::load(&directory, &self.model)?;
-        let mut sessions = self.sessions();
-        // Another request may have loaded it meanwhile; keep the first.
-        let handle = sessions
-            .entry(id.to_owned())
-            .or_insert_with(|| Arc::new(SessionHandle::new(directory, session)));
-        Ok(Arc::clone(handle))
     }
 
     /// Stops every running source; each recording finishes, becomes final and is saved.
     pub fn stop_all(&self) {
-        let handles: Vec<_> = self.sessions().values().cloned().collect();
+        let handles: Vec<_> = self
+            .residents()
+            .by_id
+            .values()
+            .map(|resident| Arc::clone(&resident.handle))
+            .collect();
         for handle in handles {
             handle.stop();
             // The thread notices within its publish interval, finishes and saves.
@@ -810,10 +971,36 @@ impl Hub {
         let mut summaries: Vec<SessionSummary> = entries
             .filter_map(Result::ok)
             .filter_map(|entry| entry.file_name().into_string().ok())
-            .filter_map(|id| self.get(&id).ok())
-            .map(|handle| handle.lock().summary())
+            .filter(|id| validate_id(id).is_ok())
+            .filter_map(|id| self.summary(&id))
             .collect();
         summaries.sort_by(|a, b| b.id.cmp(&a.id));
         summaries
+    }
+
+    /// The summary of session `id`: from memory if it is resident (listing does not count as
+    /// use), else from its `session.json`.
+    fn summary(&self, id: &str) -> Option<SessionSummary> {
+        let resident = self
+            .residents()
+            .by_id
+            .get(id)
+            .map(|resident| Arc::clone(&resident.handle));
+        if let Some(handle) = resident {
+            return Some(handle.lock().summary());
+        }
+        let file: SessionFileSummary =
+            skillseg_io::read_json(self.directory.join(id).join(SESSION_FILE)).ok()?;
+        match file.segments {
+            Some(segments) => Some(SessionSummary {
+                id: file.id,
+                name: file.name,
+                created: file.created,
+                segments,
+                recording: false,
+            }),
+            // Saved before session.json counted the segments: only loading tells.
+            None => self.get(id).ok().map(|handle| handle.lock().summary()),
+        }
     }
 }

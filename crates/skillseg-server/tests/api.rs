@@ -3,12 +3,15 @@
 mod common;
 
 use axum::body::Body;
-use axum::http::StatusCode;
+use axum::http::{Request, StatusCode};
 use common::*;
 use skillseg_core::Skill;
 use skillseg_eval::skill_sequence;
 use skillseg_server::routes::{MAX_REQUEST_BYTES, router};
+use skillseg_server::session::Hub;
+use std::sync::{Arc, Weak};
 use std::time::Duration;
+use tower::ServiceExt;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_replayed_stamping_demo_is_recognised_and_corrections_survive_a_restart() {
@@ -454,4 +457,236 @@ async fn one_kilohertz_input_is_pushed_decimated() {
             .iter()
             .any(|s| s["label"] == "press")
     );
+}
+
+/// Waits (at most 10 s) until `condition` holds.
+async fn eventually(what: &str, condition: impl Fn() -> bool) {
+    let started = std::time::Instant::now();
+    while !condition() {
+        assert!(started.elapsed() < Duration::from_secs(10), "{what}");
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn idle_sessions_beyond_the_limit_are_evicted_listed_from_disk_and_reload_unchanged() {
+    const LIMIT: usize = 2;
+    let directory = scratch("api-evict");
+    let hub = Arc::new(Hub::new(directory.clone(), model()).with_resident_limit(LIMIT));
+    let app = router(Arc::clone(&hub));
+    let recording: Vec<String> = (0..300).map(|i| wire_line(i as f64 * 0.02)).collect();
+    let (mut ids, mut views) = (Vec::new(), Vec::new());
+    for _ in 0..4 {
+        let id = new_session(&app).await;
+        assert!(hub.resident_sessions() <= LIMIT);
+        let stream = format!("/api/sessions/{id}/stream");
+        let (status, report) = call(&app, "POST", &stream, recording.join("\n")).await;
+        assert_eq!(status, StatusCode::OK, "{report}");
+        views.push(until_idle(&app, &id).await);
+        assert!(hub.resident_sessions() <= LIMIT);
+        ids.push(id);
+    }
+    assert!(program_labels(&views[0]).len() > 1, "{}", views[0]);
+
+    // The first session was evicted long ago: the edits load it again. Delete a segment,
+    // then relabel one and undo that, so both stacks of the edit log have something.
+    let edit = format!("/api/sessions/{}/edit", ids[0]);
+    for request in [
+        r#"{"op":"delete","position":0}"#,
+        r#"{"op":"relabel","position":0,"label":"contour"}"#,
+        r#"{"op":"undo"}"#,
+    ] {
+        let (status, state) = call(&app, "POST", &edit, request).await;
+        assert_eq!(status, StatusCode::OK, "{request}: {state}");
+        assert!(hub.resident_sessions() <= LIMIT);
+    }
+    let edited = call(
+        &app,
+        "GET",
+        &format!("/api/sessions/{}", ids[0]),
+        Body::empty(),
+    )
+    .await
+    .1;
+    assert_eq!(
+        program_labels(&edited).len(),
+        program_labels(&views[0]).len() - 1
+    );
+    assert_ne!(
+        edited["program"][0]["label"], "contour",
+        "the relabel was not undone"
+    );
+    assert_eq!(
+        (&edited["can_undo"], &edited["can_redo"]),
+        (&true.into(), &true.into())
+    );
+    let edited_handle = Arc::downgrade(&hub.get(&ids[0]).unwrap());
+
+    // Using the three others pushes the edited one out; each comes back as it was recorded.
+    for (id, recorded) in ids.iter().zip(&views).skip(1) {
+        let (status, view) = call(&app, "GET", &format!("/api/sessions/{id}"), Body::empty()).await;
+        assert_eq!(status, StatusCode::OK);
+        assert_eq!(&view, recorded, "session {id} after a reload");
+        assert!(hub.resident_sessions() <= LIMIT);
+    }
+    assert_eq!(Weak::strong_count(&edited_handle), 0, "not evicted");
+    let (_, reloaded) = call(
+        &app,
+        "GET",
+        &format!("/api/sessions/{}", ids[0]),
+        Body::empty(),
+    )
+    .await;
+    assert_eq!(reloaded, edited);
+    // The undone relabel came back with it.
+    let (status, state) = call(&app, "POST", &edit, r#"{"op":"redo"}"#).await;
+    assert_eq!(status, StatusCode::OK, "{state}");
+    assert_eq!(state["program"][0]["label"], "contour");
+
+    // The list shows every session with its segments, without loading the evicted ones.
+    let segments: Vec<usize> = std::iter::once(&edited)
+        .chain(&views[1..])
+        .map(|view| program_labels(view).len())
+        .collect();
+    let check_list = |list: &serde_json::Value| {
+        let list = list.as_array().unwrap();
+        assert_eq!(list.len(), ids.len(), "{list:?}");
+        for (id, &count) in ids.iter().zip(&segments) {
+            let summary = list.iter().find(|s| s["id"] == id.as_str()).unwrap();
+            assert_eq!(summary["segments"], count, "{summary}");
+            assert_eq!(summary["recording"], false, "{summary}");
+        }
+    };
+    // With the samples out of reach, a list that loaded the evicted sessions would miss them.
+    let chunks: Vec<_> = ids
+        .iter()
+        .flat_map(|id| std::fs::read_dir(directory.join(id)).unwrap())
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| path.extension().is_some_and(|e| e == "csv"))
+        .collect();
+    assert!(chunks.len() >= ids.len());
+    let away = |path: &std::path::Path| path.with_extension("away");
+    chunks
+        .iter()
+        .for_each(|path| std::fs::rename(path, away(path)).unwrap());
+    assert_eq!(hub.resident_sessions(), LIMIT);
+    let (status, list) = call(&app, "GET", "/api/sessions", Body::empty()).await;
+    assert_eq!(status, StatusCode::OK, "{list}");
+    check_list(&list);
+    assert_eq!(hub.resident_sessions(), LIMIT, "listing loaded sessions");
+    chunks
+        .iter()
+        .for_each(|path| std::fs::rename(away(path), path).unwrap());
+
+    // session.json written before it counted the segments: the list loads those sessions
+    // to count them, and evicts them again like any other.
+    for (id, &count) in ids.iter().zip(&segments) {
+        let path = directory.join(id).join("session.json");
+        let mut file: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+        let saved = file.as_object_mut().unwrap().remove("segments");
+        assert_eq!(saved, Some(count.into()), "session {id}");
+        std::fs::write(&path, file.to_string()).unwrap();
+    }
+    let (_, list) = call(&app, "GET", "/api/sessions", Body::empty()).await;
+    check_list(&list);
+    assert!(hub.resident_sessions() <= LIMIT);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_recording_or_watched_session_stays_in_memory_until_it_is_idle() {
+    let directory = scratch("api-evict-busy");
+    let hub = Arc::new(Hub::new(directory, model()).with_resident_limit(1));
+    let app = router(Arc::clone(&hub));
+    let recording = new_session(&app).await;
+    let simulate = format!("/api/sessions/{recording}/simulate");
+    let (status, body) = call(&app, "POST", &simulate, r#"{"task":"stamping","user":4}"#).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{body}");
+    let recording_handle = Arc::downgrade(&hub.get(&recording).unwrap());
+    let watched = new_session(&app).await;
+    let request = Request::get(format!("/api/sessions/{watched}/events"))
+        .body(Body::empty())
+        .unwrap();
+    let events = app.clone().oneshot(request).await.unwrap();
+    assert_eq!(events.status(), StatusCode::OK);
+    let watched_handle = Arc::downgrade(&hub.get(&watched).unwrap());
+
+    // Beyond the limit of one, an idle session goes at the next use; the busy two stay.
+    let idle = new_session(&app).await;
+    assert_eq!(hub.resident_sessions(), 3);
+    let idle_handle = Arc::downgrade(&hub.get(&idle).unwrap());
+    new_session(&app).await;
+    assert_eq!(
+        Weak::strong_count(&idle_handle),
+        0,
+        "the idle session stayed"
+    );
+    assert!(
+        Weak::strong_count(&recording_handle) > 0,
+        "recording evicted"
+    );
+    assert!(Weak::strong_count(&watched_handle) > 0, "watched evicted");
+    assert_eq!(hub.resident_sessions(), 3);
+
+    // Once the recording has ended and the page has gone, they go too, saved.
+    let (status, _) = call(
+        &app,
+        "POST",
+        &format!("/api/sessions/{recording}/stop"),
+        Body::empty(),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK);
+    let recorded = until_idle(&app, &recording).await;
+    drop(events);
+    eventually("the recording thread did not end", || {
+        Weak::strong_count(&recording_handle) == 1
+    })
+    .await;
+    assert_eq!(
+        Weak::strong_count(&watched_handle),
+        1,
+        "the event stream lives on"
+    );
+    new_session(&app).await;
+    assert_eq!(hub.resident_sessions(), 1);
+    assert_eq!(Weak::strong_count(&recording_handle), 0);
+    assert_eq!(Weak::strong_count(&watched_handle), 0);
+    let (_, reloaded) = call(
+        &app,
+        "GET",
+        &format!("/api/sessions/{recording}"),
+        Body::empty(),
+    )
+    .await;
+    assert_eq!(reloaded, recorded);
+    assert!(reloaded["takes"][0]["accepted"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn eviction_saves_first_and_keeps_a_session_it_cannot_save() {
+    let directory = scratch("api-evict-save");
+    let hub = Hub::new(directory.clone(), model()).with_resident_limit(1);
+    let handle = hub.create(None).unwrap();
+    let id = handle.lock().id.clone();
+    // A change made in memory only: eviction has to save it.
+    handle.lock().name = "renamed".to_owned();
+    let first = Arc::downgrade(&handle);
+    drop(handle);
+
+    // A file where the session directory was: the save fails, so the session stays.
+    let session_directory = directory.join(&id);
+    let moved = directory.join("moved-away");
+    std::fs::rename(&session_directory, &moved).unwrap();
+    std::fs::write(&session_directory, "").unwrap();
+    hub.create(None).unwrap();
+    assert_eq!(hub.resident_sessions(), 2);
+    assert_eq!(Weak::strong_count(&first), 1, "evicted unsaved");
+
+    std::fs::remove_file(&session_directory).unwrap();
+    std::fs::rename(&moved, &session_directory).unwrap();
+    hub.create(None).unwrap();
+    assert_eq!(hub.resident_sessions(), 1);
+    assert_eq!(Weak::strong_count(&first), 0, "not evicted");
+    assert_eq!(hub.get(&id).unwrap().lock().name, "renamed");
 }
