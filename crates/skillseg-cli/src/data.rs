@@ -4,7 +4,7 @@ use crate::progress;
 use anyhow::Context;
 use rayon::prelude::*;
 use skillseg_core::Demonstration;
-use skillseg_recognize::{ModelFile, ModelHeader, RecognizerModel};
+use skillseg_recognize::{ModelFile, ModelHeader, RecognizerModel, RecognizerParams};
 use skillseg_sim::Manifest;
 use std::path::{Path, PathBuf};
 
@@ -96,4 +96,65 @@ pub fn save_model(path: &Path, model: RecognizerModel, trained_on: String) -> an
     }
     skillseg_io::write_json(path, &ModelFile::new(model, trained_on))?;
     Ok(())
+}
+
+/// `base` with the settings of a JSON file laid over it: any subset of [`RecognizerParams`],
+/// nested as in a model file's `params` object (e.g. `{"symbolic": {"force_threshold_n": 8}}`).
+/// A key the parameters do not have is an error naming it, so a typo cannot pass silently; a
+/// search mode of another `kind` replaces the default whole. Values are checked as training
+/// checks them.
+pub fn params_with_overrides(
+    base: &RecognizerParams,
+    path: &Path,
+) -> anyhow::Result<RecognizerParams> {
+    let overrides: serde_json::Value = skillseg_io::read_json(path)?;
+    let mut merged = serde_json::to_value(base)?;
+    overlay(&mut merged, overrides, "")
+        .map_err(|why| anyhow::anyhow!("{}: {why}", path.display()))?;
+    let params: RecognizerParams = serde_json::from_value(merged)
+        .map_err(|err| anyhow::anyhow!("{}: {err}", path.display()))?;
+    params
+        .check()
+        .map_err(|err| anyhow::anyhow!("{}: {err}", path.display()))?;
+    Ok(params)
+}
+
+/// Lays `overrides` over `target` key by key; `at` is the dotted path so far.
+fn overlay(
+    target: &mut serde_json::Value,
+    overrides: serde_json::Value,
+    at: &str,
+) -> Result<(), String> {
+    use serde_json::Value;
+    match (target, overrides) {
+        (Value::Object(fields), Value::Object(new))
+            if new
+                .get("kind")
+                .is_none_or(|kind| fields.get("kind") == Some(kind)) =>
+        {
+            for (key, value) in new {
+                let name = if at.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{at}.{key}")
+                };
+                let Some(field) = fields.get_mut(&key) else {
+                    let known: Vec<&str> = fields.keys().map(String::as_str).collect();
+                    return Err(format!(
+                        "unknown setting `{name}` (known here: {})",
+                        known.join(", ")
+                    ));
+                };
+                overlay(field, value, &name)?;
+            }
+            Ok(())
+        }
+        (Value::Object(_), value) if !value.is_object() && !at.is_empty() => Err(format!(
+            "setting `{at}` is a group of settings, not {value}"
+        )),
+        (target, value) => {
+            *target = value;
+            Ok(())
+        }
+    }
 }

@@ -132,6 +132,72 @@ fn train_then_segment_and_evaluate_a_held_out_teacher() {
 }
 
 #[test]
+fn train_takes_settings_from_a_file_and_names_a_bad_one() {
+    let out = scratch("train-params");
+    let data = out.join("data");
+    common::run_ok(&[
+        "simulate",
+        "--out",
+        path(&data),
+        "--users",
+        "1",
+        "--kinds",
+        "stamping",
+    ]);
+    let train = |settings: &str| {
+        let file = out.join("params.json");
+        std::fs::write(&file, settings).unwrap();
+        let model = out.join("model.json");
+        let _ = std::fs::remove_file(&model);
+        let result = skillseg(&[
+            "train",
+            "--data",
+            path(&data),
+            "--params",
+            path(&file),
+            "-o",
+            path(&model),
+        ]);
+        (result, model)
+    };
+    let (result, model) = train(
+        r#"{"symbolic": {"force_threshold_n": 7.5, "payload_direction_base": [0, 0, -1]},
+            "mode": {"kind": "exact", "segment_penalty": 0.8}}"#,
+    );
+    assert!(result.status.success(), "{}", text(&result.stderr));
+    let written: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&model).unwrap()).unwrap();
+    let params = &written["model"]["params"];
+    assert_eq!(params["symbolic"]["force_threshold_n"], 7.5);
+    assert_eq!(
+        params["symbolic"]["payload_direction_base"],
+        serde_json::json!([0.0, 0.0, -1.0])
+    );
+    // What the file does not name keeps its default.
+    assert_eq!(params["symbolic"]["torque_threshold_nm"], 2.0);
+    assert_eq!(params["mode"]["segment_penalty"], 0.8);
+    assert_eq!(params["mode"]["symbolic_disagreement"], 2.0);
+
+    for (settings, expected) in [
+        (
+            r#"{"symbolic": {"force_treshold_n": 7.5}}"#,
+            "unknown setting `symbolic.force_treshold_n`",
+        ),
+        (r#"{"symbolic": {"hysteresis": 1.5}}"#, "hysteresis"),
+        (r#"{"symbolic": 3}"#, "`symbolic` is a group of settings"),
+    ] {
+        let (result, model) = train(settings);
+        assert_eq!(result.status.code(), Some(2), "{settings}");
+        let message = text(&result.stderr);
+        assert!(
+            message.contains("params.json") && message.contains(expected),
+            "{settings}: {message}"
+        );
+        assert!(!model.exists(), "no model is written: {settings}");
+    }
+}
+
+#[test]
 fn a_corrupt_or_foreign_model_file_is_a_clear_error() {
     let out = scratch("bad-model");
     let demo = out.join("demo");

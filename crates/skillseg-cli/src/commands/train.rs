@@ -44,6 +44,11 @@ pub struct Args {
     /// Choose C and γ of the window SVM by 5-fold cross-validation on a grid first.
     #[arg(long)]
     pub grid_search: bool,
+    /// JSON file of settings to change, nested as the `params` object of a model file, e.g.
+    /// `{"symbolic": {"force_threshold_n": 8.0, "payload_direction_base": [0, 0, -1]}}`; applied
+    /// after --search.
+    #[arg(long, value_name = "JSON")]
+    pub params: Option<PathBuf>,
 }
 
 /// Trains a recogniser with progress bars for each step.
@@ -78,8 +83,6 @@ pub fn train_with_progress(
 /// Runs `skillseg train`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
-    let files = data::demonstration_files(&args.data, args.users.as_deref())?;
-    let demos = data::read_demonstrations(&files)?;
     let mut params = RecognizerParams {
         mode: args.search.mode(),
         // The paper's recogniser trains its segment SVM on whole skills only.
@@ -87,6 +90,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         centre_window_labels: args.search == SearchChoice::Exact,
         ..RecognizerParams::default()
     };
+    // Settings are checked before the data are read.
+    if let Some(path) = &args.params {
+        params = data::params_with_overrides(&params, path)?;
+    }
+    let files = data::demonstration_files(&args.data, args.users.as_deref())?;
+    let demos = data::read_demonstrations(&files)?;
     if args.grid_search {
         let set = params.training_set(&demos, &|_, _, _| {})?;
         let grid = GridSearch {
