@@ -19,6 +19,8 @@ pub struct Stretch<'a> {
     pub base: usize,
     /// The derived samples.
     pub derived: &'a [DerivedSample],
+    /// The symbolic recogniser's contact level at each sample (units of the thresholds).
+    pub contact_levels: &'a [f32],
     /// Time just after the last derived sample (the next sample's time, or the last time
     /// plus one step at the end of the data).
     pub end_time: f64,
@@ -95,14 +97,23 @@ pub fn top_scores(
     ranked
 }
 
-/// Seconds of symbolic contact in any range of a region, from prefix sums.
-struct SymbolicContactTime {
+/// Seconds of symbolic contact, and of quiet free motion, in any range of a region, from
+/// prefix sums. A free sample counts as quiet in full while its contact level is below
+/// `quiet_level` (the onset band), not at all from the contact threshold (level 1) on, and in
+/// proportion between.
+struct SymbolicEvidence {
     start: usize,
-    cumulative: Vec<f64>,
+    /// Cumulative `[contact, quiet free]` seconds.
+    cumulative: Vec<[f64; 2]>,
 }
 
-impl SymbolicContactTime {
-    fn new(stretch: Stretch<'_>, region: Range<usize>, symbolic: &[LabelRun]) -> Self {
+impl SymbolicEvidence {
+    fn new(
+        stretch: Stretch<'_>,
+        region: Range<usize>,
+        symbolic: &[LabelRun],
+        quiet_level: f64,
+    ) -> Self {
         let mut in_contact = vec![false; region.len()];
         for run in symbolic.iter().filter(|run| run.label == Skill::Contact) {
             let start = run.range.start.max(region.start);
@@ -112,23 +123,32 @@ impl SymbolicContactTime {
             }
         }
         let mut cumulative = Vec::with_capacity(region.len() + 1);
-        let mut total = 0.0;
+        let mut total = [0.0; 2];
         cumulative.push(total);
         for (offset, contact) in in_contact.into_iter().enumerate() {
+            let index = region.start + offset;
+            let step = stretch.time(index + 1) - stretch.time(index);
             if contact {
-                let index = region.start + offset;
-                total += stretch.time(index + 1) - stretch.time(index);
+                total[0] += step;
+            } else {
+                let level = f64::from(stretch.contact_levels[index - stretch.base]);
+                total[1] += step * ((1.0 - level) / (1.0 - quiet_level)).clamp(0.0, 1.0);
             }
             cumulative.push(total);
         }
-        SymbolicContactTime {
+        SymbolicEvidence {
             start: region.start,
             cumulative,
         }
     }
 
-    fn seconds(&self, range: Range<usize>) -> f64 {
-        self.cumulative[range.end - self.start] - self.cumulative[range.start - self.start]
+    /// Seconds of `[contact, quiet free motion]` in `range`.
+    fn seconds(&self, range: Range<usize>) -> [f64; 2] {
+        let (end, start) = (
+            self.cumulative[range.end - self.start],
+            self.cumulative[range.start - self.start],
+        );
+        [end[0] - start[0], end[1] - start[1]]
     }
 }
 
@@ -156,7 +176,12 @@ pub fn combine_region(
         stretch,
         kind,
     };
-    let symbolic_contact = SymbolicContactTime::new(stretch, region.clone(), symbolic);
+    let evidence = SymbolicEvidence::new(
+        stretch,
+        region.clone(),
+        symbolic,
+        model.params.symbolic.onset_level,
+    );
     let disagreement = match mode {
         SearchMode::Exact {
             symbolic_disagreement,
@@ -164,14 +189,15 @@ pub fn combine_region(
         } => symbolic_disagreement,
         SearchMode::Paper => 0.0,
     };
+    // Free motion counts against a contact skill as far as the wrench sat at its baseline: a
+    // wrench between the onset band and the threshold may be a light contact.
     let log_prior = |range: Range<usize>| {
-        let contact = symbolic_contact.seconds(range.clone());
-        let free = duration(range) - contact;
+        let [contact, quiet_free] = evidence.seconds(range);
         std::array::from_fn(|k| {
             let against = if Skill::CLASSIFIED[k] == Skill::Move {
                 contact
             } else {
-                free
+                quiet_free
             };
             -disagreement * against
         })
@@ -190,4 +216,53 @@ pub fn combine_region(
         .collect();
     fold_short_runs(&mut runs, model.params.min_skill_s, &duration);
     runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::runs;
+    use skillseg_core::nalgebra::Vector3;
+
+    fn derived_at(time: f64) -> DerivedSample {
+        DerivedSample {
+            time,
+            position: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+            angular_velocity: Vector3::zeros(),
+            force_base: Vector3::zeros(),
+            torque_base: Vector3::zeros(),
+            speed: 0.0,
+            angular_speed: 0.0,
+            force_norm: 0.0,
+            torque_norm: 0.0,
+            translation_power: 0.0,
+            rotation_power: 0.0,
+            on_grid: true,
+        }
+    }
+
+    #[test]
+    fn free_motion_counts_as_quiet_by_how_close_the_wrench_is_to_its_baseline() {
+        // Ten samples 0.1 s apart from index 100: free at the baseline, free with a light
+        // wrench (half-way to the threshold from the 0.2 band), free past the threshold (not
+        // yet confirmed), then a symbolic contact.
+        let derived: Vec<DerivedSample> = (0..10).map(|k| derived_at(k as f64 * 0.1)).collect();
+        let levels = [0.0, 0.1, 0.6, 0.6, 1.3, 1.3, 2.0, 2.0, 2.0, 2.0];
+        let stretch = Stretch {
+            base: 100,
+            derived: &derived,
+            contact_levels: &levels,
+            end_time: 1.0,
+        };
+        let symbolic = runs(&[(Skill::Move, 100, 106), (Skill::Contact, 106, 110)]);
+        let evidence = SymbolicEvidence::new(stretch, 100..110, &symbolic, 0.2);
+        let close =
+            |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
+        assert!(close(evidence.seconds(100..102), [0.0, 0.2]));
+        assert!(close(evidence.seconds(102..104), [0.0, 0.1]));
+        assert!(close(evidence.seconds(104..106), [0.0, 0.0]));
+        assert!(close(evidence.seconds(106..110), [0.4, 0.0]));
+        assert!(close(evidence.seconds(100..110), [0.4, 0.3]));
+    }
 }

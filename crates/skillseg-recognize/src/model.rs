@@ -28,7 +28,9 @@ pub enum SearchMode {
         segment_penalty: f64,
         /// Log-odds per second against labelling symbolic contact as `move` or symbolic free
         /// motion as a contact skill: the symbolic recogniser as a second, independent
-        /// witness of contact, whose refined onsets are sharper than window lines.
+        /// witness of contact, whose refined onsets are sharper than window lines. Free
+        /// motion weighs in full where the wrench is within the onset band of its baseline,
+        /// less as it nears the contact threshold (a light contact below the threshold).
         symbolic_disagreement: f64,
         /// Longest run of same-source segments joined into one pool candidate.
         max_concatenated: usize,

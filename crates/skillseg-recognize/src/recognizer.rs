@@ -46,6 +46,8 @@ const CUT_SLACK_S: f64 = 1.0;
 /// One accepted sample, as the front end saw it.
 struct Step {
     derived: DerivedSample,
+    /// The symbolic recogniser's contact level (0 where it has none).
+    contact_level: f32,
     /// The window SVM's label.
     label: Skill,
     /// How many samples back from this one the label belongs (half the window when labels
@@ -137,8 +139,10 @@ impl FrontEnd {
         if derived.on_grid {
             self.classify_window(model, derived, index);
         }
+        let contact_level = self.symbolic.predicates().contact_level.unwrap_or(0.0) as f32;
         Ok(Step {
             derived,
+            contact_level,
             label: self.label,
             lag: self.lag,
             events,
@@ -446,6 +450,7 @@ pub struct OnlineRecognizer {
     base: usize,
     samples: Vec<Sample>,
     derived: Vec<DerivedSample>,
+    contact_levels: Vec<f32>,
     window: Vec<LabelRun>,
     symbolic: Vec<LabelRun>,
     last_end_time: f64,
@@ -472,6 +477,7 @@ impl OnlineRecognizer {
             base: 0,
             samples: Vec::new(),
             derived: Vec::new(),
+            contact_levels: Vec::new(),
             window: Vec::new(),
             symbolic: Vec::new(),
             last_end_time: 0.0,
@@ -493,6 +499,7 @@ impl OnlineRecognizer {
         self.base = 0;
         self.samples.clear();
         self.derived.clear();
+        self.contact_levels.clear();
         self.window.clear();
         self.symbolic.clear();
         self.last_end_time = 0.0;
@@ -566,6 +573,7 @@ impl OnlineRecognizer {
         }
         self.samples.push(*sample);
         self.derived.push(step.derived);
+        self.contact_levels.push(step.contact_level);
         let label = step.label;
         extend_runs(&mut self.window, self.base, index + 1 - step.lag, label);
         for event in step.events.iter() {
@@ -727,6 +735,7 @@ impl OnlineRecognizer {
         let stretch = Stretch {
             base: self.base,
             derived: &self.derived,
+            contact_levels: &self.contact_levels,
             end_time,
         };
         let mut segments = task_segments(
@@ -767,6 +776,7 @@ impl OnlineRecognizer {
         let stretch = Stretch {
             base: self.base,
             derived: &self.derived,
+            contact_levels: &self.contact_levels,
             end_time,
         };
         let combined = combine_all(
@@ -803,6 +813,7 @@ impl OnlineRecognizer {
         let drop = end - self.base;
         self.samples.drain(..drop);
         self.derived.drain(..drop);
+        self.contact_levels.drain(..drop);
         self.base = end;
         self.symbolic.retain(|run| run.range.start >= end);
         self.window.retain_mut(|run| {
