@@ -212,3 +212,15 @@ fn a_saved_model_recognises_identically() {
     );
     assert!(demo.sequence().contains(&Skill::Slide));
 }
+
+#[test]
+fn a_model_saved_before_the_feature_grid_and_wrench_smoothing_loads_with_their_defaults() {
+    let model = model();
+    let mut json = serde_json::to_value(&*model).unwrap();
+    let params = json["params"].as_object_mut().unwrap();
+    assert!(params.remove("feature_rate_hz").is_some());
+    let symbolic = params["symbolic"].as_object_mut().unwrap();
+    assert!(symbolic.remove("wrench_smoothing_s").is_some());
+    let loaded: RecognizerModel = serde_json::from_value(json).unwrap();
+    assert_eq!(&loaded, &*model);
+}
