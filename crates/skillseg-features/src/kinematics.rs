@@ -65,10 +65,10 @@ pub struct DerivedSample {
 /// less than 0.7 input periods (at most 0.7 grid periods) before the next grid point is taken.
 /// So a 500 Hz stream and the same stream decimated to 50 Hz keep exactly the same samples, a
 /// stream at the grid rate or slower keeps all of them despite jitter, and a dropped sample
-/// does not shift the grid. The differences above are then taken between consecutive grid samples.
-/// A sample between grid points is not lost: it gets the latest grid sample's channels with its
-/// own time, so that every sample still has a [`DerivedSample`] and a feature over a span of
-/// samples weighs each grid sample by the time it stands for.
+/// does not shift the grid. The differences above are then taken between consecutive grid
+/// samples. A sample between grid points still gets a [`DerivedSample`], with its own time and
+/// the latest grid sample's channels, marked `on_grid: false`; [`crate::SlidingWindow`] and
+/// [`crate::segment_features`] skip it, so a span's features are those of its grid samples.
 #[derive(Clone, Debug, Default)]
 pub struct KinematicsTracker {
     previous: Option<Previous>,
