@@ -181,6 +181,39 @@ impl Demonstration {
         Some(runs_to_segments(&runs, &self.times(), self.end_time()))
     }
 
+    /// The same recording at `rate_hz`: the samples (and their labels) lying within half a
+    /// median period of every `1/rate_hz` seconds from the first sample, as if a slower sensor
+    /// had sampled the same motion. A grid point whose sample was dropped stays empty, so
+    /// dropped samples do not shift the ones after them (as taking every n-th sample would).
+    /// A rate at or above the recording's keeps every sample.
+    pub fn decimated(&self, rate_hz: f64) -> Demonstration {
+        let (Some(first), Some(period)) = (self.samples.first(), self.median_period()) else {
+            return self.clone();
+        };
+        let step = 1.0 / rate_hz;
+        if step <= period || !step.is_finite() {
+            return self.clone();
+        }
+        let keep = |sample: &Sample| {
+            let ticks = (sample.time - first.time) / step;
+            (ticks - ticks.round()).abs() * step < 0.5 * period
+        };
+        let kept: Vec<usize> = (0..self.samples.len())
+            .filter(|&i| keep(&self.samples[i]))
+            .collect();
+        Demonstration {
+            meta: DemoMeta {
+                source: self.meta.source.clone(),
+                nominal_rate_hz: Some(rate_hz),
+            },
+            samples: kept.iter().map(|&i| self.samples[i]).collect(),
+            labels: self
+                .labels
+                .as_ref()
+                .map(|labels| kept.iter().map(|&i| labels[i]).collect()),
+        }
+    }
+
     /// Takes the demonstration apart into its metadata, samples and labels.
     pub fn into_parts(self) -> (DemoMeta, Vec<Sample>, Option<Vec<Skill>>) {
         (self.meta, self.samples, self.labels)
@@ -248,5 +281,33 @@ mod tests {
         .unwrap();
         assert!((demo.median_period().unwrap() - 0.02).abs() < 1e-12);
         assert!((demo.end_time() - 1.06).abs() < 1e-12);
+    }
+
+    #[test]
+    fn decimation_keeps_the_samples_on_the_slower_clock_despite_a_dropped_one() {
+        // 500 Hz with ±0.1 ms jitter, the sample at 60 ms dropped; labelled move then press.
+        let mut samples = Vec::new();
+        let mut labels = Vec::new();
+        for k in (0..100).filter(|&k| k != 30) {
+            let jitter = if k % 2 == 0 { 1e-4 } else { -1e-4 };
+            samples.push(sample(k as f64 * 0.002 + jitter));
+            labels.push(if k < 50 { Skill::Move } else { Skill::Press });
+        }
+        let demo = Demonstration::new(DemoMeta::default(), samples, Some(labels)).unwrap();
+        let slow = demo.decimated(50.0);
+        let times: Vec<f64> = slow
+            .samples()
+            .iter()
+            .map(|s| (s.time * 1e3).round())
+            .collect();
+        assert_eq!(
+            times,
+            [0.0, 20.0, 40.0, 80.0, 100.0, 120.0, 140.0, 160.0, 180.0]
+        );
+        assert_eq!(slow.labels().unwrap()[3], Skill::Move);
+        assert_eq!(slow.labels().unwrap()[4], Skill::Press);
+        assert_eq!(slow.meta.nominal_rate_hz, Some(50.0));
+        // No faster than it is: unchanged.
+        assert_eq!(demo.decimated(1000.0), demo);
     }
 }

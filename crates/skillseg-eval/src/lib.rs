@@ -194,6 +194,35 @@ impl ConfusionMatrix {
     }
 }
 
+/// Agreement of two labellings of one motion sampled at two rates: the share of the samples at
+/// `times` whose label equals that of the latest sample of the other labelling at or before
+/// the same time (`other_times` increasing). `None` for no samples.
+pub fn agreement_across_rates(
+    times: &[f64],
+    labels: &[Skill],
+    other_times: &[f64],
+    other_labels: &[Skill],
+) -> Option<f64> {
+    assert_eq!(times.len(), labels.len(), "one label per sample");
+    assert_eq!(
+        other_times.len(),
+        other_labels.len(),
+        "one label per sample"
+    );
+    if times.is_empty() {
+        return None;
+    }
+    let agree = times
+        .iter()
+        .zip(labels)
+        .filter(|&(&time, label)| {
+            let at = other_times.partition_point(|&t| t <= time);
+            at > 0 && other_labels[at - 1] == *label
+        })
+        .count();
+    Some(agree as f64 / times.len() as f64)
+}
+
 /// The skill sequence of a labelling: labels with runs collapsed.
 pub fn skill_sequence(labels: &[Skill]) -> Vec<Skill> {
     label_runs(labels)
@@ -417,5 +446,18 @@ mod tests {
         assert_eq!(edit_distance(&instructed, &extra_press), 1);
         assert_eq!(edit_distance(&instructed, &[]), 9);
         assert_eq!(edit_distance(&[Press, Slide], &[Press, Contour]), 1);
+    }
+
+    #[test]
+    fn agreement_across_rates_looks_up_the_other_labelling_at_the_same_time() {
+        use Skill::{Move, Press};
+        let slow_times = [0.0, 0.02, 0.04, 0.06];
+        let slow = [Move, Move, Press, Press];
+        let fast_times: Vec<f64> = (0..8).map(|k| k as f64 * 0.01).collect();
+        let fast = [Move, Move, Move, Press, Press, Press, Move, Move];
+        // At 0.06 s the fast labelling is back to move: three of four agree.
+        let share = agreement_across_rates(&slow_times, &slow, &fast_times, &fast).unwrap();
+        assert!((share - 0.75).abs() < 1e-12, "{share}");
+        assert_eq!(agreement_across_rates(&[], &[], &fast_times, &fast), None);
     }
 }

@@ -7,7 +7,7 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::{at_50_hz, time_agreement, train};
+use common::{time_agreement, train};
 use skillseg_recognize::Recognition;
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::sync::Arc;
@@ -34,14 +34,13 @@ fn main() {
             rate_hz: 500.0,
             kinds: vec![TaskKind::Stamping],
         };
-        let fast = skillseg_sim::simulate_stamping(&params, user, Some(strategy))
+        let recording = skillseg_sim::simulate_stamping(&params, user, Some(strategy))
             .expect("valid user")
-            .demonstration
-            .samples()
-            .to_vec();
-        let slow = at_50_hz(&fast);
+            .demonstration;
+        let fast = recording.samples();
+        let slow = recording.decimated(50.0).samples().to_vec();
         let a = model.recognize(&slow).expect("simulated samples are valid");
-        let b = model.recognize(&fast).expect("simulated samples are valid");
+        let b = model.recognize(fast).expect("simulated samples are valid");
         let symbolic = |r: &Recognition| r.symbolic.iter().map(|run| run.label).collect::<Vec<_>>();
         let sequence = |r: &Recognition| {
             let mut skills = r.task.sequence();
@@ -51,7 +50,7 @@ fn main() {
         same_symbolic += usize::from(symbolic(&a) == symbolic(&b));
         let same = sequence(&a) == sequence(&b);
         same_combined += usize::from(same);
-        let agreement = time_agreement(&slow, &a, &fast, &b);
+        let agreement = time_agreement(&slow, &a, fast, &b);
         if !same {
             println!(
                 "differs: seed {seed}, user {user}, {strategy:?}; labels agree on {:.1} % of the time",

@@ -5,12 +5,12 @@
 
 mod common;
 
-use common::{at_50_hz, model, runs_of, time_agreement};
+use common::{model, runs_of, time_agreement};
 
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use skillseg_core::nalgebra::{Unit, UnitQuaternion, Vector3};
-use skillseg_core::{LabelRun, Sample, Skill};
+use skillseg_core::{Demonstration, LabelRun, Sample, Skill};
 use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::sync::Arc;
@@ -25,11 +25,16 @@ fn sim(rate_hz: f64, seed: u64) -> SimParams {
 }
 
 /// A stamping demonstration of a held-out teacher (3 to 6) at `rate_hz`.
-fn stamping(rate_hz: f64, seed: u64, user: u32, strategy: usize) -> Vec<Sample> {
+fn stamping_demo(rate_hz: f64, seed: u64, user: u32, strategy: usize) -> Demonstration {
     let strategy = StampingStrategy::ALL[strategy % StampingStrategy::ALL.len()];
     skillseg_sim::simulate_stamping(&sim(rate_hz, seed), user, Some(strategy))
         .unwrap()
         .demonstration
+}
+
+/// The samples of [`stamping_demo`].
+fn stamping(rate_hz: f64, seed: u64, user: u32, strategy: usize) -> Vec<Sample> {
+    stamping_demo(rate_hz, seed, user, strategy)
         .samples()
         .to_vec()
 }
@@ -69,10 +74,14 @@ fn moved(sample: &Sample, rotation: &UnitQuaternion<f64>, shift: &Vector3<f64>) 
     }
 }
 
-/// A stamping demonstration at 500 Hz, and the same motion at 50 Hz.
+/// A stamping demonstration at 500 Hz, and the same motion at 50 Hz
+/// ([`Demonstration::decimated`]).
 fn both_rates(seed: u64, user: u32, strategy: usize) -> (Vec<Sample>, Vec<Sample>) {
-    let fast = stamping(500.0, seed, user, strategy);
-    (at_50_hz(&fast), fast)
+    let fast = stamping_demo(500.0, seed, user, strategy);
+    (
+        fast.decimated(50.0).samples().to_vec(),
+        fast.samples().to_vec(),
+    )
 }
 
 fn config() -> ProptestConfig {
@@ -168,7 +177,7 @@ proptest! {
         prop_assert_eq!(original.combined, flipped.combined);
     }
 
-    /// The same motion at both rates (see [`at_50_hz`]; simulating at 50 and 500 Hz with one
+    /// The same motion at both rates (see [`both_rates`]; simulating at 50 and 500 Hz with one
     /// seed does not give the same motion: the simulator's random draws depend on the rate).
     /// Both SVMs see the stream on the model's 50 Hz feature grid, and the symbolic recogniser
     /// works in seconds on a low-passed wrench, so the combined labels agree nearly everywhere;

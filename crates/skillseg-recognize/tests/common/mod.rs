@@ -44,31 +44,15 @@ pub fn runs_of(segments: &[TaskSegment]) -> Vec<LabelRun> {
         .collect()
 }
 
-/// The same motion at 50 Hz as a 500 Hz recording: its samples within half a 500 Hz period of
-/// every 20 ms from the first. (A simulator or driver drops a sample now and then, so every
-/// tenth sample would drift off the 50 Hz clock.)
-pub fn at_50_hz(fast: &[Sample]) -> Vec<Sample> {
-    let start = fast[0].time;
-    fast.iter()
-        .filter(|sample| {
-            let ticks = (sample.time - start) / 0.02;
-            (ticks - ticks.round()).abs() * 0.02 < 0.001
-        })
-        .copied()
-        .collect()
-}
-
-/// Share of the samples of `slow` (a subset of `fast`) whose combined label in `a` equals the
-/// label of the same sample in `b`.
+/// Share of the samples of `slow` whose combined label in `a` equals that of `b`, the
+/// recognition of `fast`, at the same time.
 pub fn time_agreement(slow: &[Sample], a: &Recognition, fast: &[Sample], b: &Recognition) -> f64 {
-    let (slow_labels, fast_labels) = (expand(&a.combined), expand(&b.combined));
-    let mut fast_index = 0;
-    let mut agree = 0;
-    for (sample, label) in slow.iter().zip(&slow_labels) {
-        while fast[fast_index].time < sample.time {
-            fast_index += 1;
-        }
-        agree += usize::from(fast_labels[fast_index] == *label);
-    }
-    agree as f64 / slow.len() as f64
+    let times = |samples: &[Sample]| samples.iter().map(|s| s.time).collect::<Vec<_>>();
+    skillseg_eval::agreement_across_rates(
+        &times(slow),
+        &expand(&a.combined),
+        &times(fast),
+        &expand(&b.combined),
+    )
+    .unwrap_or(1.0)
 }
