@@ -1,21 +1,48 @@
-//! How far recognition is invariant to the sample rate, printed as figures: held-out simulated
-//! stamping demonstrations at 500 Hz against the same motion at 50 Hz (the samples on every
-//! 20 ms), recognised with one model trained at 50 Hz.
+//! How far recognition is invariant to the sample rate, printed as figures: every task of the
+//! held-out simulated users 4-6 recorded at 500 Hz against the same recording reduced to 50 Hz
+//! ([`skillseg_core::Demonstration::decimated`]), recognised with one model trained at 50 Hz.
+//! Per task kind: how many recognised sequences (symbolic and combined) are equal, and how
+//! much of the time the combined labels agree; then the recordings that differ.
 //!
-//! `cargo run --release -p skillseg-recognize --example rate_invariance [CASES]`
+//! `cargo run --release -p skillseg-recognize --example rate_invariance [SEEDS]`
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
 use common::{time_agreement, train};
+use rayon::prelude::*;
+use skillseg_core::Skill;
 use skillseg_recognize::Recognition;
-use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
+use skillseg_sim::{SimParams, TaskKind};
 use std::sync::Arc;
 
+/// What one recording gave at both rates.
+struct Outcome {
+    kind: TaskKind,
+    name: String,
+    same_symbolic: bool,
+    sequences: [Vec<Skill>; 2],
+    agreement: f64,
+}
+
+fn sequence(recognition: &Recognition) -> Vec<Skill> {
+    let mut skills = recognition.task.sequence();
+    skills.dedup();
+    skills
+}
+
+fn names(skills: &[Skill]) -> String {
+    skills
+        .iter()
+        .map(|s| s.name())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 fn main() {
-    let cases: u64 = std::env::args()
+    let seeds: u64 = std::env::args()
         .nth(1)
-        .map_or(100, |arg| arg.parse().expect("CASES is a number"));
+        .map_or(3, |arg| arg.parse().expect("SEEDS is a number"));
     let training = SimParams {
         users: 3,
         seed: 42,
@@ -23,50 +50,65 @@ fn main() {
         kinds: TaskKind::ALL.to_vec(),
     };
     let model = Arc::new(train(&training));
-    let (mut same_symbolic, mut same_combined) = (0, 0);
-    let mut agreements = Vec::new();
-    for case in 0..cases {
-        let (seed, user) = (1000 + case, 4 + (case % 3) as u32);
-        let strategy = StampingStrategy::ALL[case as usize % StampingStrategy::ALL.len()];
+    let mut outcomes: Vec<Outcome> = Vec::new();
+    for seed in 0..seeds {
         let params = SimParams {
             users: 6,
-            seed,
+            seed: 1000 + seed,
             rate_hz: 500.0,
-            kinds: vec![TaskKind::Stamping],
+            kinds: TaskKind::ALL.to_vec(),
         };
-        let recording = skillseg_sim::simulate_stamping(&params, user, Some(strategy))
-            .expect("valid user")
-            .demonstration;
-        let fast = recording.samples();
-        let slow = recording.decimated(50.0).samples().to_vec();
-        let a = model.recognize(&slow).expect("simulated samples are valid");
-        let b = model.recognize(fast).expect("simulated samples are valid");
-        let symbolic = |r: &Recognition| r.symbolic.iter().map(|run| run.label).collect::<Vec<_>>();
-        let sequence = |r: &Recognition| {
-            let mut skills = r.task.sequence();
-            skills.dedup();
-            skills
-        };
-        same_symbolic += usize::from(symbolic(&a) == symbolic(&b));
-        let same = sequence(&a) == sequence(&b);
-        same_combined += usize::from(same);
-        let agreement = time_agreement(&slow, &a, fast, &b);
-        if !same {
-            println!(
-                "differs: seed {seed}, user {user}, {strategy:?}; labels agree on {:.1} % of the time",
-                100.0 * agreement
-            );
-        }
-        agreements.push(agreement);
+        let specs: Vec<_> = skillseg_sim::plan(&params)
+            .expect("valid parameters")
+            .into_iter()
+            .filter(|spec| spec.user >= 4)
+            .collect();
+        outcomes.par_extend(specs.par_iter().map(|spec| {
+            let demo = skillseg_sim::simulate_spec(&params, spec).expect("valid user");
+            let fast = demo.demonstration.samples();
+            let slow = demo.demonstration.decimated(50.0).samples().to_vec();
+            let a = model.recognize(&slow).expect("simulated samples are valid");
+            let b = model.recognize(fast).expect("simulated samples are valid");
+            let symbolic =
+                |r: &Recognition| r.symbolic.iter().map(|run| run.label).collect::<Vec<_>>();
+            Outcome {
+                kind: spec.kind(),
+                name: format!("seed {} {}", params.seed, demo.name),
+                same_symbolic: symbolic(&a) == symbolic(&b),
+                sequences: [sequence(&a), sequence(&b)],
+                agreement: time_agreement(&slow, &a, fast, &b),
+            }
+        }));
     }
-    let mean = agreements.iter().sum::<f64>() / agreements.len() as f64;
-    let worst = agreements.iter().copied().fold(1.0, f64::min);
-    println!("{cases} stamping demonstrations of held-out users 4-6, 500 Hz against 50 Hz:");
-    println!("  symbolic sequence equal   {same_symbolic} / {cases}");
-    println!("  combined sequence equal   {same_combined} / {cases}");
     println!(
-        "  combined labels agree     {:.2} % of the time on average, {:.1} % at worst",
-        100.0 * mean,
-        100.0 * worst
+        "{} recordings of held-out users 4-6 ({seeds} seeds), 500 Hz against the same at 50 Hz:",
+        outcomes.len()
     );
+    println!("  kind        files  symbolic equal  combined equal  agreement mean  worst");
+    for kind in TaskKind::ALL {
+        let of_kind: Vec<&Outcome> = outcomes.iter().filter(|o| o.kind == kind).collect();
+        let count = of_kind.len();
+        let symbolic = of_kind.iter().filter(|o| o.same_symbolic).count();
+        let combined = of_kind
+            .iter()
+            .filter(|o| o.sequences[0] == o.sequences[1])
+            .count();
+        let mean = of_kind.iter().map(|o| o.agreement).sum::<f64>() / count.max(1) as f64;
+        let worst = of_kind.iter().map(|o| o.agreement).fold(1.0, f64::min);
+        println!(
+            "  {:<10} {count:>6}  {symbolic:>14}  {combined:>14}  {:>13.2} %  {:>4.1} %",
+            kind.name(),
+            100.0 * mean,
+            100.0 * worst
+        );
+    }
+    for outcome in outcomes.iter().filter(|o| o.sequences[0] != o.sequences[1]) {
+        println!(
+            "differs: {} (labels agree on {:.1} % of the time)\n   50 Hz: {}\n  500 Hz: {}",
+            outcome.name,
+            100.0 * outcome.agreement,
+            names(&outcome.sequences[0]),
+            names(&outcome.sequences[1])
+        );
+    }
 }

@@ -215,9 +215,11 @@ proptest! {
 /// For the exact sequences, cases drawn from a fixed seed: the property holds for nearly every
 /// demonstration but not for all. Where a decision sits on its threshold (a force peak at the
 /// contact threshold, a segment of 0.40 s against the 0.4 s minimum, a segment's class near
-/// even odds), moving a boundary by one 500 Hz sample can tip it: 99 of 100 held-out cases
-/// agree (`cargo run --release -p skillseg-recognize --example rate_invariance`). Random seeds
-/// would make CI fail now and then on such a case, not on a regression.
+/// even odds, a tap of 20-60 ms seen by one or two 50 Hz samples), moving a boundary by one
+/// 500 Hz sample can tip it: of 126 held-out recordings, 117 combined sequences agree, all 18
+/// stamping and assembly ones among them
+/// (`cargo run --release -p skillseg-recognize --example rate_invariance`). Random seeds would
+/// make CI fail now and then on such a case, not on a regression.
 fn fixed_seed_config() -> ProptestConfig {
     ProptestConfig {
         rng_seed: RngSeed::Fixed(2026),

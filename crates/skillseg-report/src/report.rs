@@ -12,7 +12,9 @@ use crate::tables::{
 };
 use rayon::prelude::*;
 use skillseg_core::{Demonstration, Segment, Skill};
-use skillseg_eval::{Timeline, contact_onset, contact_share, skill_sequence};
+use skillseg_eval::{
+    Timeline, agreement_across_rates, contact_onset, contact_share, skill_sequence,
+};
 use skillseg_plot::{BandRow, FigureOptions, demonstration_figure};
 use skillseg_recognize::{RecognizerModel, RecognizerParams, SearchMode, TrainStep};
 use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
@@ -207,13 +209,14 @@ fn simulate_users(
     settings: &ReportSettings,
     users: &[u32],
     kinds: Vec<TaskKind>,
+    rate_hz: f64,
     stage: &str,
     progress: Progress<'_>,
 ) -> Result<Vec<SimulatedDemo>, ReportError> {
     let params = SimParams {
         users: users.iter().copied().max().unwrap_or(1),
         seed: settings.seed,
-        rate_hz: settings.rate_hz,
+        rate_hz,
         kinds,
     };
     let specs: Vec<_> = skillseg_sim::plan(&params)?
@@ -333,6 +336,7 @@ pub fn write_report(
         settings,
         &training_users,
         settings.training_kinds(),
+        settings.rate_hz,
         "simulating training users",
         progress,
     )?;
@@ -340,6 +344,7 @@ pub fn write_report(
         settings,
         &test_users,
         settings.test_kinds(),
+        settings.rate_hz,
         "simulating test users",
         progress,
     )?;
@@ -486,6 +491,12 @@ pub fn write_report(
         paper::CV_ACCURACY,
         paper::CV_F1,
     );
+    section.push_str(&sample_rate_section(
+        settings,
+        &test_users,
+        &models[exact_index].1,
+        progress,
+    )?);
     let exact_combined = Totals::of(&held_out[exact_index], Recogniser::Combined);
     let paper_combined = Totals::of(&held_out[0], Recogniser::Combined);
 
@@ -995,6 +1006,113 @@ pub fn write_report(
         figures: figures.written,
         targets,
     })
+}
+
+/// How many times the report's rate the sample-rate section records at.
+const FAST_RATE_FACTOR: f64 = 10.0;
+
+/// The held-out users recorded ten times faster, recognised by the default model trained at
+/// the report's rate, against the same recordings reduced to that rate.
+fn sample_rate_section(
+    settings: &ReportSettings,
+    test_users: &[u32],
+    model: &Arc<RecognizerModel>,
+    progress: Progress<'_>,
+) -> Result<String, ReportError> {
+    let fast_rate = FAST_RATE_FACTOR * settings.rate_hz;
+    let recorded = simulate_users(
+        settings,
+        test_users,
+        settings.test_kinds(),
+        fast_rate,
+        &format!("simulating test users at {fast_rate} Hz"),
+        progress,
+    )?;
+    let reduced: Vec<Demonstration> = recorded
+        .iter()
+        .map(|d| d.demonstration.decimated(settings.rate_hz))
+        .collect();
+    let fast_named: Vec<(String, &Demonstration)> = recorded
+        .iter()
+        .map(|d| (d.name.clone(), &d.demonstration))
+        .collect();
+    let slow_named: Vec<(String, &Demonstration)> = recorded
+        .iter()
+        .zip(&reduced)
+        .map(|(d, slow)| (d.name.clone(), slow))
+        .collect();
+    let fast = evaluate_all(
+        model,
+        &fast_named,
+        &settings.eval,
+        &format!("testing at {fast_rate} Hz"),
+        progress,
+    )?;
+    let slow = evaluate_all(
+        model,
+        &slow_named,
+        &settings.eval,
+        &format!("testing at {} Hz", settings.rate_hz),
+        progress,
+    )?;
+    let combined = Recogniser::Combined;
+    let same_sequences = fast
+        .iter()
+        .zip(&slow)
+        .filter(|(f, s)| {
+            skill_sequence(f.predicted(combined)) == skill_sequence(s.predicted(combined))
+        })
+        .count();
+    let agreements: Vec<f64> = fast
+        .iter()
+        .zip(&slow)
+        .filter_map(|(f, s)| {
+            agreement_across_rates(
+                &s.times,
+                s.predicted(combined),
+                &f.times,
+                f.predicted(combined),
+            )
+        })
+        .collect();
+    let mean = agreements.iter().sum::<f64>() / agreements.len().max(1) as f64;
+    let worst = agreements.iter().copied().fold(1.0, f64::min);
+    let rows = vec![
+        metrics_row(
+            &format!("exact, {fast_rate} Hz"),
+            combined,
+            &Totals::of(&fast, combined),
+        ),
+        metrics_row(
+            &format!("exact, the same at {} Hz", settings.rate_hz),
+            combined,
+            &Totals::of(&slow, combined),
+        ),
+    ];
+    let mut section = String::new();
+    let _ = writeln!(
+        section,
+        "## Sample rate
+"
+    );
+    let _ = writeln!(
+        section,
+        "The exact model above, trained at {slow} Hz, on the held-out users recorded at \
+         {fast_rate} Hz, and on the same recordings reduced to {slow} Hz (the samples on every \
+         {period:.0} ms). Both SVMs see the stream on a {slow} Hz feature grid and the symbolic \
+         recogniser works on a low-passed wrench, so the rate should not matter; what differs \
+         are calls at a threshold (short taps of `user`, a segment at the minimum length).\n\n\
+         {table}\nRecognised sequences equal at both rates: {same_sequences} / {files}. \
+         Combined labels agree on {mean:.2} % of the time on average, {worst:.1} % in the worst \
+         file.\n",
+        slow = settings.rate_hz,
+        period = 1000.0 / settings.rate_hz,
+        table = markdown(&METRICS_HEADER, &rows),
+        files = fast.len(),
+        mean = 100.0 * mean,
+        worst = 100.0 * worst,
+    );
+    Ok(section)
 }
 
 /// The target `metric ≥ target` on the held-out users, measured on the default recogniser with
