@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{path, run_ok, scratch, skillseg, text};
+use common::{path, scratch, skillseg, text};
 use std::path::{Path, PathBuf};
 
 fn hiro_file() -> Option<PathBuf> {
@@ -102,17 +102,7 @@ fn plot_writes_an_svg_with_truth_and_extra_rows() {
 #[test]
 fn plot_draws_what_segment_json_printed_and_names_a_bad_segments_file() {
     let directory = scratch("plot_task");
-    let data = directory.join("data");
-    run_ok(&[
-        "simulate",
-        "--out",
-        path(&data),
-        "--users",
-        "1",
-        "--kinds",
-        "stamping",
-    ]);
-    let file = data.join("user1-stamping.csv");
+    let file = common::simulate_one_stamping(&directory.join("data"));
     let program = directory.join("combined.json");
     // The default model, trained into a cache of this test's own.
     let printed = std::process::Command::new(env!("CARGO_BIN_EXE_skillseg"))

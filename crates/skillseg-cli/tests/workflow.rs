@@ -135,15 +135,7 @@ fn train_then_segment_and_evaluate_a_held_out_teacher() {
 fn train_takes_settings_from_a_file_and_names_a_bad_one() {
     let out = scratch("train-params");
     let data = out.join("data");
-    common::run_ok(&[
-        "simulate",
-        "--out",
-        path(&data),
-        "--users",
-        "1",
-        "--kinds",
-        "stamping",
-    ]);
+    common::simulate_one_stamping(&data);
     let train = |settings: &str| {
         let file = out.join("params.json");
         std::fs::write(&file, settings).unwrap();
@@ -200,21 +192,7 @@ fn train_takes_settings_from_a_file_and_names_a_bad_one() {
 #[test]
 fn a_corrupt_or_foreign_model_file_is_a_clear_error() {
     let out = scratch("bad-model");
-    let demo = out.join("demo");
-    assert!(
-        skillseg(&[
-            "simulate",
-            "--out",
-            path(&demo),
-            "--users",
-            "1",
-            "--kinds",
-            "stamping"
-        ])
-        .status
-        .success()
-    );
-    let file = demo.join("user1-stamping.csv");
+    let file = common::simulate_one_stamping(&out.join("demo"));
     let cases = [
         (
             "truncated.json",

@@ -79,6 +79,47 @@ pub struct KinematicsTracker {
     held: Option<DerivedSample>,
 }
 
+/// Running estimate of a stream's sample period, seconds: a slow running mean of the time
+/// steps that follows a rate change within a fraction of a second but ignores jitter. A step
+/// more than [`SamplePeriod::GAP_PERIODS`] typical periods long is a gap (a dropout) and does
+/// not enter the estimate.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct SamplePeriod {
+    typical: Option<f64>,
+}
+
+impl SamplePeriod {
+    /// How many typical periods long a step must be to count as a gap.
+    pub const GAP_PERIODS: f64 = 10.0;
+
+    /// Weight of a new step in the running mean.
+    const SMOOTHING: f64 = 1.0 / 16.0;
+
+    /// The typical period so far; `None` before the first step.
+    pub fn typical(&self) -> Option<f64> {
+        self.typical
+    }
+
+    /// Takes the next time step; returns the typical period if the step is a gap. A step that
+    /// is not positive and finite is ignored.
+    pub fn observe(&mut self, step: f64) -> Option<f64> {
+        if !(step > 0.0 && step.is_finite()) {
+            return None;
+        }
+        match self.typical {
+            Some(typical) if step > Self::GAP_PERIODS * typical => Some(typical),
+            Some(typical) => {
+                self.typical = Some(typical + Self::SMOOTHING * (step - typical));
+                None
+            }
+            None => {
+                self.typical = Some(step);
+                None
+            }
+        }
+    }
+}
+
 /// Grid points `anchor + n · period`, `n = 0, 1, …`, from the first sample.
 #[derive(Clone, Copy, Debug)]
 struct Grid {
@@ -87,8 +128,8 @@ struct Grid {
     anchor: Option<f64>,
     /// Index of the next grid point to take a sample for.
     next: u64,
-    /// Running estimate of the input's sample period, seconds.
-    typical_step: Option<f64>,
+    /// The input's sample period.
+    input_period: SamplePeriod,
 }
 
 /// How early, in input periods, a sample may come and still count for the next grid point:
@@ -103,7 +144,7 @@ impl Grid {
             period,
             anchor: None,
             next: 0,
-            typical_step: None,
+            input_period: SamplePeriod::default(),
         }
     }
 
@@ -111,13 +152,14 @@ impl Grid {
     /// for the next grid point (and if so, moves on to the grid point after the latest one it
     /// has reached). The grid keeps its phase: a dropped sample shifts no later grid point.
     fn admits(&mut self, time: f64, step: f64) -> bool {
-        self.track_step(step);
+        self.input_period.observe(step);
         let Some(anchor) = self.anchor else {
             self.anchor = Some(time);
             self.next = 1;
             return true;
         };
-        let early = GRID_EARLINESS * self.typical_step.unwrap_or(0.0).min(self.period);
+        let typical_step = self.input_period.typical().unwrap_or(0.0);
+        let early = GRID_EARLINESS * typical_step.min(self.period);
         if time + early < anchor + self.next as f64 * self.period {
             return false;
         }
@@ -126,19 +168,6 @@ impl Grid {
         let reached = ((time - anchor) / self.period).floor() as u64;
         self.next = reached.max(self.next) + 1;
         true
-    }
-
-    /// Follows the input period with a slow running mean; a step ten times longer than usual
-    /// is a gap and does not enter it.
-    fn track_step(&mut self, step: f64) {
-        if !(step > 0.0 && step.is_finite()) {
-            return;
-        }
-        self.typical_step = Some(match self.typical_step {
-            None => step,
-            Some(typical) if step > 10.0 * typical => typical,
-            Some(typical) => typical + (step - typical) / 16.0,
-        });
     }
 }
 

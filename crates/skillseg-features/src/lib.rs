@@ -100,6 +100,6 @@ mod scaler;
 mod window;
 
 pub use features::{DESIGN_RATE_HZ, FEATURE_COUNT, FEATURE_NAMES, segment_features};
-pub use kinematics::{DerivedSample, KinematicsTracker};
+pub use kinematics::{DerivedSample, KinematicsTracker, SamplePeriod};
 pub use scaler::{Scaler, ScalerError, StandardScaler};
 pub use window::{SlidingWindow, WindowConfig, WindowConfigError};

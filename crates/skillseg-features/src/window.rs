@@ -97,8 +97,9 @@ impl WindowConfig {
         self.max_rate_hz
     }
 
-    /// Samples a window holds at the maximum rate, plus slack for timestamp jitter.
-    fn capacity(&self) -> usize {
+    /// Samples a window holds at the maximum rate, plus slack for timestamp jitter: what its
+    /// buffers are sized for.
+    pub fn capacity(&self) -> usize {
         (self.length_s * self.max_rate_hz).ceil() as usize + 2
     }
 }

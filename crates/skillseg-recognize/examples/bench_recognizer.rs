@@ -7,7 +7,7 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::train;
+use common::{three_teachers, train};
 use skillseg_recognize::{OnlineRecognizer, expand};
 use skillseg_sim::{SimParams, TaskKind};
 use std::sync::Arc;
@@ -19,12 +19,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 
 fn main() {
     let started = Instant::now();
-    let training = SimParams {
-        users: 3,
-        seed: 42,
-        rate_hz: 50.0,
-        kinds: TaskKind::ALL.to_vec(),
-    };
+    let training = three_teachers();
     let model = Arc::new(train(&training));
     println!(
         "model: trained on {} simulated users' demonstrations in {:.1} s; window SVM {} SVs, segment SVM {} SVs",

@@ -9,7 +9,7 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::{time_agreement, train};
+use common::{three_teachers, time_agreement, train};
 use rayon::prelude::*;
 use skillseg_core::Skill;
 use skillseg_recognize::Recognition;
@@ -43,12 +43,7 @@ fn main() {
     let seeds: u64 = std::env::args()
         .nth(1)
         .map_or(3, |arg| arg.parse().expect("SEEDS is a number"));
-    let training = SimParams {
-        users: 3,
-        seed: 42,
-        rate_hz: 50.0,
-        kinds: TaskKind::ALL.to_vec(),
-    };
+    let training = three_teachers();
     let model = Arc::new(train(&training));
     let mut outcomes: Vec<Outcome> = Vec::new();
     for seed in 0..seeds {

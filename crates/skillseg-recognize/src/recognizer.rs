@@ -12,7 +12,7 @@ use crate::model::RecognizerModel;
 use crate::pool::free_regions;
 use crate::task::{Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, skill_parameters};
 use skillseg_core::{LabelRun, Sample, Skill, label_runs};
-use skillseg_features::{DerivedSample, KinematicsTracker, SlidingWindow};
+use skillseg_features::{DerivedSample, KinematicsTracker, SamplePeriod, SlidingWindow};
 use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer};
 use std::collections::VecDeque;
 use std::ops::Range;
@@ -20,13 +20,6 @@ use std::sync::Arc;
 
 /// How many alternative labels a task segment lists.
 const TOP_SCORES: usize = 3;
-
-/// A time step longer than this many typical sample periods is a sensor dropout.
-const DROPOUT_PERIODS: f64 = 10.0;
-
-/// Weight of a new time step in the running estimate of the typical sample period: slow
-/// enough to ignore jitter, fast enough to follow a rate change within a fraction of a second.
-const PERIOD_SMOOTHING: f64 = 1.0 / 16.0;
 
 /// A stretch without gripper skills is force-finalised once this much of it is buffered and
 /// the teacher has moved freely for [`QUIET_MOVE_S`]: the memory bound for sessions without
@@ -68,8 +61,8 @@ struct FrontEnd {
     symbolic: SymbolicRecognizer,
     window_workspace: ClassifierWorkspace,
     last_time: Option<f64>,
-    /// Running estimate of the sample period, seconds; dropouts do not enter it.
-    typical_period: Option<f64>,
+    /// The sample period; a gap in it is a dropout.
+    period: SamplePeriod,
     /// Accepted-sample indices of the grid samples in the window, oldest first.
     window_indices: VecDeque<usize>,
     /// The latest window label, and how many samples it lags behind its grid sample.
@@ -87,12 +80,10 @@ impl FrontEnd {
                 .expect("parameters were checked when the model was built"),
             window_workspace: model.window.workspace(),
             last_time: None,
-            typical_period: None,
+            period: SamplePeriod::default(),
             // One more than the window can hold: the newest index is pushed before the
             // oldest is dropped.
-            window_indices: VecDeque::with_capacity(
-                (window.length_s() * window.max_rate_hz()).ceil() as usize + 4,
-            ),
+            window_indices: VecDeque::with_capacity(window.capacity() + 1),
             label: Skill::Move,
             lag: 0,
         }
@@ -102,17 +93,7 @@ impl FrontEnd {
     /// the typical period (returned with it), else it refines the typical period.
     fn track_period(&mut self, time: f64) -> Option<(f64, f64)> {
         let step = time - self.last_time.replace(time)?;
-        match self.typical_period {
-            Some(period) if step > DROPOUT_PERIODS * period => Some((step, period)),
-            Some(period) => {
-                self.typical_period = Some(period + PERIOD_SMOOTHING * (step - period));
-                None
-            }
-            None => {
-                self.typical_period = Some(step);
-                None
-            }
-        }
+        self.period.observe(step).map(|period| (step, period))
     }
 
     /// Feeds the sample that will have accepted index `index`. A sample the symbolic

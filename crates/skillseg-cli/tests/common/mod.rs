@@ -41,6 +41,20 @@ pub fn run_ok(args: &[&str]) -> String {
     text(&output.stdout)
 }
 
+/// Simulates teacher 1's stamping task into `directory`; returns its CSV file.
+pub fn simulate_one_stamping(directory: &Path) -> PathBuf {
+    run_ok(&[
+        "simulate",
+        "--out",
+        path(directory),
+        "--users",
+        "1",
+        "--kinds",
+        "stamping",
+    ]);
+    directory.join("user1-stamping.csv")
+}
+
 /// Simulates `users` teachers' `kinds` into `directory/data` and trains a model on the
 /// `train_users` among them into `directory/model.json`; returns both paths and what `train`
 /// printed.

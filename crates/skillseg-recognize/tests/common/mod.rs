@@ -6,6 +6,17 @@ use skillseg_recognize::{Recognition, RecognizerModel, RecognizerParams, TaskSeg
 use skillseg_sim::{SimParams, TaskKind};
 use std::sync::{Arc, OnceLock};
 
+/// Every task kind of simulated teachers 1-3 (seed 42, 50 Hz): what the default model and
+/// the report train on.
+pub fn three_teachers() -> SimParams {
+    SimParams {
+        users: 3,
+        seed: 42,
+        rate_hz: 50.0,
+        kinds: TaskKind::ALL.to_vec(),
+    }
+}
+
 /// A recogniser with default parameters trained on everything `params` simulates.
 pub fn train(params: &SimParams) -> RecognizerModel {
     let demos: Vec<_> = skillseg_sim::simulate(params, &|_, _| {})
