@@ -1,4 +1,5 @@
-//! The 35 features of a window or segment and the batch computation over a slice.
+//! The features of a window or segment and the batch computation over a slice: the paper's 35
+//! and the contact descriptors that carry over between robots (see the crate docs).
 //!
 //! Both the batch path ([`segment_features`]) and the incremental [`crate::SlidingWindow`]
 //! reduce their samples to the same [`Summary`] and turn it into features with
@@ -7,8 +8,12 @@
 use crate::DerivedSample;
 use skillseg_core::nalgebra::Vector3;
 
-/// Number of features per window or segment.
-pub const FEATURE_COUNT: usize = 35;
+/// Number of features computed per window or segment: the paper's [`PAPER_FEATURE_COUNT`]
+/// followed by the transfer descriptors. A classifier uses a subset ([`crate::FeatureSet`]).
+pub const FEATURE_COUNT: usize = 52;
+
+/// The paper's features (28 tsfresh statistics and the seven of Table 1) come first.
+pub const PAPER_FEATURE_COUNT: usize = 35;
 
 /// The rate the paper was designed for; "sum of values" is normalised to it.
 pub const DESIGN_RATE_HZ: f64 = 50.0;
@@ -67,7 +72,141 @@ pub const FEATURE_NAMES: [&str; FEATURE_COUNT] = [
     "duration",
     "distance",
     "force_torque_r2",
+    "force_motion_alignment",
+    "force_direction_spread",
+    "path_straightness",
+    "lateral_reversal",
+    "log_depth_along_force",
+    "force_mean_over_peak",
+    "force_deviation_over_peak",
+    "peak_force_time_fraction",
+    "log_duration",
+    "log_distance",
+    "log_path_length",
+    "log_peak_force",
+    "log_mean_force",
+    "log_force_deviation",
+    "log_peak_torque",
+    "log_mean_speed",
+    "log_mean_angular_speed",
 ];
+
+/// Reference scales of the logarithmic features, `ln(1 + x / scale)`: each about the smallest
+/// value that still means something physically, so the log is linear below and compresses the
+/// long tail above (a 25 s insertion is 3.3 log-seconds, not 60 standard deviations).
+mod log_scale {
+    /// Seconds.
+    pub const DURATION: f64 = 1.0;
+    /// Metres: a millimetre.
+    pub const LENGTH: f64 = 1e-3;
+    /// Newtons.
+    pub const FORCE: f64 = 1.0;
+    /// Newton-metres.
+    pub const TORQUE: f64 = 0.1;
+    /// Metres per second: a millimetre per second.
+    pub const SPEED: f64 = 1e-3;
+    /// Radians per second.
+    pub const ANGULAR_SPEED: f64 = 0.01;
+}
+
+/// `ln(1 + max(x, 0) / scale)`.
+fn log_feature(x: f64, scale: f64) -> f64 {
+    (x.max(0.0) / scale).ln_1p()
+}
+
+/// `numerator / denominator`, 0 when the denominator is not positive.
+fn ratio(numerator: f64, denominator: f64) -> f64 {
+    if denominator > 0.0 {
+        numerator / denominator
+    } else {
+        0.0
+    }
+}
+
+/// The per-sample terms of the directional descriptors, summed over a window or segment:
+/// how motion relates to the direction of the contact force. All in the base frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct DirectionalTerms {
+    /// `f`, N.
+    pub force: Vector3<f64>,
+    /// `v`, m/s.
+    pub velocity: Vector3<f64>,
+    /// `|v · f|`, W.
+    pub aligned_power: f64,
+    /// `|v| |f|`, W.
+    pub power_scale: f64,
+    /// `|f| v⊥` with `v⊥` the velocity across the force direction, W.
+    pub lateral: Vector3<f64>,
+    /// `|f| |v⊥|`, W.
+    pub lateral_norm: f64,
+}
+
+impl DirectionalTerms {
+    /// The terms of one sample.
+    pub fn of(sample: &DerivedSample) -> Self {
+        let force = sample.force_base;
+        let velocity = sample.velocity;
+        let along = velocity.dot(&force);
+        let force_norm = sample.force_norm;
+        // |f| v⊥ = |f| v − (v·f) f / |f|, which stays finite as |f| → 0.
+        let lateral = if force_norm > 0.0 {
+            velocity * force_norm - force * (along / force_norm)
+        } else {
+            Vector3::zeros()
+        };
+        DirectionalTerms {
+            force,
+            velocity,
+            aligned_power: along.abs(),
+            power_scale: sample.speed * force_norm,
+            lateral,
+            lateral_norm: lateral.norm(),
+        }
+    }
+}
+
+/// [`DirectionalTerms`] summed with compensation, so a sliding window that adds and removes
+/// the same terms for hours does not drift.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct DirectionalSums {
+    sums: [CompensatedSum; 12],
+}
+
+impl DirectionalSums {
+    /// Adds (`sign = 1`) or removes (`sign = -1`) a sample's terms.
+    pub fn add(&mut self, terms: &DirectionalTerms, sign: f64) {
+        let values = [
+            terms.force.x,
+            terms.force.y,
+            terms.force.z,
+            terms.velocity.x,
+            terms.velocity.y,
+            terms.velocity.z,
+            terms.aligned_power,
+            terms.power_scale,
+            terms.lateral.x,
+            terms.lateral.y,
+            terms.lateral.z,
+            terms.lateral_norm,
+        ];
+        for (sum, value) in self.sums.iter_mut().zip(values) {
+            sum.add(sign * value);
+        }
+    }
+
+    /// The current totals.
+    pub fn totals(&self) -> DirectionalTerms {
+        let v = |i: usize| self.sums[i].value();
+        DirectionalTerms {
+            force: Vector3::new(v(0), v(1), v(2)),
+            velocity: Vector3::new(v(3), v(4), v(5)),
+            aligned_power: v(6).max(0.0),
+            power_scale: v(7).max(0.0),
+            lateral: Vector3::new(v(8), v(9), v(10)),
+            lateral_norm: v(11).max(0.0),
+        }
+    }
+}
 
 /// Statistics of one channel over the samples of a window or segment.
 #[derive(Clone, Copy, Debug, Default)]
@@ -107,7 +246,7 @@ impl ChannelSummary {
     }
 }
 
-/// Everything the 35 features need from a non-empty run of samples.
+/// Everything the features need from a non-empty run of samples.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct Summary {
     pub count: usize,
@@ -124,6 +263,8 @@ pub(crate) struct Summary {
     pub mean_rotation_power: f64,
     /// Sum of `(|f| - mean)(|τ| - mean)`.
     pub force_torque_codeviation: f64,
+    /// Sums of the directional terms.
+    pub directional: DirectionalTerms,
 }
 
 impl Summary {
@@ -138,7 +279,7 @@ impl Summary {
         }
     }
 
-    /// Writes the 35 features in [`FEATURE_NAMES`] order.
+    /// Writes the features in [`FEATURE_NAMES`] order.
     pub fn write_features(&self, out: &mut [f64; FEATURE_COUNT]) {
         let mean_step = self.mean_step();
         let design_samples = self.count as f64 * DESIGN_RATE_HZ * mean_step;
@@ -181,6 +322,47 @@ impl Summary {
                 0.0
             }
         };
+        self.write_transfer_features(out);
+    }
+
+    /// The descriptors after the paper's 35 (crate docs, "Transfer features"): ratios that do
+    /// not depend on a robot's force scale or a teacher's pace, and logarithms of what grows
+    /// with a skill's length or strength.
+    fn write_transfer_features(&self, out: &mut [f64; FEATURE_COUNT]) {
+        let force = &self.channels[FORCE];
+        let speed = &self.channels[0];
+        let terms = &self.directional;
+        let n = self.count as f64;
+        let duration = out[32];
+        let force_deviation = out[14];
+        let mean_force = force.clean_mean();
+        let mean_direction = terms
+            .force
+            .try_normalize(0.0)
+            .unwrap_or_else(Vector3::zeros);
+        let displacement = self.last_position - self.first_position;
+        let path_length = speed.clean_mean() * duration;
+        let span = self.last_time - self.first_time;
+        let transfer = [
+            ratio(terms.aligned_power, terms.power_scale).min(1.0),
+            (1.0 - ratio(terms.force.norm(), mean_force * n)).clamp(0.0, 1.0),
+            ratio(terms.velocity.norm(), speed.clean_mean() * n).min(1.0),
+            (1.0 - ratio(terms.lateral.norm(), terms.lateral_norm)).clamp(0.0, 1.0),
+            log_feature(displacement.dot(&mean_direction).abs(), log_scale::LENGTH),
+            ratio(mean_force, force.maximum),
+            ratio(force_deviation, force.maximum),
+            ratio(self.max_force_time - self.first_time, span).clamp(0.0, 1.0),
+            log_feature(duration, log_scale::DURATION),
+            log_feature(out[33], log_scale::LENGTH),
+            log_feature(path_length, log_scale::LENGTH),
+            log_feature(force.maximum, log_scale::FORCE),
+            log_feature(mean_force, log_scale::FORCE),
+            log_feature(force_deviation, log_scale::FORCE),
+            log_feature(self.channels[TORQUE].maximum, log_scale::TORQUE),
+            log_feature(speed.clean_mean(), log_scale::SPEED),
+            log_feature(self.channels[1].clean_mean(), log_scale::ANGULAR_SPEED),
+        ];
+        out[PAPER_FEATURE_COUNT..].copy_from_slice(&transfer);
     }
 }
 
@@ -217,7 +399,7 @@ impl CompensatedSum {
     }
 }
 
-/// The 35 features of a segment (or one window) of derived samples; see the crate docs for
+/// The features of a segment (or one window) of derived samples; see the crate docs for
 /// the definitions. A segment of one sample is valid (spreads and slopes are 0, the duration
 /// one design period); an empty slice gives all zeros.
 ///
@@ -305,7 +487,9 @@ fn summarise<'a>(
         CompensatedSum::default(),
         CompensatedSum::default(),
     );
+    let mut directional = DirectionalSums::default();
     for sample in samples {
+        directional.add(&DirectionalTerms::of(sample), 1.0);
         translation.add(sample.translation_power);
         rotation.add(sample.rotation_power);
         codeviation.add((sample.force_norm - force_mean) * (sample.torque_norm - torque_mean));
@@ -313,6 +497,7 @@ fn summarise<'a>(
     summary.mean_translation_power = translation.value() / n;
     summary.mean_rotation_power = rotation.value() / n;
     summary.force_torque_codeviation = codeviation.value();
+    summary.directional = directional.totals();
     summary.write_features(out);
 }
 

@@ -471,7 +471,8 @@ mod tests {
             assert_eq!((d.velocity, d.force_norm), (grid.velocity, grid.force_norm));
         }
         // Features skip the held samples, so both rates describe a span identically.
-        let (mut fast_features, mut slow_features) = ([0.0; 35], [0.0; 35]);
+        let (mut fast_features, mut slow_features) =
+            ([0.0; crate::FEATURE_COUNT], [0.0; crate::FEATURE_COUNT]);
         crate::segment_features(&fast_derived[1200..3605], &mut fast_features);
         crate::segment_features(&slow_derived[120..361], &mut slow_features);
         assert_eq!(fast_features, slow_features);

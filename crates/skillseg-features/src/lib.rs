@@ -7,9 +7,10 @@
 //!    magnitudes and powers ([`KinematicsTracker::derive`] does a whole recording the same way).
 //!    [`KinematicsTracker::on_grid`] first reduces the stream to a fixed feature rate, so that
 //!    the features of a 500 Hz stream equal those of the same motion at 50 Hz.
-//! 2. [`SlidingWindow::push`] keeps the 35 features of the last `W` seconds (default 0.4 s)
-//!    up to date at sensor rate, incrementally; [`segment_features`] computes the same 35 on
-//!    any slice (a window, or a whole segment candidate).
+//! 2. [`SlidingWindow::push`] keeps the [`FEATURE_COUNT`] features of the last `W` seconds
+//!    (default 0.4 s) up to date at sensor rate, incrementally; [`segment_features`] computes
+//!    the same on any slice (a window, or a whole segment candidate). The first 35 are the
+//!    paper's; a classifier uses the subset its [`FeatureSet`] names.
 //! 3. [`StandardScaler::fit`] learns per-feature mean and standard deviation on training rows;
 //!    [`Scaler::transform`] standardises a row.
 //!
@@ -82,11 +83,34 @@
 //! | 33 | `distance` | `\|p_n − p_1\|`, m |
 //! | 34 | `force_torque_r2` | `R²` of the least-squares line `\|f\| ≈ a + b·\|τ\|`, i.e. `cov(\|f\|,\|τ\|)² / (var\|f\| · var\|τ\|)` in `[0, 1]`; 0 when either series is constant (`max = min`), including `n = 1` |
 //!
+//! # Transfer features (indices 35–51)
+//! The paper's features describe a skill in the units of the robot it was recorded on: a
+//! 40 N snap fit or a 25 s insertion lies far outside a simulator's 10 N, 2 s pegs, and
+//! `sum_values`, `duration` and `distance` grow without bound with a skill's length. These
+//! descriptors mean the same on any robot. With `f` the base-frame force, `v` the velocity,
+//! `v⊥ = v − (v·f̂) f̂` the velocity across the force, and sums over the samples:
+//!
+//! | # | feature | definition | why |
+//! |---|---|---|---|
+//! | 35 | `force_motion_alignment` | `Σ\|v·f\| / Σ\|v\|\|f\|` in `[0, 1]` | press and peg travel along the force, slide and contour across it |
+//! | 36 | `force_direction_spread` | `1 − \|Σf\| / Σ\|f\|` in `[0, 1]` | the force turns with a contour, holds its direction in a slide or press |
+//! | 37 | `path_straightness` | `\|Σv\| / Σ\|v\|` in `[0, 1]` | a slide goes straight, a contour bends, a search wiggles |
+//! | 38 | `lateral_reversal` | `1 − \|Σ\|f\|v⊥\| / Σ\|f\|\|v⊥\|` in `[0, 1]` | lateral micro-motion that comes back (an insertion's search) against steady sliding |
+//! | 39 | `log_depth_along_force` | `ln(1 + \|(p_n − p_1)·f̄̂\| / 1 mm)`, `f̄` the mean force | travel along the force axis: insertion depth |
+//! | 40 | `force_mean_over_peak` | `mean\|f\| / max\|f\|` | shape of the force profile, independent of its scale |
+//! | 41 | `force_deviation_over_peak` | `std\|f\| / max\|f\|` | |
+//! | 42 | `peak_force_time_fraction` | `(t_m − t_1) / (t_n − t_1)` | when the force peaks: at the end of an insertion, in the middle of a press |
+//! | 43–51 | `log_duration`, `log_distance`, `log_path_length`, `log_peak_force`, `log_mean_force`, `log_force_deviation`, `log_peak_torque`, `log_mean_speed`, `log_mean_angular_speed` | `ln(1 + x / s)` with `s` = 1 s, 1 mm, 1 mm, 1 N, 1 N, 1 N, 0.1 Nm, 1 mm/s, 0.01 rad/s | a robot's force scale or a teacher's pace becomes a shift, and a long skill stays near the short ones |
+//!
+//! The path length is `mean\|v\| · duration`. Every ratio is 0 when its denominator is 0.
+//! [`FeatureGroup`] names the groups of the ablation; [`FeatureSet::Transfer`] is the paper's
+//! bounded statistics (without sums, duration and distance) plus all of the above.
+//!
 //! # Incremental window
 //! [`SlidingWindow`] keeps monotonic queues for minimum, maximum and the first maximum of `|f|`,
 //! a sorted copy of each channel for the median (binary search plus tail shift), and
-//! compensated (Neumaier) sums of `x − K`, `(x − K)²`, the powers and the force-torque
-//! cross-products, with `K` a shift near the data. When the window mean drifts more than 100
+//! compensated (Neumaier) sums of `x − K`, `(x − K)²`, the powers, the force-torque
+//! cross-products and the directional terms, with `K` a shift near the data. When the window mean drifts more than 100
 //! standard deviations from `K` (e.g. after a loud stretch leaves a quiet window), the sums are
 //! recomputed exactly around the current median; this happens for well under 1% of samples.
 //! The incremental features equal [`segment_features`] to about 1e-11 relative.
@@ -94,12 +118,16 @@
 //! Degenerate input never yields NaN: a one-sample segment gives spreads, slopes and `R²` of 0,
 //! a duration of one design period, and `sum_values = x_1`; an empty slice gives all zeros.
 
+mod feature_set;
 mod features;
 mod kinematics;
 mod scaler;
 mod window;
 
-pub use features::{DESIGN_RATE_HZ, FEATURE_COUNT, FEATURE_NAMES, segment_features};
+pub use feature_set::{FeatureGroup, FeatureSet};
+pub use features::{
+    DESIGN_RATE_HZ, FEATURE_COUNT, FEATURE_NAMES, PAPER_FEATURE_COUNT, segment_features,
+};
 pub use kinematics::{DerivedSample, KinematicsTracker, SamplePeriod};
 pub use scaler::{Scaler, ScalerError, StandardScaler};
 pub use window::{SlidingWindow, WindowConfig, WindowConfigError};

@@ -2,7 +2,8 @@
 
 use crate::DerivedSample;
 use crate::features::{
-    CHANNEL_COUNT, ChannelSummary, CompensatedSum, FEATURE_COUNT, FORCE, Summary, TORQUE, channels,
+    CHANNEL_COUNT, ChannelSummary, CompensatedSum, DirectionalSums, DirectionalTerms,
+    FEATURE_COUNT, FORCE, Summary, TORQUE, channels,
 };
 use serde::{Deserialize, Serialize};
 use skillseg_core::nalgebra::Vector3;
@@ -112,6 +113,7 @@ struct Entry {
     channels: [f64; CHANNEL_COUNT],
     translation_power: f64,
     rotation_power: f64,
+    directional: DirectionalTerms,
 }
 
 /// Sums of `x - K` and `(x - K)²` for a shift `K` near the data.
@@ -236,7 +238,7 @@ impl MonotonicQueue {
     }
 }
 
-/// The 35 features of the last `W` seconds, updated in O(1) amortised work per sample (the
+/// The features of the last `W` seconds, updated in O(1) amortised work per sample (the
 /// median: a binary search and a tail shift) instead of recomputing the window.
 ///
 /// Window membership: after a sample at time `t` is pushed, the window holds the samples with
@@ -262,6 +264,7 @@ pub struct SlidingWindow {
     force_torque_product: CompensatedSum,
     translation_power: CompensatedSum,
     rotation_power: CompensatedSum,
+    directional: DirectionalSums,
     resyncs: u64,
     features: [f64; FEATURE_COUNT],
 }
@@ -281,6 +284,7 @@ impl SlidingWindow {
             force_torque_product: CompensatedSum::default(),
             translation_power: CompensatedSum::default(),
             rotation_power: CompensatedSum::default(),
+            directional: DirectionalSums::default(),
             resyncs: 0,
             features: [0.0; FEATURE_COUNT],
         }
@@ -300,6 +304,7 @@ impl SlidingWindow {
         self.force_torque_product = CompensatedSum::default();
         self.translation_power = CompensatedSum::default();
         self.rotation_power = CompensatedSum::default();
+        self.directional = DirectionalSums::default();
     }
 
     /// Number of samples in the window.
@@ -337,6 +342,7 @@ impl SlidingWindow {
             channels: channels(&sample),
             translation_power: sample.translation_power,
             rotation_power: sample.rotation_power,
+            directional: DirectionalTerms::of(&sample),
         };
         if self
             .entries
@@ -403,6 +409,7 @@ impl SlidingWindow {
         self.force_torque_product.add(sign * (force * torque));
         self.translation_power.add(sign * entry.translation_power);
         self.rotation_power.add(sign * entry.rotation_power);
+        self.directional.add(&entry.directional, sign);
     }
 
     /// Recomputes every running sum from the entries, around the current medians.
@@ -421,6 +428,7 @@ impl SlidingWindow {
         self.force_torque_product = CompensatedSum::default();
         self.translation_power = CompensatedSum::default();
         self.rotation_power = CompensatedSum::default();
+        self.directional = DirectionalSums::default();
         for i in 0..self.entries.len() {
             let entry = self.entries[i];
             self.add_cross_terms(&entry, 1.0);
@@ -459,6 +467,7 @@ impl SlidingWindow {
             mean_rotation_power: self.rotation_power.value() / n,
             force_torque_codeviation: self.force_torque_product.value()
                 - force_first * torque_first / n,
+            directional: self.directional.totals(),
         }
     }
 }

@@ -79,6 +79,16 @@ impl SegmentScorer for ClassifierScorer<'_> {
     }
 }
 
+impl ClassifierScorer<'_> {
+    /// How far the range's features lie from the training data (see
+    /// [`SkillClassifier::novelty`]); `None` if the classifier has no novelty measure.
+    pub fn novelty(&mut self, range: Range<usize>) -> Option<f64> {
+        let mut features = [0.0; FEATURE_COUNT];
+        segment_features(self.stretch.slice(range), &mut features);
+        self.classifier.novelty(self.workspace, &features)
+    }
+}
+
 /// The best few labels of a range with their scores, best first.
 pub fn top_scores(
     scorer: &mut ClassifierScorer<'_>,

@@ -9,6 +9,7 @@
 pub mod classifier;
 pub mod combine;
 pub mod model;
+pub mod novelty;
 pub mod pool;
 pub mod postprocess;
 pub mod recognizer;
@@ -24,5 +25,7 @@ pub use model::{
     ModelFile, ModelHeader, RecognizerModel, RecognizerParams, SearchMode, TrainError, TrainStep,
     TrainingSet,
 };
+pub use novelty::{NoveltyModel, NoveltyParams};
 pub use recognizer::{OnlineEvent, OnlineRecognizer, Recognition, expand};
+pub use skillseg_features::{FeatureGroup, FeatureSet};
 pub use task::{Stage, TaskProgram, TaskSegment};

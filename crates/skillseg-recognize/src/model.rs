@@ -1,13 +1,14 @@
 //! Hyper-parameters of the recogniser, training, and the fitted model.
 
 use crate::classifier::{ClassifierError, ScoreKind, SkillClassifier, class_index};
+use crate::novelty::NoveltyParams;
 use crate::pool::PoolParams;
 use crate::scoring::SegmentValue;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use skillseg_core::{Demonstration, Skill, label_runs};
 use skillseg_features::{
-    FEATURE_COUNT, KinematicsTracker, SlidingWindow, WindowConfig, segment_features,
+    FEATURE_COUNT, FeatureSet, KinematicsTracker, SlidingWindow, WindowConfig, segment_features,
 };
 use skillseg_svm::SvmParams;
 use skillseg_symbolic::SymbolicParams;
@@ -78,6 +79,14 @@ pub struct RecognizerParams {
     /// before this setting existed load with the default.
     #[serde(default = "default_feature_rate_hz")]
     pub feature_rate_hz: f64,
+    /// The features both SVMs see: the paper's 35, or the transfer set (the default), whose
+    /// descriptors do not depend on a robot's force scale or a teacher's pace. Model files
+    /// written before this setting existed used the paper's.
+    #[serde(default = "paper_features")]
+    pub features: FeatureSet,
+    /// How far a segment may lie from the training data before it is marked `uncertain`.
+    #[serde(default)]
+    pub novelty: NoveltyParams,
     /// The sliding window (paper: W = 0.4 s).
     pub window: WindowConfig,
     /// Attribute each window's label to the sample in its middle rather than its newest sample
@@ -109,6 +118,10 @@ fn default_feature_rate_hz() -> f64 {
     skillseg_features::DESIGN_RATE_HZ
 }
 
+fn paper_features() -> FeatureSet {
+    FeatureSet::Paper
+}
+
 impl Default for RecognizerParams {
     fn default() -> Self {
         let mut window_svm = SvmParams::new(100.0, 0.01);
@@ -117,6 +130,8 @@ impl Default for RecognizerParams {
         segment_svm.probability = true;
         RecognizerParams {
             feature_rate_hz: default_feature_rate_hz(),
+            features: FeatureSet::Transfer,
+            novelty: NoveltyParams::default(),
             window: WindowConfig::default(),
             centre_window_labels: true,
             training_stride_s: 0.1,
@@ -187,6 +202,9 @@ pub struct TrainingSet {
     pub segments: Vec<[f64; FEATURE_COUNT]>,
     /// Their skills; `None` for a span across skills.
     pub segment_labels: Vec<Option<Skill>>,
+    /// The index of the demonstration each segment row came from, which the novelty measure
+    /// holds out as a whole when it calibrates.
+    pub segment_sources: Vec<u32>,
 }
 
 impl TrainingSet {
@@ -195,6 +213,7 @@ impl TrainingSet {
         self.window_labels.append(&mut other.window_labels);
         self.segments.append(&mut other.segments);
         self.segment_labels.append(&mut other.segment_labels);
+        self.segment_sources.append(&mut other.segment_sources);
     }
 
     /// Number of examples per classified skill: (windows, segments).
@@ -266,6 +285,8 @@ impl RecognizerParams {
         if self.max_windows_per_class == 0 {
             return bad("max_windows_per_class = 0".into());
         }
+        self.features.check().map_err(TrainError::Params)?;
+        self.novelty.check().map_err(TrainError::Params)?;
         if let SearchMode::Exact {
             segment_penalty,
             symbolic_disagreement,
@@ -313,6 +334,7 @@ impl RecognizerParams {
             segment_features(&derived[range], &mut features);
             set.segments.push(features);
             set.segment_labels.push(label);
+            set.segment_sources.push(0);
             features
         };
         let duration =
@@ -397,7 +419,8 @@ impl RecognizerParams {
             })
             .collect::<Result<Vec<_>, _>>()?;
         let mut set = TrainingSet::default();
-        for part in sets {
+        for (source, mut part) in sets.into_iter().enumerate() {
+            part.segment_sources.fill(source as u32);
             set.append(part);
         }
         thin_per_class(
@@ -431,8 +454,9 @@ impl RecognizerParams {
         let fit = |which: &'static str,
                    rows: &[[f64; FEATURE_COUNT]],
                    labels: &[Option<Skill>],
-                   params| {
-            let classifier = SkillClassifier::fit(rows, labels, params)
+                   params,
+                   novelty| {
+            let classifier = SkillClassifier::fit(rows, labels, params, &self.features, novelty)
                 .map_err(|error| TrainError::Classifier { which, error });
             let finished = svms_done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(TrainStep::Svms, finished, 2);
@@ -442,7 +466,7 @@ impl RecognizerParams {
             || {
                 let labels: Vec<Option<Skill>> =
                     set.window_labels.iter().map(|&s| Some(s)).collect();
-                fit("window", &set.windows, &labels, &self.window_svm)
+                fit("window", &set.windows, &labels, &self.window_svm, None)
             },
             || {
                 fit(
@@ -450,6 +474,7 @@ impl RecognizerParams {
                     &set.segments,
                     &set.segment_labels,
                     &self.segment_svm,
+                    Some((&self.novelty, set.segment_sources.as_slice())),
                 )
             },
         );

@@ -191,6 +191,11 @@ fn task_segments(
         .map(|run| {
             let local = run.range.start - stretch.base..run.range.end - stretch.base;
             let end = stretch.time(run.range.end);
+            let novelty = if run.label.is_gripper() {
+                None
+            } else {
+                scorer.novelty(run.range.clone())
+            };
             TaskSegment {
                 label: run.label,
                 start: stretch.time(run.range.start),
@@ -203,6 +208,8 @@ fn task_segments(
                 } else {
                     top_scores(&mut scorer, run.range.clone(), TOP_SCORES)
                 },
+                novelty,
+                uncertain: novelty.is_some_and(|n| n > 1.0),
                 parameters: skill_parameters(&samples[local], end),
             }
         })
@@ -654,6 +661,8 @@ impl OnlineRecognizer {
                 end_index: self.accepted,
                 stage: Stage::Predicting,
                 scores: Vec::new(),
+                novelty: None,
+                uncertain: false,
                 parameters: skill_parameters(samples, end),
             });
         }

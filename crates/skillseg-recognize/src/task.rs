@@ -73,6 +73,16 @@ pub struct TaskSegment {
     /// The best few labels with their scores, best first (empty for gripper skills and
     /// symbolic-only results, which carry no score).
     pub scores: Vec<LabelScore>,
+    /// How far the segment's features lie from the model's training data, as a multiple of
+    /// the bound that held-out training recordings stay within (99 % of their segments);
+    /// `None` for gripper skills, segments still being predicted, and models without the
+    /// measure.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub novelty: Option<f64>,
+    /// The novelty is beyond the bound: the label is the model's best guess on data unlike
+    /// its training, and the teacher should confirm it.
+    #[serde(default)]
+    pub uncertain: bool,
     /// Parameters for a robot program.
     pub parameters: SkillParameters,
 }
@@ -154,6 +164,8 @@ pub fn task_segments(
                 end_index: run.range.end,
                 stage,
                 scores: Vec::new(),
+                novelty: None,
+                uncertain: false,
                 parameters: skill_parameters(&samples[run.range.clone()], end),
             }
         })

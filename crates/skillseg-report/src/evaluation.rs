@@ -94,6 +94,92 @@ pub struct FileEvaluation {
     /// Line matching of the time-line representation (Douglas-Peucker points and gripper
     /// events) against the true lines.
     pub timeline: LineMatch,
+    /// How the combined recogniser's `uncertain` marks fall on right and wrong segments.
+    pub uncertainty: UncertaintyCounts,
+}
+
+/// How `uncertain` marks fall on the combined recogniser's classified segments (those with a
+/// novelty). A segment is wrong when its label is not the label of most of its samples.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct UncertaintyCounts {
+    /// Classified segments.
+    pub segments: usize,
+    /// Of them, marked uncertain.
+    pub uncertain: usize,
+    /// Wrong segments.
+    pub wrong: usize,
+    /// Wrong segments marked uncertain.
+    pub wrong_uncertain: usize,
+}
+
+impl UncertaintyCounts {
+    /// The counts of one task against per-sample truth.
+    pub fn of(task: &skillseg_recognize::TaskProgram, truth: &[Skill]) -> UncertaintyCounts {
+        let mut counts = UncertaintyCounts::default();
+        for segment in task.segments.iter().filter(|s| s.novelty.is_some()) {
+            let Some(labels) = truth.get(segment.start_index..segment.end_index) else {
+                continue;
+            };
+            let majority = Skill::ALL
+                .iter()
+                .max_by_key(|&&skill| labels.iter().filter(|&&l| l == skill).count());
+            let wrong = majority != Some(&segment.label);
+            counts.segments += 1;
+            counts.uncertain += usize::from(segment.uncertain);
+            counts.wrong += usize::from(wrong);
+            counts.wrong_uncertain += usize::from(wrong && segment.uncertain);
+        }
+        counts
+    }
+
+    /// The counts summed over files.
+    pub fn total<'a>(files: impl IntoIterator<Item = &'a FileEvaluation>) -> UncertaintyCounts {
+        files
+            .into_iter()
+            .fold(UncertaintyCounts::default(), |a, f| {
+                let b = f.uncertainty;
+                UncertaintyCounts {
+                    segments: a.segments + b.segments,
+                    uncertain: a.uncertain + b.uncertain,
+                    wrong: a.wrong + b.wrong,
+                    wrong_uncertain: a.wrong_uncertain + b.wrong_uncertain,
+                }
+            })
+    }
+
+    /// Share of segments marked uncertain (0 without segments).
+    pub fn flagged_share(&self) -> f64 {
+        share(self.uncertain, self.segments)
+    }
+
+    /// Share of wrong segments the mark catches (0 without wrong segments).
+    pub fn caught_share(&self) -> f64 {
+        share(self.wrong_uncertain, self.wrong)
+    }
+
+    /// One line for reports: how often the mark is set, and what it catches.
+    pub fn summary(&self) -> String {
+        format!(
+            "uncertain: {}/{} segments ({:.1} %); {}/{} wrong segments caught ({:.0} %), {}/{} \
+             right ones flagged",
+            self.uncertain,
+            self.segments,
+            100.0 * self.flagged_share(),
+            self.wrong_uncertain,
+            self.wrong,
+            100.0 * self.caught_share(),
+            self.uncertain - self.wrong_uncertain,
+            self.segments - self.wrong
+        )
+    }
+}
+
+fn share(part: usize, whole: usize) -> f64 {
+    if whole == 0 {
+        0.0
+    } else {
+        part as f64 / whole as f64
+    }
 }
 
 impl FileEvaluation {
@@ -123,6 +209,7 @@ impl FileEvaluation {
         let timeline = Timeline::of(demo.samples(), settings.timeline_epsilon);
         let true_lines = skillseg_eval::segmentation_lines(&times, &truth);
         let timeline = match_lines(&true_lines, &timeline.lines(), settings.tolerance);
+        let uncertainty = UncertaintyCounts::of(&recognition.task, &truth);
         let metrics: [FileMetrics; 3] = metrics
             .try_into()
             .map_err(|_| ReportError::Recognition(format!("{name}: missing metrics")))?;
@@ -133,6 +220,7 @@ impl FileEvaluation {
             predictions,
             metrics,
             timeline,
+            uncertainty,
         })
     }
 
@@ -254,6 +342,7 @@ mod tests {
             metrics: [metrics.clone(), metrics.clone(), metrics],
             truth,
             timeline: LineMatch::default(),
+            uncertainty: UncertaintyCounts::default(),
         }
     }
 

@@ -19,7 +19,7 @@ mod report;
 pub mod tables;
 
 pub use cv::{FoldResult, assign_folds, cross_validate};
-pub use evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
+pub use evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals, UncertaintyCounts};
 pub use figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
 pub use report::{
     ModelChoice, RealFileResult, ReportOutcome, ReportSettings, TargetResult,

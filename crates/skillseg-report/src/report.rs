@@ -1204,6 +1204,7 @@ mod tests {
             predictions,
             metrics,
             timeline: LineMatch::default(),
+            uncertainty: crate::evaluation::UncertaintyCounts::default(),
         }
     }
 

@@ -7,7 +7,9 @@ use skillseg_recognize::RecognizerModel;
 use skillseg_report::tables::{
     METRICS_HEADER, confusion_table, markdown, metrics_row, per_skill_table, timeline_row,
 };
-use skillseg_report::{EvalSettings, FileEvaluation, Recogniser, Totals, confusion_svg};
+use skillseg_report::{
+    EvalSettings, FileEvaluation, Recogniser, Totals, UncertaintyCounts, confusion_svg,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -154,6 +156,7 @@ pub fn print_summary(
             totals.f1()
         );
     }
+    println!("combined {}", UncertaintyCounts::total(results).summary());
     println!();
     let mut rows: Vec<Vec<String>> = recognisers
         .iter()

@@ -66,8 +66,8 @@ pub fn model_for(
 /// Prints a task program as a table.
 pub fn print_table(program: &TaskProgram) {
     println!(
-        "{:>3}  {:<14} {:>8} {:>8} {:>7}  {:<11} {:>9}  scores",
-        "#", "skill", "start s", "end s", "dur s", "stage", "peak |f|"
+        "{:>3}  {:<14} {:>8} {:>8} {:>7}  {:<11} {:>9}  {:>7}  scores",
+        "#", "skill", "start s", "end s", "dur s", "stage", "peak |f|", "novelty"
     );
     for (i, segment) in program.segments.iter().enumerate() {
         let scores = segment
@@ -76,8 +76,14 @@ pub fn print_table(program: &TaskProgram) {
             .map(|s| format!("{} {:.2}", s.label, s.score))
             .collect::<Vec<_>>()
             .join(", ");
+        // A novelty beyond 1 is outside what held-out training data reached: flag the label.
+        let novelty = match segment.novelty {
+            Some(novelty) if segment.uncertain => format!("{novelty:.1} ?"),
+            Some(novelty) => format!("{novelty:.1}  "),
+            None => "–  ".to_owned(),
+        };
         println!(
-            "{:>3}  {:<14} {:>8.2} {:>8.2} {:>7.2}  {:<11} {:>7.1} N  {}",
+            "{:>3}  {:<14} {:>8.2} {:>8.2} {:>7.2}  {:<11} {:>7.1} N  {:>7}  {}",
             i + 1,
             segment.label.name(),
             segment.start,
@@ -85,7 +91,15 @@ pub fn print_table(program: &TaskProgram) {
             segment.end - segment.start,
             format!("{:?}", segment.stage).to_lowercase(),
             segment.parameters.peak_force,
+            novelty,
             scores
+        );
+    }
+    let uncertain = program.segments.iter().filter(|s| s.uncertain).count();
+    if uncertain > 0 {
+        println!(
+            "{uncertain} segment(s) marked ? are uncertain: their features lie beyond what the \
+             model's training data covers; check their labels"
         );
     }
 }

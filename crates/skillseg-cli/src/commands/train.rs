@@ -41,6 +41,11 @@ pub struct Args {
     /// How the combined recognition searches the segments pool.
     #[arg(long, value_enum, default_value_t = SearchChoice::Exact)]
     pub search: SearchChoice,
+    /// The features both SVMs see: `paper` (the paper's 35), `transfer` (default with the exact
+    /// search; carries over between robots), or feature groups joined by `+`
+    /// (kinematics, wrench, sums, table1, extent, log_scale, direction, force_profile). `--search paper` defaults to the paper's features.
+    #[arg(long)]
+    pub features: Option<skillseg_recognize::FeatureSet>,
     /// Choose C and γ of the window SVM by 5-fold cross-validation on a grid first.
     #[arg(long)]
     pub grid_search: bool,
@@ -88,6 +93,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         // The paper's recogniser trains its segment SVM on whole skills only.
         augment_segments: args.search == SearchChoice::Exact,
         centre_window_labels: args.search == SearchChoice::Exact,
+        features: args.features.clone().unwrap_or(match args.search {
+            SearchChoice::Paper => skillseg_recognize::FeatureSet::Paper,
+            SearchChoice::Exact => skillseg_recognize::FeatureSet::Transfer,
+        }),
         ..RecognizerParams::default()
     };
     // Settings are checked before the data are read.
