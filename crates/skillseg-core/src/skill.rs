@@ -76,6 +76,15 @@ impl Skill {
         Skill::User,
     ];
 
+    /// The contact skills a classifier tells apart (the classified skills but `move`).
+    pub const CONTACT_CLASSIFIED: [Skill; 5] = [
+        Skill::Press,
+        Skill::Slide,
+        Skill::Contour,
+        Skill::PegInHole,
+        Skill::User,
+    ];
+
     /// The gripper skills, recognised symbolically from the gripper status.
     pub const GRIPPER: [Skill; 4] = [
         Skill::Pick,

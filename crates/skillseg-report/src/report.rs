@@ -142,6 +142,7 @@ impl ModelChoice {
 pub fn paper_faithful_params() -> RecognizerParams {
     RecognizerParams {
         mode: SearchMode::Paper,
+        features: skillseg_recognize::FeatureSet::Paper,
         augment_segments: false,
         centre_window_labels: false,
         ..RecognizerParams::default()
