@@ -233,13 +233,21 @@ fn a_press_moves_along_the_force_and_a_slide_across_it() {
     let alignment = index("force_motion_alignment");
     assert_close(press[alignment], 1.0, "press alignment");
     // |v·f| / |v||f| = 1.5 / √(1.5² + 10²): the friction share of the wrench.
-    assert_close(slide[alignment], 1.5 / (1.5f64.powi(2) + 100.0).sqrt(), "slide");
+    assert_close(
+        slide[alignment],
+        1.5 / (1.5f64.powi(2) + 100.0).sqrt(),
+        "slide",
+    );
     // The press travels 19.8 mm along the force; the slide's 99 mm project onto the force
     // only through the friction share.
     let depth = index("log_depth_along_force");
     assert_close(press[depth], 20.8f64.ln(), "press depth");
     let friction_share = 1.5 / (1.5f64.powi(2) + 100.0).sqrt();
-    assert_close(slide[depth], (1.0 + 99.0 * friction_share).ln(), "slide depth");
+    assert_close(
+        slide[depth],
+        (1.0 + 99.0 * friction_share).ln(),
+        "slide depth",
+    );
     // Both hold the force direction and go straight.
     for (name, row) in [("press", &press), ("slide", &slide)] {
         assert!(row[index("force_direction_spread")] < 1e-9, "{name} spread");
@@ -258,12 +266,18 @@ fn a_contour_turns_its_force_and_a_search_reverses_laterally() {
     }));
     // Half a circle: resultant 2/π of the summed magnitudes.
     let spread = contour[index("force_direction_spread")];
-    assert!((spread - (1.0 - 2.0 / std::f64::consts::PI)).abs() < 0.02, "{spread}");
+    assert!(
+        (spread - (1.0 - 2.0 / std::f64::consts::PI)).abs() < 0.02,
+        "{spread}"
+    );
     assert!(contour[index("path_straightness")] < 0.7);
     // A peg pushed down with a lateral wiggle back and forth at 2 Hz.
     let search = features(&motion(|t| {
         let lateral = 0.02 * (std::f64::consts::TAU * 2.0 * t).cos();
-        (Vector3::new(lateral, 0.0, -0.002), Vector3::new(0.0, 0.0, 6.0))
+        (
+            Vector3::new(lateral, 0.0, -0.002),
+            Vector3::new(0.0, 0.0, 6.0),
+        )
     }));
     assert!(search[index("lateral_reversal")] > 0.9);
     let steady = features(&motion(|_| {
@@ -276,18 +290,36 @@ fn a_contour_turns_its_force_and_a_search_reverses_laterally() {
 fn scale_features_are_logarithms_and_profiles_are_normalised_by_the_peak() {
     // |f| rises linearly 0 → 20 N over 2 s: mean/peak = ½, peak at the end.
     let ramp = features(&motion(|t| {
-        (Vector3::zeros(), Vector3::new(0.0, 0.0, 10.0 * t * 100.0 / 99.0))
+        (
+            Vector3::zeros(),
+            Vector3::new(0.0, 0.0, 10.0 * t * 100.0 / 99.0),
+        )
     }));
     let stronger = features(&motion(|t| {
-        (Vector3::zeros(), Vector3::new(0.0, 0.0, 40.0 * t * 100.0 / 99.0))
+        (
+            Vector3::zeros(),
+            Vector3::new(0.0, 0.0, 40.0 * t * 100.0 / 99.0),
+        )
     }));
     for row in [&ramp, &stronger] {
         assert_close(row[index("force_mean_over_peak")], 0.5, "mean over peak");
-        assert_close(row[index("peak_force_time_fraction")], 1.0, "peak at the end");
+        assert_close(
+            row[index("peak_force_time_fraction")],
+            1.0,
+            "peak at the end",
+        );
     }
     // A robot with four times the force reads the same profile, and a shifted log.
     assert_close(ramp[index("log_peak_force")], 21.0f64.ln(), "log peak");
-    assert_close(stronger[index("log_peak_force")], 81.0f64.ln(), "log peak ×4");
+    assert_close(
+        stronger[index("log_peak_force")],
+        81.0f64.ln(),
+        "log peak ×4",
+    );
     assert_close(ramp[index("log_duration")], 3.0f64.ln(), "log of 2 s");
-    assert_eq!(ramp[index("force_motion_alignment")], 0.0, "no motion, no alignment");
+    assert_eq!(
+        ramp[index("force_motion_alignment")],
+        0.0,
+        "no motion, no alignment"
+    );
 }

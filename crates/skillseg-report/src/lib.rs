@@ -10,6 +10,9 @@
 //! - [`write_report`] reproduces the experiments on simulated teachers and the real HIRO
 //!   recordings and writes `report.md` with its figures.
 //!
+//! - The report's transfer section (leave one setup family out, the feature ablation, real
+//!   recordings under sim-only models of several seeds) is built by [`transfer_section`].
+//!
 //! Progress is reported through callbacks; the library draws no progress bars.
 
 mod cv;
@@ -17,6 +20,7 @@ mod evaluation;
 mod figures;
 mod report;
 pub mod tables;
+mod transfer;
 
 pub use cv::{FoldResult, assign_folds, cross_validate};
 pub use evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals, UncertaintyCounts};
@@ -25,6 +29,7 @@ pub use report::{
     ModelChoice, RealFileResult, ReportOutcome, ReportSettings, TargetResult,
     paper_faithful_params, real_file_result, write_report,
 };
+pub use transfer::{GroupedDemo, TransferInputs, TransferOutcome, ablation_sets, transfer_section};
 
 use thiserror::Error;
 

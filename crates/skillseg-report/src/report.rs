@@ -10,6 +10,9 @@ use crate::tables::{
     METRICS_HEADER, confusion_table, markdown, metrics_row, per_skill_table, sequence_text,
     timeline_row,
 };
+use crate::transfer::{
+    GroupedDemo, TransferInputs, TransferOutcome, ablation_sets, transfer_section,
+};
 use rayon::prelude::*;
 use skillseg_core::{Demonstration, Segment, Skill};
 use skillseg_eval::{
@@ -498,6 +501,15 @@ pub fn write_report(
         &models[exact_index].1,
         progress,
     )?);
+    let (transfer_md, transfer) = transfer_section_of(
+        settings,
+        &training,
+        &test,
+        &test_named,
+        &real_named,
+        progress,
+    )?;
+    section.push_str(&transfer_md);
     let exact_combined = Totals::of(&held_out[exact_index], Recogniser::Combined);
     let paper_combined = Totals::of(&held_out[0], Recogniser::Combined);
 
@@ -978,6 +990,7 @@ pub fn write_report(
         measured: share(pooled_share),
         met: pooled_share.map(|s| s >= target::PEG_SHARE),
     });
+    targets.extend(transfer_targets(&transfer));
     let target_rows: Vec<Vec<String>> = targets
         .iter()
         .map(|t| {
@@ -1007,6 +1020,127 @@ pub fn write_report(
         figures: figures.written,
         targets,
     })
+}
+
+/// Training seeds of the transfer section's real-data check (the report's own seed first).
+const TRANSFER_SEEDS: [u64; 5] = [42, 11, 1, 2, 3];
+
+/// The transfer section: leave one setup family out over every simulated recording, the
+/// feature ablation, and the real recordings under sim-only models from several seeds.
+fn transfer_section_of(
+    settings: &ReportSettings,
+    training: &[SimulatedDemo],
+    test: &[SimulatedDemo],
+    test_named: &[(String, &Demonstration)],
+    real_named: &[(String, &Demonstration)],
+    progress: Progress<'_>,
+) -> Result<(String, TransferOutcome), ReportError> {
+    let training_demos: Vec<Demonstration> =
+        training.iter().map(|d| d.demonstration.clone()).collect();
+    let grouped: Vec<GroupedDemo<'_>> = training
+        .iter()
+        .chain(test)
+        .map(|d| GroupedDemo {
+            name: d.name.clone(),
+            demo: &d.demonstration,
+            group: d.kind.name().to_owned(),
+        })
+        .collect();
+    let seed_count = if settings.quick {
+        2
+    } else {
+        TRANSFER_SEEDS.len()
+    };
+    let mut seeds = Vec::new();
+    for &seed in TRANSFER_SEEDS.iter().take(seed_count) {
+        let demos = if seed == settings.seed {
+            training_demos.clone()
+        } else {
+            let other = ReportSettings {
+                seed,
+                ..settings.clone()
+            };
+            simulate_users(
+                &other,
+                &settings.training_users(),
+                settings.training_kinds(),
+                settings.rate_hz,
+                &format!("simulating training users, seed {seed}"),
+                progress,
+            )?
+            .into_iter()
+            .map(|d| d.demonstration)
+            .collect()
+        };
+        seeds.push((seed, demos));
+    }
+    let inputs = TransferInputs {
+        training: &training_demos,
+        test: test_named,
+        grouped: &grouped,
+        group_name: "task kind",
+        real: real_named,
+        seeds: &seeds,
+        eval: &settings.eval,
+        ablation: ablation_sets(settings.quick),
+    };
+    transfer_section(&inputs, &ModelChoice::Exact.params(), progress)
+}
+
+/// The transfer targets (issue 10), measured on the default recogniser.
+fn transfer_targets(transfer: &TransferOutcome) -> Vec<TargetResult> {
+    let mut targets = vec![
+        TargetResult {
+            target: "leave one family out: every contact skill's recall ≥ 0.8".into(),
+            measured: transfer
+                .worst_recall
+                .map_or_else(|| "not measured".to_owned(), |r| format!("lowest {r:.2}")),
+            met: transfer.worst_recall.map(|r| r >= 0.8),
+        },
+        TargetResult {
+            target: "leave one family out: C ≥ 0.95".into(),
+            measured: transfer
+                .worst_group_accuracy
+                .map_or_else(|| "not measured".to_owned(), |c| format!("lowest {c:.3}")),
+            met: transfer.worst_group_accuracy.map(|c| c >= 0.95),
+        },
+        TargetResult {
+            target: "held-out simulated users: < 5 % of segments uncertain".into(),
+            measured: format!("{:.1} %", 100.0 * transfer.in_domain_flagged),
+            met: Some(transfer.in_domain_flagged < 0.05),
+        },
+    ];
+    if !transfer.real_by_seed.is_empty() {
+        let share_ok = transfer
+            .real_by_seed
+            .iter()
+            .all(|(_, share, _, _)| share.is_some_and(|s| s >= target::PEG_SHARE));
+        let exact_ok = transfer
+            .real_by_seed
+            .iter()
+            .all(|&(_, _, exact, files)| exact * 10 >= files * 8);
+        let listed: Vec<String> = transfer
+            .real_by_seed
+            .iter()
+            .map(|(seed, share, exact, files)| {
+                format!(
+                    "seed {seed}: {} , {exact}/{files}",
+                    share.map_or_else(|| "–".to_owned(), |s| format!("{:.1} %", 100.0 * s))
+                )
+            })
+            .collect();
+        targets.push(TargetResult {
+            target: format!(
+                "real data, sim-only models of {} seeds: ≥ {:.0} % of contact samples right and \
+                 ≥ 8/10 exact sequences each",
+                transfer.real_by_seed.len(),
+                100.0 * target::PEG_SHARE
+            ),
+            measured: listed.join("; "),
+            met: Some(share_ok && exact_ok),
+        });
+    }
+    targets
 }
 
 /// How many times the report's rate the sample-rate section records at.
