@@ -385,7 +385,9 @@ function drawProgram() {
   const table = $("program");
   const program = session ? session.program : [];
   if (representation === "timeline") return drawTimelineList(table);
-  $("program-title").textContent = `task program: ${program.length} skills`;
+  const uncertain = program.filter((entry) => entry.uncertain).length;
+  $("program-title").textContent = `task program: ${program.length} skills` +
+    (uncertain ? ` (${uncertain} uncertain: please confirm or relabel)` : "");
   table.tHead.innerHTML =
     "<tr><th>#</th><th>skill</th><th>time [s]</th><th>duration [s]</th><th>peak |f| [N]</th><th>mean |f| [N]</th><th>path [mm]</th><th>stage</th><th></th></tr>";
   const body = table.tBodies[0];
@@ -396,7 +398,7 @@ function drawProgram() {
     const canMerge = entry.editable && next && next.editable && next.take === entry.take;
     // Rows are rebuilt only when they change, so a relabel menu open during a recording stays.
     const key = JSON.stringify([entry.label, entry.stage, entry.start, entry.end, entry.take, entry.editable,
-      canMerge, position === selected, position === session.pending_replace]);
+      canMerge, position === selected, position === session.pending_replace, entry.uncertain]);
     const existing = body.rows[position];
     if (existing && existing.dataset.key === key) return;
     const row = document.createElement("tr");
@@ -407,6 +409,11 @@ function drawProgram() {
     row.dataset.stage = entry.stage;
     if (position === selected) row.classList.add("selected");
     if (position === session.pending_replace) row.classList.add("pending");
+    // Beyond what the model was trained on: the label is a guess the teacher should check.
+    if (entry.uncertain) {
+      row.classList.add("uncertain");
+      row.title = `uncertain: novelty ${entry.novelty.toFixed(1)} (above 1 is unlike the training data)`;
+    }
     row.onclick = () => select(position);
     const p = entry.parameters;
     cell(row, String(position + 1));
@@ -436,6 +443,10 @@ function drawProgram() {
     stage.textContent = entry.stage;
     cell(row, stage);
     const actions = cell(row, "");
+    if (entry.editable && entry.uncertain) {
+      actions.append(button("confirm", "the label is right: keep it", () =>
+        edit({ op: "relabel", position, label: entry.label })));
+    }
     if (entry.editable) {
       if (canMerge) {
         actions.append(button("merge ↓", "merge with the next skill", () => edit({ op: "merge", position })));

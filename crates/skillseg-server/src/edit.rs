@@ -26,7 +26,8 @@ pub struct SegmentRef {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Edit {
-    /// Give a segment another skill label.
+    /// Give a segment another skill label, or confirm an `uncertain` one with its own label;
+    /// either way it is no longer uncertain.
     Relabel {
         /// The segment.
         segment: SegmentRef,
@@ -141,7 +142,9 @@ pub fn apply(
     match *edit {
         Edit::Relabel { segment, label } => {
             let position = find(program, segment)?;
+            // The teacher has decided: relabelling (to the same label, too) confirms it.
             program[position].segment.label = label;
+            program[position].segment.uncertain = false;
         }
         Edit::Delete { segment } => {
             let position = find(program, segment)?;
@@ -304,6 +307,22 @@ mod tests {
             .iter()
             .map(|s| (s.segment.label, s.segment.start_index, s.segment.end_index))
             .collect()
+    }
+
+    #[test]
+    fn relabelling_an_uncertain_segment_confirms_it() {
+        let takes = fixture();
+        let mut program = edited_program(&takes, &[]);
+        program[1].segment.uncertain = true;
+        program[1].segment.novelty = Some(2.5);
+        let confirm = Edit::Relabel {
+            segment: at(0, 3),
+            label: Skill::Press,
+        };
+        apply(&mut program, &confirm, &takes).unwrap();
+        assert_eq!(program[1].segment.label, Skill::Press);
+        assert!(!program[1].segment.uncertain, "the teacher confirmed it");
+        assert_eq!(program[1].segment.novelty, Some(2.5), "the measure is kept");
     }
 
     #[test]
