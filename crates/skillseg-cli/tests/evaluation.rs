@@ -59,6 +59,10 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
         "## Table 3 analogue",
         "## Table 4 analogue",
         "## Real data: HIRO snap",
+        "## Transfer: setups, teachers and robots the model never saw",
+        "### Feature ablation (paper §3.3)",
+        "| transfer | 46 |",
+        "| paper | 35 |",
     ] {
         assert!(report.contains(section), "missing {section}:\n{report}");
     }
@@ -69,7 +73,9 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
         .filter(|l| l.starts_with("| ") && !l.starts_with("| target"))
         .take_while(|l| !l.contains("recogniser"))
         .collect();
-    assert_eq!(targets.len(), 6, "{targets:?}");
+    // Issue 4's six, issue 10's three, and the seeds on real data when it is there.
+    let expected = if real.is_dir() { 10 } else { 9 };
+    assert_eq!(targets.len(), expected, "{targets:?}");
     for row in &targets {
         let cells: Vec<&str> = row.split('|').map(str::trim).collect();
         let verdict = cells[3];
@@ -183,8 +189,45 @@ fn evaluate_cv_and_compare_on_simulated_batches() {
     );
     // Each fold tests on exactly one user, trained on the other's 10 files.
     assert!(
-        stdout.contains("| 1 | 10 | 10 | [") && stdout.contains("| 2 | 10 | 10 | ["),
+        stdout.contains("| 1 | 10 | 10 | ") && stdout.contains("| 2 | 10 | 10 | "),
         "{stdout}"
+    );
+
+    // Leaving a manifest field out: one fold per value, named in the table, with recall.
+    let stdout = run_ok(&[
+        "cv",
+        "--data",
+        path(&data),
+        "--leave-out",
+        "user",
+        "--mode",
+        "combined",
+    ]);
+    assert!(
+        stdout.contains("2-fold cross-validation by user"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("| test user |"), "{stdout}");
+    assert!(stdout.contains("| peg_in_hole recall |"), "{stdout}");
+    let rows: Vec<&str> = stdout
+        .lines()
+        .filter(|l| l.starts_with("| 1 | ") || l.starts_with("| 2 | "))
+        .collect();
+    let held_out: Vec<&str> = rows
+        .iter()
+        .map(|row| row.split('|').map(str::trim).nth(4).unwrap())
+        .collect();
+    assert_eq!(held_out.len(), 2, "{stdout}");
+    assert!(
+        held_out.contains(&"1") && held_out.contains(&"2"),
+        "{held_out:?}"
+    );
+    let output = skillseg(&["cv", "--data", path(&data), "--leave-out", "nonsense"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        text(&output.stderr).contains("in no manifest.json that gives its nonsense"),
+        "{}",
+        text(&output.stderr)
     );
 
     let figure = dir.join("compare.svg");
