@@ -1,5 +1,6 @@
 //! `skillseg serve` through the binary: a replayed file is recognised in a session that a
-//! restarted server still has.
+//! restarted server still has; the browser's way in is the printed URL, and requests without
+//! the token, for another host or from another origin are refused.
 
 mod common;
 
@@ -12,8 +13,12 @@ use std::time::{Duration, Instant};
 /// A running `skillseg serve`, killed when dropped.
 struct Server {
     child: Child,
-    /// `http://127.0.0.1:PORT/`, and the session started with it after `#`.
+    /// `http://127.0.0.1:PORT/?token=TOKEN`, and the session started with it after `#`.
     url: String,
+    /// `127.0.0.1:PORT`.
+    authority: String,
+    /// `name=token`: the cookie the printed URL gave.
+    cookie: String,
 }
 
 impl Drop for Server {
@@ -32,7 +37,8 @@ fn serve(args: &[&str]) -> Server {
     start(command)
 }
 
-/// Starts a server command and waits for the line with its address.
+/// Starts a server command, waits for the line with its address and logs in through it, as a
+/// browser opening the URL does.
 fn start(mut command: Command) -> Server {
     let mut child = command
         .stdout(Stdio::piped())
@@ -48,28 +54,68 @@ fn start(mut command: Command) -> Server {
         .strip_prefix("skillseg live UI: ")
         .unwrap_or_else(|| panic!("unexpected first line {line:?}"))
         .to_owned();
-    Server { child, url }
+    let (authority, page) = url
+        .strip_prefix("http://")
+        .and_then(|rest| rest.split_once('/'))
+        .unwrap_or_else(|| panic!("not an http URL: {url}"));
+    let authority = authority.to_owned();
+    let page = format!("/{}", page.split('#').next().unwrap());
+    assert!(page.starts_with("/?token="), "{url}");
+    let (status, head, _) = exchange(
+        &authority,
+        &request("GET", &page, &[("Host", &authority)], ""),
+    );
+    assert_eq!(status, 303, "{head}");
+    let cookie = head
+        .lines()
+        .find_map(|line| line.strip_prefix("set-cookie: "))
+        .unwrap_or_else(|| panic!("no cookie: {head}"));
+    assert!(cookie.contains("HttpOnly; SameSite=Strict"), "{cookie}");
+    let cookie = cookie.split(';').next().unwrap().to_owned();
+    Server {
+        child,
+        url,
+        authority,
+        cookie,
+    }
 }
 
-/// GET over plain HTTP/1.1; returns the body parsed as JSON.
-fn get(server: &Server, route: &str) -> serde_json::Value {
-    let authority = server
-        .url
-        .trim_start_matches("http://")
-        .split('/')
-        .next()
-        .unwrap();
-    let mut stream = TcpStream::connect(authority).unwrap();
-    write!(
-        stream,
-        "GET {route} HTTP/1.1\r\nHost: {authority}\r\nConnection: close\r\n\r\n"
+/// An HTTP/1.1 request with `headers` and `body`.
+fn request(method: &str, route: &str, headers: &[(&str, &str)], body: &str) -> String {
+    let mut text = format!("{method} {route} HTTP/1.1\r\n");
+    for (name, value) in headers {
+        text.push_str(&format!("{name}: {value}\r\n"));
+    }
+    text + &format!(
+        "Content-Length: {}\r\nConnection: close\r\n\r\n{body}",
+        body.len()
     )
-    .unwrap();
+}
+
+/// Sends `request` to `authority`; returns the status, the head and the body of the answer.
+fn exchange(authority: &str, request: &str) -> (u16, String, String) {
+    let mut stream = TcpStream::connect(authority).unwrap();
+    stream.write_all(request.as_bytes()).unwrap();
     let mut response = String::new();
     stream.read_to_string(&mut response).unwrap();
     let (head, body) = response.split_once("\r\n\r\n").unwrap();
-    assert!(head.starts_with("HTTP/1.1 200"), "{head}");
-    serde_json::from_str(body).unwrap()
+    let status = head
+        .split(' ')
+        .nth(1)
+        .and_then(|code| code.parse().ok())
+        .unwrap();
+    (status, head.to_owned(), body.to_owned())
+}
+
+/// GET with the login cookie; returns the body parsed as JSON.
+fn get(server: &Server, route: &str) -> serde_json::Value {
+    let headers = [
+        ("Host", server.authority.as_str()),
+        ("Cookie", &server.cookie),
+    ];
+    let (status, head, body) = exchange(&server.authority, &request("GET", route, &headers, ""));
+    assert_eq!(status, 200, "{head}");
+    serde_json::from_str(&body).unwrap()
 }
 
 #[test]
@@ -113,15 +159,135 @@ fn serve_replays_a_file_and_keeps_the_session_across_a_restart() {
     let program = view["program"].as_array().unwrap();
     assert!(program.iter().any(|s| s["label"] == "press"), "{view}");
     assert!(program.iter().all(|s| s["stage"] == "final"));
+    refuses_what_does_not_belong(&server, &std::fs::read_to_string(&file).unwrap());
     drop(server);
 
-    let restarted = serve(&["--model", path(&model), "--sessions", path(&sessions)]);
+    // With a token file: created private, and the URL has its token.
+    let token_file = out.join("token");
+    let restarted = serve(&[
+        "--model",
+        path(&model),
+        "--sessions",
+        path(&sessions),
+        "--token-file",
+        path(&token_file),
+    ]);
     assert!(!restarted.url.contains('#'));
+    let token = std::fs::read_to_string(&token_file).unwrap();
+    assert!(
+        restarted
+            .url
+            .ends_with(&format!("/?token={}", token.trim())),
+        "{}",
+        restarted.url
+    );
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(&token_file).unwrap().permissions().mode();
+        assert_eq!(mode & 0o777, 0o600, "{mode:o}");
+    }
     let list = get(&restarted, "/api/sessions");
-    assert_eq!(list[0]["id"], id);
-    assert_eq!(list[0]["segments"], program.len());
+    // Besides the session the checks above recorded into.
+    let summary = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|summary| summary["id"] == id)
+        .unwrap_or_else(|| panic!("{id} not in {list}"));
+    assert_eq!(summary["segments"], program.len());
     let again = get(&restarted, &format!("/api/sessions/{id}"));
     assert_eq!(again["program"], view["program"]);
+}
+
+/// The checks against a running server: no token, a wrong token, a foreign Host and a
+/// cross-origin text/plain replay are refused; the same requests done right work.
+fn refuses_what_does_not_belong(server: &Server, csv: &str) {
+    let authority = server.authority.as_str();
+    let token = server
+        .url
+        .split("?token=")
+        .nth(1)
+        .unwrap()
+        .split('#')
+        .next()
+        .unwrap();
+    let bearer = format!("Bearer {token}");
+    let status = |method: &str, route: &str, headers: &[(&str, &str)], body: &str| {
+        exchange(authority, &request(method, route, headers, body)).0
+    };
+    let host = ("Host", authority);
+    assert_eq!(status("GET", "/api/sessions", &[host], ""), 401, "no token");
+    let wrong = (
+        "Authorization",
+        "Bearer 0000000000000000000000000000000000000000",
+    );
+    assert_eq!(
+        status("GET", "/api/sessions", &[host, wrong], ""),
+        401,
+        "wrong token"
+    );
+    let right = ("Authorization", bearer.as_str());
+    let foreign = ("Host", "evil.example:8080");
+    assert_eq!(
+        status("GET", "/api/sessions", &[foreign, right], ""),
+        403,
+        "foreign Host"
+    );
+    assert_eq!(status("GET", "/api/sessions", &[host, right], ""), 200);
+
+    let json = ("Content-Type", "application/json");
+    let (created, _, body) = exchange(
+        authority,
+        &request("POST", "/api/sessions", &[host, right, json], "{}"),
+    );
+    assert_eq!(created, 201, "{body}");
+    let id = serde_json::from_str::<serde_json::Value>(&body).unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    let replay = format!("/api/sessions/{id}/replay?speed=1000");
+    let cookie = ("Cookie", server.cookie.as_str());
+    let evil = ("Origin", "http://evil.example");
+    let plain = ("Content-Type", "text/plain");
+    let refused = status("POST", &replay, &[host, cookie, evil, plain], csv);
+    assert!(
+        refused == 403 || refused == 415,
+        "cross-origin text/plain replay: {refused}"
+    );
+    assert_eq!(
+        status("POST", &replay, &[host, right, plain], csv),
+        415,
+        "text/plain"
+    );
+    let own = ("Origin", &*format!("http://{authority}"));
+    let csv_type = ("Content-Type", "text/csv");
+    assert_eq!(
+        status("POST", &replay, &[host, cookie, own, csv_type], csv),
+        202
+    );
+}
+
+#[test]
+fn serve_refuses_no_token_beyond_loopback_before_training() {
+    let out = scratch("serve-no-token");
+    let result = skillseg(&[
+        "serve",
+        "--addr",
+        "0.0.0.0:0",
+        "--no-token",
+        "--sessions",
+        path(&out),
+    ]);
+    assert_eq!(result.status.code(), Some(2));
+    let message = text(&result.stderr);
+    assert!(
+        message.contains("--no-token is only for a loopback"),
+        "{message}"
+    );
+    assert!(!message.contains("training"), "{message}");
+    let result = skillseg(&["serve", "--allow-host", "a:80", "--sessions", path(&out)]);
+    assert_eq!(result.status.code(), Some(2), "{}", text(&result.stderr));
 }
 
 #[test]

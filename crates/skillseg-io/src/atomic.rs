@@ -18,13 +18,35 @@ where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
     let path = path.as_ref();
-    write_atomic_inner(path, write).map_err(|source| FileError {
+    write_atomic_inner(path, Visibility::Usual, write).map_err(|source| FileError {
         path: path.to_owned(),
         source,
     })
 }
 
-fn write_atomic_inner<F>(path: &Path, write: F) -> io::Result<()>
+/// Like [`write_atomic`], for secrets: the file is readable and writable by its owner only
+/// (mode 0600 on Unix) from the moment it exists, so no other user can read it even briefly.
+pub fn write_atomic_private<F>(path: impl AsRef<Path>, write: F) -> Result<(), FileError>
+where
+    F: FnOnce(&mut dyn Write) -> io::Result<()>,
+{
+    let path = path.as_ref();
+    write_atomic_inner(path, Visibility::Private, write).map_err(|source| FileError {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Who may read a file written atomically.
+#[derive(Clone, Copy, PartialEq)]
+enum Visibility {
+    /// 0666 less the umask, as any new file.
+    Usual,
+    /// The owner only: the temporary file's own 0600.
+    Private,
+}
+
+fn write_atomic_inner<F>(path: &Path, visibility: Visibility, write: F) -> io::Result<()>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
@@ -41,7 +63,7 @@ where
     let mut builder = tempfile::Builder::new();
     builder.prefix(&prefix).suffix(".tmp");
     #[cfg(unix)]
-    {
+    if visibility == Visibility::Usual {
         use std::os::unix::fs::PermissionsExt;
         builder.permissions(std::fs::Permissions::from_mode(0o666));
     }

@@ -13,7 +13,7 @@ mod format;
 mod reader;
 mod writer;
 
-pub use atomic::{read_json, write_atomic, write_json};
+pub use atomic::{read_json, write_atomic, write_atomic_private, write_json};
 pub use directory::{is_demonstration_file, list_demonstrations};
 pub use error::{FileError, JsonReadError, ReadError, ReadErrorKind};
 pub use format::{COLUMNS, HEADER, LABEL_COLUMN, QUATERNION_TOLERANCE, Shortest};

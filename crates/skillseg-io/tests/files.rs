@@ -1,6 +1,6 @@
 //! Atomic writes, JSON helpers and directory listing.
 
-use skillseg_io::{list_demonstrations, read_json, write_atomic, write_json};
+use skillseg_io::{list_demonstrations, read_json, write_atomic, write_atomic_private, write_json};
 use std::collections::BTreeMap;
 use std::io;
 
@@ -35,6 +35,18 @@ fn atomic_writes_get_ordinary_permissions() {
         0o044,
         "readable by group and others (umask 022): {mode:o}"
     );
+}
+
+#[cfg(unix)]
+#[test]
+fn private_atomic_writes_are_for_the_owner_only() {
+    use std::os::unix::fs::PermissionsExt;
+    let directory = tempfile::tempdir().unwrap();
+    let path = directory.path().join("token");
+    write_atomic_private(&path, |w| w.write_all(b"secret")).unwrap();
+    let mode = std::fs::metadata(&path).unwrap().permissions().mode();
+    assert_eq!(mode & 0o777, 0o600, "{mode:o}");
+    assert_eq!(std::fs::read(&path).unwrap(), b"secret");
 }
 
 #[test]

@@ -21,9 +21,25 @@ async function api(path, options = {}) {
   const response = await fetch(path, options);
   const text = await response.text();
   const body = text ? JSON.parse(text) : null;
+  if (response.status === 401) showLogin();
   if (!response.ok) throw new Error((body && body.error) || response.statusText);
   return body;
 }
+
+// Without the token's cookie the API answers 401: say how to get in. The server sends a right
+// `?token=` on to the page without it, so a token still in the address is a wrong one.
+function showLogin() {
+  document.body.classList.add("locked");
+  $("login").hidden = false;
+  $("login-reason").textContent = new URLSearchParams(location.search).has("token")
+    ? "The token in this address is not this server's: it draws a new one at every start, unless started with --token-file."
+    : "";
+}
+
+$("login-form").onsubmit = (event) => {
+  event.preventDefault();
+  location.href = `/?token=${encodeURIComponent($("login-token").value.trim())}${location.hash}`;
+};
 
 function showError(err) {
   const box = $("error");
@@ -518,7 +534,11 @@ $("replay").onclick = () =>
   action(async () => {
     const file = $("replay-file").files[0];
     if (!file) throw new Error("choose a CSV file first");
-    await api(`/api/sessions/${session.id}/replay?speed=${speed()}`, { method: "POST", body: file });
+    await api(`/api/sessions/${session.id}/replay?speed=${speed()}`, {
+      method: "POST",
+      headers: { "content-type": "text/csv" }, // the file's own type depends on the system
+      body: file,
+    });
   });
 $("stop").onclick = () => action(() => jsonPost(`/api/sessions/${session.id}/stop`));
 $("undo").onclick = () => edit({ op: "undo" });

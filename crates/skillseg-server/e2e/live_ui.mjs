@@ -16,7 +16,9 @@ const env = (name) => {
   if (!value) throw new Error(`${name} is not set`);
   return value;
 };
-const url = env("SKILLSEG_URL");
+const printed = env("SKILLSEG_URL");
+const origin = new URL(printed).origin;
+const otherOrigin = env("SKILLSEG_OTHER_ORIGIN");
 const csv = env("SKILLSEG_CSV");
 const expected = env("SKILLSEG_EXPECTED").split(",");
 const artifacts = env("SKILLSEG_ARTIFACTS");
@@ -45,8 +47,21 @@ try {
   const errors = [];
   page.on("pageerror", (err) => errors.push(err.message));
 
-  step("the page loads with an empty session");
-  await page.goto(url);
+  step("without the token the page says how to get in");
+  await page.goto(`${origin}/`);
+  await page.waitForSelector("#login:not([hidden])");
+  assert.ok(await page.isHidden("#sources"), "the controls are hidden");
+  assert.match(await page.textContent("#login"), /\?token=/);
+  await page.screenshot({ path: path.join(artifacts, "login.png"), fullPage: true });
+  await page.goto(`${origin}/?token=not-the-token-of-this-server`);
+  await page.waitForFunction(() => document.getElementById("login-reason").textContent.includes("not this server's"));
+
+  step("the printed URL logs in; the page loads with an empty session");
+  await page.goto(printed);
+  assert.equal(new URL(page.url()).search, "", "the token left the address bar");
+  const cookies = await context.cookies(origin);
+  assert.equal(cookies.length, 1, JSON.stringify(cookies));
+  assert.ok(cookies[0].httpOnly && cookies[0].sameSite === "Strict", JSON.stringify(cookies));
   await page.waitForFunction(() => document.getElementById("status").textContent.includes("no recording"));
 
   step("replaying the stamping demonstration at 5x");
@@ -152,6 +167,46 @@ try {
   assert.ok(exported.segments.every((s, i) => i === 0 || s.start_index === exported.segments[i - 1].end_index), "the export tiles");
   assert.equal(await page.$$eval("#timeline rect.removed", (all) => all.length), 1, "the replaced part is marked");
   await page.screenshot({ path: path.join(artifacts, "replaced.png"), fullPage: true });
+
+  step("a page of another origin can neither record, nor read, nor edit");
+  const authorized = (route, options) =>
+    page.evaluate(async ([route, options]) => {
+      const response = await fetch(route, options);
+      return { status: response.status, body: await response.json() };
+    }, [route, options || {}]);
+  const recorded = await page.evaluate(() => location.hash.slice(1));
+  const created = await authorized("/api/sessions", { method: "POST", headers: { "content-type": "application/json" }, body: "{}" });
+  assert.equal(created.status, 201);
+  const empty = created.body.id;
+  const unchanged = { recorded: await authorized(`/api/sessions/${recorded}`), list: await authorized("/api/sessions") };
+  const other = await context.newPage();
+  // Statuses the server gave (also of requests whose answer the page may not see); the reads
+  // the browser withholds for want of CORS show as failed requests instead.
+  const answers = [];
+  const withheld = [];
+  const toServer = (request) => new URL(request.url()).origin === origin;
+  other.on("response", (response) => {
+    if (toServer(response.request())) {
+      answers.push(`${response.request().method()} ${new URL(response.url()).pathname} ${response.status()}`);
+    }
+  });
+  other.on("requestfailed", (request) => {
+    if (toServer(request)) withheld.push(`${request.method()} ${new URL(request.url()).pathname}`);
+  });
+  const query = new URLSearchParams({ target: origin, recorded, empty });
+  await other.goto(`${otherOrigin}?${query}`);
+  const outcome = await (await other.waitForFunction(() => window.outcome, null, { timeout: 30_000 })).jsonValue();
+  step(`the server answered the other origin: ${answers.join("; ")}; withheld: ${withheld.join("; ")}`);
+  assert.ok(!outcome.failed, outcome.failed);
+  assert.ok(outcome.read.length === 3 && outcome.read.every((r) => r.blocked), `read: ${JSON.stringify(outcome.read)}`);
+  assert.equal(outcome.events, "error", "the event stream");
+  assert.equal(answers.length, 6, `the posts that reached the server: ${answers}`);
+  assert.ok(answers.every((a) => a.endsWith(" 403")), `not refused: ${answers}`);
+  await other.close();
+  const after = { recorded: await authorized(`/api/sessions/${recorded}`), list: await authorized("/api/sessions") };
+  assert.deepEqual(after, unchanged, "the other origin changed something");
+  const untouched = await authorized(`/api/sessions/${empty}`);
+  assert.deepEqual(untouched.body.takes, [], "recorded into the empty session");
 
   assert.deepEqual(errors, [], "errors in the page");
   step(`ok; screenshots in ${artifacts}`);

@@ -9,23 +9,29 @@
 //!   the robot-driver protocol (`PROTOCOL.md`);
 //! - [`sources`]: recorded files and the built-in simulated live demonstration;
 //! - [`routes`]: the HTTP API, server-sent events and the embedded page;
+//! - [`guard`]: who may use it: the token, the Host and Origin checks, idle request bodies;
+//! - [`tls`]: the certificate and key for HTTPS;
 //! - [`plot`]: decimation of what the page draws.
 
 #![warn(missing_docs)]
 
 pub mod edit;
+pub mod guard;
 pub mod plot;
 pub mod routes;
 pub mod runner;
 pub mod session;
 pub mod sources;
+pub mod tls;
 
+use axum::Router;
 use session::Hub;
 use skillseg_recognize::RecognizerModel;
-use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
 
+pub use axum_server::tls_rustls::RustlsConfig;
+pub use guard::{Guard, Token};
 pub use sources::{Replay, SimulatedTask, SimulationRequest};
 
 /// The address `skillseg serve` binds to by default: loopback only.
@@ -33,8 +39,10 @@ pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
 
 /// What a server starts with.
 pub struct ServerConfig {
-    /// Where to listen.
-    pub addr: SocketAddr,
+    /// Where to listen, and who may use the server there.
+    pub guard: Guard,
+    /// Certificate and key for HTTPS ([`tls::load`]); plain HTTP without.
+    pub tls: Option<RustlsConfig>,
     /// The directory holding one subdirectory per session.
     pub sessions: PathBuf,
     /// The recogniser's model.
@@ -51,62 +59,133 @@ pub enum StartSource {
     Simulation(SimulationRequest),
 }
 
-/// Binds, prints the page's address (with the started session, if any) and serves until
-/// Ctrl-C. Builds its own async runtime: the caller is synchronous.
+/// Binds, prints the page's address (with the token and the started session, if any) and
+/// serves until Ctrl-C. Builds its own async runtime: the caller is synchronous.
 pub fn serve(config: ServerConfig) -> Result<(), String> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
         .map_err(|err| format!("cannot start the async runtime: {err}"))?;
-    runtime.block_on(serve_async(config))
+    runtime.block_on(async {
+        let server = Server::bind(config).await?;
+        // The line tests and scripts look for; flushed so a pipe sees it at once.
+        println!("skillseg live UI: {}", server.url());
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+        server
+            .run(async {
+                let _ = tokio::signal::ctrl_c().await;
+                eprintln!("stopping: saving the running recordings");
+            })
+            .await
+    })
 }
 
-async fn serve_async(config: ServerConfig) -> Result<(), String> {
-    std::fs::create_dir_all(&config.sessions)
-        .map_err(|err| format!("{}: {err}", config.sessions.display()))?;
-    let hub = Arc::new(Hub::new(config.sessions.clone(), config.model));
-    let listener = tokio::net::TcpListener::bind(config.addr)
-        .await
-        .map_err(|err| format!("cannot listen on {}: {err}", config.addr))?;
-    let addr = listener
-        .local_addr()
-        .map_err(|err| format!("cannot read the bound address: {err}"))?;
-    if !addr.ip().is_loopback() {
-        eprintln!(
-            "warning: listening on {addr}, reachable from other machines; the page has no login"
-        );
+/// A bound server, not yet serving: its URL is known (the port too, when 0 was asked for).
+pub struct Server {
+    listener: std::net::TcpListener,
+    tls: Option<RustlsConfig>,
+    hub: Arc<Hub>,
+    app: Router,
+    idle_timeout: std::time::Duration,
+    url: String,
+}
+
+impl Server {
+    /// Opens the sessions, binds the address and starts the source, if any.
+    pub async fn bind(config: ServerConfig) -> Result<Server, String> {
+        std::fs::create_dir_all(&config.sessions)
+            .map_err(|err| format!("{}: {err}", config.sessions.display()))?;
+        let hub = Arc::new(Hub::new(config.sessions.clone(), config.model));
+        let requested = config.guard.addr();
+        let listener = std::net::TcpListener::bind(requested)
+            .and_then(|listener| listener.set_nonblocking(true).map(|()| listener))
+            .map_err(|err| format!("cannot listen on {requested}: {err}"))?;
+        let addr = listener
+            .local_addr()
+            .map_err(|err| format!("cannot read the bound address: {err}"))?;
+        let guard = config.guard.bound_to(addr).with_https(config.tls.is_some());
+        if !addr.ip().is_loopback() && config.tls.is_none() {
+            eprintln!(
+                "warning: listening on {addr}, reachable from other machines over plain HTTP: \
+                 the token and the data cross the network readable by anyone on it; use \
+                 --tls-cert/--tls-key or an HTTPS reverse proxy (README, Live UI)"
+            );
+        }
+        let mut session = None;
+        if let Some(start) = config.start {
+            let replay = match start {
+                StartSource::Replay(replay) => replay,
+                StartSource::Simulation(request) => {
+                    tokio::task::spawn_blocking(move || request.simulate())
+                        .await
+                        .map_err(|err| err.to_string())??
+                }
+            };
+            let handle = hub
+                .create(Some(replay.source.clone()))
+                .map_err(|err| err.to_string())?;
+            sources::start_replay(&hub, &handle, replay).map_err(|err| err.to_string())?;
+            session = Some(handle.lock().id.clone());
+        }
+        let url = guard.url(session.as_deref());
+        let idle_timeout = guard.idle_timeout();
+        Ok(Server {
+            listener,
+            tls: config.tls,
+            app: routes::router(Arc::clone(&hub), guard),
+            hub,
+            idle_timeout,
+            url,
+        })
     }
-    let mut url = format!("http://{addr}/");
-    if let Some(start) = config.start {
-        let replay = match start {
-            StartSource::Replay(replay) => replay,
-            StartSource::Simulation(request) => {
-                tokio::task::spawn_blocking(move || request.simulate())
-                    .await
-                    .map_err(|err| err.to_string())??
+
+    /// The page's address: the token that logs a browser in, and the started session after
+    /// `#`.
+    pub fn url(&self) -> &str {
+        &self.url
+    }
+
+    /// Serves until `shutdown` completes, then stops, finishes and saves every running
+    /// recording.
+    pub async fn run(self, shutdown: impl std::future::Future<Output = ()>) -> Result<(), String> {
+        let Server {
+            listener,
+            tls,
+            hub,
+            app,
+            idle_timeout: idle,
+            url: _,
+        } = self;
+        let service = app.into_make_service();
+        // A connection that sends no request within the idle timeout is closed, as is a body
+        // that stops sending (see `guard`).
+        let serving = async move {
+            match tls {
+                Some(tls) => {
+                    axum_server::from_tcp_rustls(listener, tls)?
+                        .first_request_timeout(idle)
+                        .serve(service)
+                        .await
+                }
+                None => {
+                    axum_server::from_tcp(listener)?
+                        .first_request_timeout(idle)
+                        .serve(service)
+                        .await
+                }
             }
         };
-        let handle = hub
-            .create(Some(replay.source.clone()))
-            .map_err(|err| err.to_string())?;
-        sources::start_replay(&hub, &handle, replay).map_err(|err| err.to_string())?;
-        url.push_str(&format!("#{}", handle.lock().id));
-    }
-    // The line tests and scripts look for; flushed so a pipe sees it at once.
-    println!("skillseg live UI: {url}");
-    use std::io::Write;
-    let _ = std::io::stdout().flush();
-    let app = routes::router(Arc::clone(&hub));
-    // No graceful wait for open connections: a page's event stream or a driver's stream never
-    // ends by itself. Every running recording is stopped, finished and saved instead.
-    tokio::select! {
-        served = axum::serve(listener, app) => served.map_err(|err| err.to_string())?,
-        _ = tokio::signal::ctrl_c() => {
-            eprintln!("stopping: saving the running recordings");
-            tokio::task::spawn_blocking(move || hub.stop_all())
-                .await
-                .map_err(|err| err.to_string())?;
+        // No graceful wait for open connections: a page's event stream or a driver's stream
+        // never ends by itself. Every running recording is stopped, finished and saved instead.
+        tokio::select! {
+            served = serving => served.map_err(|err| err.to_string())?,
+            () = shutdown => {
+                tokio::task::spawn_blocking(move || hub.stop_all())
+                    .await
+                    .map_err(|err| err.to_string())?;
+            }
         }
+        Ok(())
     }
-    Ok(())
 }

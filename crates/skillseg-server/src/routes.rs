@@ -1,12 +1,14 @@
-//! The HTTP API and the embedded page. Every route below `/api/sessions/{id}` validates the id
-//! before it touches the file system; see [`crate::session::validate_id`].
+//! The HTTP API and the embedded page. Every request passes the [`Guard`] first; every route
+//! below `/api/sessions/{id}` validates the id before it touches the file system (see
+//! [`crate::session::validate_id`]).
 
+use crate::guard::{self, Guard, IdleTimeout};
 use crate::runner::{self, parse_wire_line};
 use crate::session::{EditRequest, Hub, SessionError, SessionHandle};
 use crate::sources::{self, SimulationRequest};
 use axum::body::{Body, Bytes};
-use axum::extract::{DefaultBodyLimit, Path, Query, State};
-use axum::http::{StatusCode, header};
+use axum::extract::{DefaultBodyLimit, FromRequest, Path, Query, Request, State};
+use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
 use axum::routing::{get, post};
@@ -28,6 +30,10 @@ pub const MAX_STREAM_LINE_BYTES: usize = 4096;
 pub const MAX_SPEED: f64 = 1000.0;
 /// Douglas-Peucker tolerance of the time-line representation, metres (as in the evaluation).
 pub const DEFAULT_TIMELINE_EPSILON: f64 = 0.01;
+/// The media type of a replay upload.
+pub const CSV_MEDIA_TYPE: &str = "text/csv";
+/// The media type of a robot driver's stream.
+pub const NDJSON_MEDIA_TYPE: &str = "application/x-ndjson";
 /// Parse errors of a stream reported back in detail.
 const REPORTED_ERRORS: usize = 10;
 
@@ -77,8 +83,59 @@ fn unprocessable(message: String) -> ApiError {
     ApiError(StatusCode::UNPROCESSABLE_ENTITY, message)
 }
 
-/// The application: page, assets and API over the sessions of `hub`.
-pub fn router(hub: Arc<Hub>) -> Router {
+/// Refuses a body that does not declare `expected` as its `Content-Type` (parameters such as
+/// `charset` aside). Browsers send `text/plain` to other origins without asking first, so a
+/// body that must declare its type cannot come from another site's page unasked.
+fn require_media_type(headers: &HeaderMap, expected: &str) -> ApiResult<()> {
+    let declared = headers
+        .get(header::CONTENT_TYPE)
+        .map(|value| String::from_utf8_lossy(value.as_bytes()).into_owned());
+    let essence = declared
+        .as_deref()
+        .map(|value| value.split(';').next().unwrap_or_default().trim());
+    if essence.is_some_and(|essence| essence.eq_ignore_ascii_case(expected)) {
+        return Ok(());
+    }
+    Err(ApiError(
+        StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        format!(
+            "the body must be sent with Content-Type: {expected}, not {}",
+            declared.as_deref().unwrap_or("none")
+        ),
+    ))
+}
+
+/// A CSV upload, its media type checked before the body is read.
+struct CsvBody(Bytes);
+
+impl<S: Send + Sync> FromRequest<S> for CsvBody {
+    type Rejection = Response;
+
+    async fn from_request(request: Request, state: &S) -> Result<Self, Self::Rejection> {
+        require_media_type(request.headers(), CSV_MEDIA_TYPE)
+            .map_err(IntoResponse::into_response)?;
+        Bytes::from_request(request, state)
+            .await
+            .map(CsvBody)
+            .map_err(IntoResponse::into_response)
+    }
+}
+
+/// A robot driver's stream, its media type checked before the body is read.
+struct NdjsonBody(Body);
+
+impl<S: Send + Sync> FromRequest<S> for NdjsonBody {
+    type Rejection = Response;
+
+    async fn from_request(request: Request, _state: &S) -> Result<Self, Self::Rejection> {
+        require_media_type(request.headers(), NDJSON_MEDIA_TYPE)
+            .map_err(IntoResponse::into_response)?;
+        Ok(NdjsonBody(request.into_body()))
+    }
+}
+
+/// The application: page, assets and API over the sessions of `hub`, behind `guard`.
+pub fn router(hub: Arc<Hub>, guard: Guard) -> Router {
     Router::new()
         .route("/", get(|| asset("text/html; charset=utf-8", INDEX_HTML)))
         .route(
@@ -104,6 +161,10 @@ pub fn router(hub: Arc<Hub>) -> Router {
         .route("/api/sessions/{id}/program.json", get(export))
         .route("/api/sessions/{id}/timeline", get(timeline))
         .layer(DefaultBodyLimit::max(MAX_REQUEST_BYTES))
+        .layer(axum::middleware::from_fn_with_state(
+            Arc::new(guard),
+            guard::check,
+        ))
         .with_state(hub)
 }
 
@@ -213,7 +274,7 @@ async fn replay(
     State(hub): State<Arc<Hub>>,
     Path(id): Path<String>,
     Query(query): Query<ReplayQuery>,
-    body: Bytes,
+    CsvBody(body): CsvBody,
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
     let speed = sources::check_speed(query.speed.unwrap_or(1.0)).map_err(unprocessable)?;
@@ -230,11 +291,12 @@ async fn replay(
 }
 
 /// The robot-driver protocol (`PROTOCOL.md`): newline-delimited JSON samples in a streamed
-/// request body. Bad lines are counted and skipped; the recording goes on.
+/// request body. Bad lines are counted and skipped; the recording goes on. A stream that breaks
+/// off or falls silent for the idle timeout ends the recording with what it sent.
 async fn stream(
     State(hub): State<Arc<Hub>>,
     Path(id): Path<String>,
-    body: Body,
+    NdjsonBody(body): NdjsonBody,
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
     let feed = runner::start(&handle, &hub.model, "robot stream".to_owned())?;
@@ -257,8 +319,12 @@ async fn stream(
     'receive: while let Some(item) = chunks.next().await {
         let chunk = match item {
             Some(Ok(chunk)) => chunk,
-            Some(Err(_)) => {
-                report(line_number + 1, "the connection broke off".to_owned());
+            Some(Err(err)) => {
+                let why = match IdleTimeout::behind(&err) {
+                    Some(idle) => format!("{idle}: the recording ended with what came before"),
+                    None => "the connection broke off".to_owned(),
+                };
+                report(line_number + 1, why);
                 break;
             }
             None if line.is_empty() && !too_long => break,

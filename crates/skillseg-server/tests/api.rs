@@ -3,11 +3,11 @@
 mod common;
 
 use axum::body::Body;
-use axum::http::{Request, StatusCode};
+use axum::http::StatusCode;
 use common::*;
 use skillseg_core::Skill;
 use skillseg_eval::skill_sequence;
-use skillseg_server::routes::{MAX_REQUEST_BYTES, router};
+use skillseg_server::routes::MAX_REQUEST_BYTES;
 use skillseg_server::session::Hub;
 use std::sync::{Arc, Weak};
 use std::time::Duration;
@@ -16,7 +16,7 @@ use tower::ServiceExt;
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_replayed_stamping_demo_is_recognised_and_corrections_survive_a_restart() {
     let directory = scratch("api-replay");
-    let app = router(hub(&directory));
+    let app = guarded(hub(&directory));
     let id = new_session(&app).await;
     let demo = held_out_stamping();
     let (status, body) = call(
@@ -161,7 +161,7 @@ async fn a_replayed_stamping_demo_is_recognised_and_corrections_survive_a_restar
     assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
 
     // A new server over the same directory shows the same session.
-    let restarted = router(hub(&directory));
+    let restarted = guarded(hub(&directory));
     let (status, again) = call(
         &restarted,
         "GET",
@@ -176,30 +176,10 @@ async fn a_replayed_stamping_demo_is_recognised_and_corrections_survive_a_restar
     assert_eq!(list[0]["id"], id.as_str());
 }
 
-/// A line of the robot-driver protocol for sample `i` of a simple recording: free motion,
-/// then a press of 20 N from 2 s to 4 s.
-fn wire_line(time: f64) -> String {
-    let force = if (2.0..4.0).contains(&time) {
-        -20.0
-    } else {
-        0.0
-    };
-    serde_json::json!({
-        "time": time,
-        "position": [0.4 + 0.01 * time, 0.0, 0.2],
-        "orientation": [0.0, 1.0, 0.0, 0.0],
-        "force": [0.0, 0.0, force],
-        "torque": [0.0, 0.0, 0.0],
-        "gripper_width": 0.085,
-        "gripper_state": -1
-    })
-    .to_string()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_robot_stream_survives_bad_lines_and_samples_and_can_replace_a_segment() {
     let directory = scratch("api-stream");
-    let app = router(hub(&directory));
+    let app = guarded(hub(&directory));
     let id = new_session(&app).await;
     let mut body: Vec<String> = (0..300).map(|i| wire_line(i as f64 * 0.02)).collect();
     body.insert(10, "{not json".to_owned());
@@ -277,7 +257,7 @@ async fn a_robot_stream_survives_bad_lines_and_samples_and_can_replace_a_segment
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_simulated_demo_runs_and_can_be_stopped() {
     let directory = scratch("api-simulate");
-    let app = router(hub(&directory));
+    let app = guarded(hub(&directory));
     let id = new_session(&app).await;
     let simulate = format!("/api/sessions/{id}/simulate");
     let (status, body) = call(&app, "POST", &simulate, r#"{"task":"stamping","user":4}"#).await;
@@ -313,7 +293,7 @@ async fn the_simulated_demo_runs_and_can_be_stopped() {
 #[tokio::test]
 async fn session_ids_cannot_reach_outside_the_sessions_directory() {
     let directory = scratch("api-ids");
-    let app = router(hub(&directory));
+    let app = guarded(hub(&directory));
     std::fs::write(directory.join("secret.json"), "{}").unwrap();
     for bad in [
         "..",
@@ -347,7 +327,7 @@ async fn session_ids_cannot_reach_outside_the_sessions_directory() {
 #[tokio::test]
 async fn oversized_requests_are_refused() {
     let directory = scratch("api-limits");
-    let app = router(hub(&directory));
+    let app = guarded(hub(&directory));
     let id = new_session(&app).await;
     let huge = format!(
         r#"{{"op":"undo","padding":"{}"}}"#,
@@ -371,13 +351,16 @@ async fn oversized_requests_are_refused() {
 
 #[tokio::test]
 async fn the_page_and_its_assets_are_served() {
-    let app = router(hub(&scratch("api-assets")));
+    let app = guarded(hub(&scratch("api-assets")));
     for (path, needle) in [
         ("/", "<svg id=\"timeline\""),
         ("/app.js", "EventSource"),
         ("/app.css", "--final"),
     ] {
-        let request = axum::http::Request::get(path).body(Body::empty()).unwrap();
+        let request = axum::http::Request::get(path)
+            .header("host", HOST)
+            .body(Body::empty())
+            .unwrap();
         let response = tower::ServiceExt::oneshot(app.clone(), request)
             .await
             .unwrap();
@@ -396,7 +379,7 @@ async fn the_page_and_its_assets_are_served() {
 async fn a_recording_cut_off_by_a_crash_comes_back_final_from_its_last_save() {
     let directory = scratch("api-crash");
     let running = hub(&directory);
-    let app = router(running.clone());
+    let app = guarded(running.clone());
     let id = new_session(&app).await;
     let demo = held_out_stamping();
     let replay = format!("/api/sessions/{id}/replay?speed=2");
@@ -412,7 +395,7 @@ async fn a_recording_cut_off_by_a_crash_comes_back_final_from_its_last_save() {
         session.takes[0].samples.len()
     };
     assert!(saved > 0 && saved < demo.len(), "{saved} samples");
-    let restarted = router(hub(&directory));
+    let restarted = guarded(hub(&directory));
     let (status, view) = call(
         &restarted,
         "GET",
@@ -433,7 +416,7 @@ async fn a_recording_cut_off_by_a_crash_comes_back_final_from_its_last_save() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn one_kilohertz_input_is_pushed_decimated() {
     let directory = scratch("api-1khz");
-    let app = router(hub(&directory));
+    let app = guarded(hub(&directory));
     let id = new_session(&app).await;
     let simulate = format!("/api/sessions/{id}/simulate");
     let request = r#"{"task":"stamping","user":3,"rate":1000,"speed":1000}"#;
@@ -473,7 +456,7 @@ async fn idle_sessions_beyond_the_limit_are_evicted_listed_from_disk_and_reload_
     const LIMIT: usize = 2;
     let directory = scratch("api-evict");
     let hub = Arc::new(Hub::new(directory.clone(), model()).with_resident_limit(LIMIT));
-    let app = router(Arc::clone(&hub));
+    let app = guarded(Arc::clone(&hub));
     let recording: Vec<String> = (0..300).map(|i| wire_line(i as f64 * 0.02)).collect();
     let (mut ids, mut views) = (Vec::new(), Vec::new());
     for _ in 0..4 {
@@ -597,14 +580,14 @@ async fn idle_sessions_beyond_the_limit_are_evicted_listed_from_disk_and_reload_
 async fn a_recording_or_watched_session_stays_in_memory_until_it_is_idle() {
     let directory = scratch("api-evict-busy");
     let hub = Arc::new(Hub::new(directory, model()).with_resident_limit(1));
-    let app = router(Arc::clone(&hub));
+    let app = guarded(Arc::clone(&hub));
     let recording = new_session(&app).await;
     let simulate = format!("/api/sessions/{recording}/simulate");
     let (status, body) = call(&app, "POST", &simulate, r#"{"task":"stamping","user":4}"#).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{body}");
     let recording_handle = Arc::downgrade(&hub.get(&recording).unwrap());
     let watched = new_session(&app).await;
-    let request = Request::get(format!("/api/sessions/{watched}/events"))
+    let request = request("GET", &format!("/api/sessions/{watched}/events"))
         .body(Body::empty())
         .unwrap();
     let events = app.clone().oneshot(request).await.unwrap();

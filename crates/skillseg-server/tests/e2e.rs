@@ -1,13 +1,19 @@
 //! End-to-end: the page in headless Chromium, driven by `e2e/live_ui.mjs` (playwright-core).
+//! The browser logs in through the URL the server prints; a page of another origin
+//! (`e2e/cross_origin.html`, served here on another port) then tries to record into, read and
+//! edit sessions, and must fail.
 //!
 //! Needs `/usr/bin/chromium`, `node` and `npm ci` run in `e2e/`; without them the test prints
 //! why and passes, unless `SKILLSEG_E2E=require` (as `.ci/run` sets) makes it fail.
 
 mod common;
 
+use axum::Router;
+use axum::response::Html;
+use axum::routing::get;
 use common::*;
 use skillseg_eval::skill_sequence;
-use skillseg_server::routes::router;
+use skillseg_server::{Guard, Server, ServerConfig, Token};
 use std::path::Path;
 use std::process::Command;
 
@@ -50,17 +56,44 @@ fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
     let artifacts = Path::new(env!("CARGO_TARGET_TMPDIR")).join("e2e-artifacts");
 
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let listener = runtime
+    let guard = Guard::new(
+        "127.0.0.1:0".parse().unwrap(),
+        Some(Token::generate().unwrap()),
+    )
+    .unwrap();
+    let server = runtime
+        .block_on(Server::bind(ServerConfig {
+            guard,
+            tls: None,
+            sessions: directory.join("sessions"),
+            model: model(),
+            start: None,
+        }))
+        .unwrap();
+    // What `skillseg serve` prints after "skillseg live UI: ".
+    let url = server.url().to_owned();
+    runtime.spawn(server.run(std::future::pending()));
+
+    // The other origin: same host, another port, so the browser even sends it the cookie
+    // (same site); only the server's checks stand in the way.
+    let recording = String::from_utf8(csv_of(&demo)).unwrap();
+    let attacker = Router::new()
+        .route(
+            "/",
+            get(|| async { Html(include_str!("../e2e/cross_origin.html")) }),
+        )
+        .route("/recording.csv", get(move || async move { recording }));
+    let attacker_listener = runtime
         .block_on(tokio::net::TcpListener::bind("127.0.0.1:0"))
         .unwrap();
-    let url = format!("http://{}/", listener.local_addr().unwrap());
-    let app = router(hub(&directory.join("sessions")));
-    runtime.spawn(async move { axum::serve(listener, app).await });
+    let attacker_url = format!("http://{}/", attacker_listener.local_addr().unwrap());
+    runtime.spawn(async move { axum::serve(attacker_listener, attacker).await });
 
     let output = Command::new("node")
         .arg("live_ui.mjs")
         .current_dir(&e2e)
         .env("SKILLSEG_URL", &url)
+        .env("SKILLSEG_OTHER_ORIGIN", &attacker_url)
         .env("SKILLSEG_CSV", &csv)
         .env("SKILLSEG_EXPECTED", expected.join(","))
         .env("SKILLSEG_ARTIFACTS", &artifacts)

@@ -22,7 +22,8 @@ pub struct Args {
     /// Print only the final comparison, not the task representation as it evolves.
     #[arg(long)]
     pub quiet: bool,
-    /// Instead, serve the live page with a simulated stamping demonstration and print its URL.
+    /// Instead, serve the live page with a simulated stamping demonstration and print its URL
+    /// (with the token that logs the browser in).
     #[arg(long)]
     pub live: bool,
     /// Address the live page listens on (port 0 picks a free port).

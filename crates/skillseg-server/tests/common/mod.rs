@@ -1,14 +1,17 @@
 //! Helpers shared by the server's integration tests: a trained model, a held-out
-//! demonstration, scratch directories and requests against the router.
+//! demonstration, scratch directories and requests against the router, sent as the page or a
+//! driver would (the right Host, the token, each route's media type).
 #![allow(dead_code)] // each test binary uses its own subset
 
 use axum::Router;
 use axum::body::Body;
-use axum::http::{Request, StatusCode};
+use axum::http::{Request, StatusCode, request};
 use http_body_util::BodyExt;
 use skillseg_core::Demonstration;
 use skillseg_recognize::{RecognizerModel, RecognizerParams};
+use skillseg_server::routes::router;
 use skillseg_server::session::Hub;
+use skillseg_server::{Guard, Token};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
@@ -86,6 +89,40 @@ pub fn hub(directory: &Path) -> Arc<Hub> {
     Arc::new(Hub::new(directory.to_owned(), model()))
 }
 
+/// The token of the test servers.
+pub const TOKEN: &str = "test-token-0123456789";
+/// The address the in-process test servers pretend to be bound to (the requests' Host).
+pub const HOST: &str = "127.0.0.1:8080";
+
+/// The guard of the in-process test servers: [`TOKEN`] at [`HOST`].
+pub fn guard() -> Guard {
+    Guard::new(HOST.parse().unwrap(), Some(Token::parse(TOKEN).unwrap())).unwrap()
+}
+
+/// The application over `hub` behind [`guard`].
+pub fn guarded(hub: Arc<Hub>) -> Router {
+    router(hub, guard())
+}
+
+/// A request as the page or a driver sends it: Host, token and, for a body, the media type of
+/// its route (CSV for replay, NDJSON for a stream, JSON elsewhere).
+pub fn request(method: &str, uri: &str) -> request::Builder {
+    let route = uri.split('?').next().unwrap_or_default();
+    let media_type = if route.ends_with("/replay") {
+        "text/csv"
+    } else if route.ends_with("/stream") {
+        "application/x-ndjson"
+    } else {
+        "application/json"
+    };
+    Request::builder()
+        .method(method)
+        .uri(uri)
+        .header("host", HOST)
+        .header("authorization", format!("Bearer {TOKEN}"))
+        .header("content-type", media_type)
+}
+
 /// Sends a request to the app; returns the status and the body parsed as JSON (null if empty
 /// or not JSON).
 pub async fn call(
@@ -94,12 +131,11 @@ pub async fn call(
     uri: &str,
     body: impl Into<Body>,
 ) -> (StatusCode, serde_json::Value) {
-    let request = Request::builder()
-        .method(method)
-        .uri(uri)
-        .header("content-type", "application/json")
-        .body(body.into())
-        .unwrap();
+    send(app, request(method, uri).body(body.into()).unwrap()).await
+}
+
+/// Sends a request built by hand; the status and the body as JSON (null if empty or not JSON).
+pub async fn send(app: &Router, request: Request<Body>) -> (StatusCode, serde_json::Value) {
     let response = app.clone().oneshot(request).await.unwrap();
     let status = response.status();
     let bytes = response.into_body().collect().await.unwrap().to_bytes();
@@ -139,4 +175,24 @@ pub fn program_labels(view: &serde_json::Value) -> Vec<String> {
         .iter()
         .map(|s| s["label"].as_str().unwrap().to_owned())
         .collect()
+}
+
+/// A line of the robot-driver protocol at `time` of a simple recording: free motion,
+/// then a press of 20 N from 2 s to 4 s.
+pub fn wire_line(time: f64) -> String {
+    let force = if (2.0..4.0).contains(&time) {
+        -20.0
+    } else {
+        0.0
+    };
+    serde_json::json!({
+        "time": time,
+        "position": [0.4 + 0.01 * time, 0.0, 0.2],
+        "orientation": [0.0, 1.0, 0.0, 0.0],
+        "force": [0.0, 0.0, force],
+        "torque": [0.0, 0.0, 0.0],
+        "gripper_width": 0.085,
+        "gripper_state": -1
+    })
+    .to_string()
 }
