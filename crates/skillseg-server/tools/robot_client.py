@@ -5,7 +5,11 @@ Creates a session and streams samples to it as newline-delimited JSON in one chu
 the rows of a CSV v1 file at their own pace (or faster), or, without a file, a synthetic
 demonstration (move down, press with 20 N, move up). Standard library only.
 
-    python3 robot_client.py --url http://127.0.0.1:8080 [--speed 1] [FILE.csv]
+    python3 robot_client.py --url 'http://127.0.0.1:8080/?token=TOKEN' [--speed 1] [FILE.csv]
+
+The token is the one `skillseg serve` printed: in the URL as printed, with --token, or in the
+environment as SKILLSEG_TOKEN. An https URL is checked against the system's certificates, or
+against --cafile (e.g. a self-signed certificate of the server).
 """
 
 import argparse
@@ -13,6 +17,8 @@ import csv
 import http.client
 import json
 import math
+import os
+import ssl
 import sys
 import time
 import urllib.parse
@@ -66,25 +72,43 @@ def paced_lines(samples, speed):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("file", nargs="?", help="CSV v1 demonstration; a synthetic press without")
-    parser.add_argument("--url", default="http://127.0.0.1:8080", help="the server")
+    parser.add_argument("--url", default="http://127.0.0.1:8080",
+                        help="the server, e.g. the URL it printed (with ?token=...)")
+    parser.add_argument("--token", help="the server's token (default: from the URL or $SKILLSEG_TOKEN)")
+    parser.add_argument("--cafile", help="PEM certificate(s) to trust for an https URL")
     parser.add_argument("--speed", type=float, default=1.0, help="times real time")
     args = parser.parse_args()
     url = urllib.parse.urlsplit(args.url)
-    connection = http.client.HTTPConnection(url.hostname, url.port or 80, timeout=60)
+    token = (args.token or urllib.parse.parse_qs(url.query).get("token", [None])[0]
+             or os.environ.get("SKILLSEG_TOKEN"))
+    if url.scheme == "https":
+        context = ssl.create_default_context(cafile=args.cafile)
+        connection = http.client.HTTPSConnection(url.hostname, url.port or 443, timeout=60,
+                                                 context=context)
+    elif url.scheme == "http":
+        connection = http.client.HTTPConnection(url.hostname, url.port or 80, timeout=60)
+    else:
+        sys.exit(f"--url {args.url}: not an http or https URL")
+    # Every request shows the token; the Host header (http.client sends the URL's) must be a
+    # name the server answers to.
+    auth = {"authorization": f"Bearer {token}"} if token else {}
+    server = f"{url.scheme}://{url.netloc}"
 
     connection.request("POST", "/api/sessions", body=json.dumps({"name": "robot driver"}),
-                       headers={"content-type": "application/json"})
+                       headers={"content-type": "application/json", **auth})
     response = connection.getresponse()
-    created = json.loads(response.read())
+    created = json.loads(response.read() or b"null")
+    if response.status == 401:
+        sys.exit(f"the server wants its token: pass the URL it printed, or --token ({created})")
     if response.status != 201:
-        sys.exit(f"cannot create a session: {created}")
+        sys.exit(f"cannot create a session: {response.status} {created}")
     session = created["id"]
-    print(f"streaming into {args.url}/#{session}", flush=True)
+    print(f"streaming into {server}/#{session}", flush=True)
 
     samples = samples_from_csv(args.file) if args.file else synthetic_samples()
     connection.request("POST", f"/api/sessions/{session}/stream",
                        body=paced_lines(samples, args.speed), encode_chunked=True,
-                       headers={"content-type": "application/x-ndjson"})
+                       headers={"content-type": "application/x-ndjson", **auth})
     response = connection.getresponse()
     summary = json.loads(response.read())
     print(json.dumps(summary))
