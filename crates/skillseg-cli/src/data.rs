@@ -75,6 +75,12 @@ pub fn read_demonstrations(files: &[PathBuf]) -> anyhow::Result<Vec<Demonstratio
 
 /// Loads a model file, checking its format and version before the rest.
 pub fn load_model(path: &Path) -> anyhow::Result<RecognizerModel> {
+    Ok(load_model_file(path)?.model)
+}
+
+/// Loads a whole model file (with its training set and lineage, if any), checking its format
+/// and version before the rest.
+pub fn load_model_file(path: &Path) -> anyhow::Result<ModelFile> {
     let value: serde_json::Value = skillseg_io::read_json(path)?;
     let header: ModelHeader = serde_json::from_value(value.clone())
         .map_err(|err| anyhow::anyhow!("{}: not a skillseg model file: {err}", path.display()))?;
@@ -85,17 +91,32 @@ pub fn load_model(path: &Path) -> anyhow::Result<RecognizerModel> {
         .map_err(|err| anyhow::anyhow!("{}: corrupt model file: {err}", path.display()))?;
     file.check()
         .map_err(|why| anyhow::anyhow!("{}: {why}", path.display()))?;
-    Ok(file.model)
+    Ok(file)
 }
 
-/// Saves a model atomically.
-pub fn save_model(path: &Path, model: RecognizerModel, trained_on: String) -> anyhow::Result<()> {
+/// Saves a model file atomically, creating its directory.
+pub fn save_model_file(path: &Path, file: &ModelFile) -> anyhow::Result<()> {
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .with_context(|| format!("creating {}", parent.display()))?;
     }
-    skillseg_io::write_json(path, &ModelFile::new(model, trained_on))?;
+    skillseg_io::write_json(path, file)?;
     Ok(())
+}
+
+/// SHA-256 of `bytes`, hexadecimal: how lineage names files.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest as _;
+    sha2::Sha256::digest(bytes)
+        .iter()
+        .map(|byte| format!("{byte:02x}"))
+        .collect()
+}
+
+/// SHA-256 of a file's bytes, hexadecimal.
+pub fn file_sha256(path: &Path) -> anyhow::Result<String> {
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    Ok(sha256_hex(&bytes))
 }
 
 /// `base` with the settings of a JSON file laid over it: any subset of [`RecognizerParams`],

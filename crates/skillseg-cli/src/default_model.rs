@@ -3,13 +3,22 @@
 
 use crate::commands::{simulate, train};
 use crate::data;
-use skillseg_recognize::{RecognizerModel, RecognizerParams};
+use skillseg_recognize::{
+    HeldOutSimulation, Lineage, ModelFile, RecognizerModel, RecognizerParams, WeightedTrainingSet,
+};
 use skillseg_sim::{SimParams, TaskKind};
 use std::path::PathBuf;
 
 /// The simulated users the default model is trained on; users 4 and up are never seen in
 /// training, so the demo and the report test on new teachers.
 pub const TRAINING_USERS: [u32; 3] = [1, 2, 3];
+
+/// The simulated users held out from the default model: what `skillseg adapt` checks an
+/// adaptation of it against (and the report tests on).
+pub const HELD_OUT_USERS: [u32; 3] = [4, 5, 6];
+
+/// The name lineage gives the default model.
+pub const NAME: &str = "built-in default";
 
 /// The simulation behind the default model.
 pub fn training_simulation() -> SimParams {
@@ -41,6 +50,8 @@ pub fn cache_path(params: &RecognizerParams) -> PathBuf {
         "version": env!("CARGO_PKG_VERSION"),
         "simulation": training_simulation(),
         "params": params,
+        // Cached files from before model files kept their training set cannot be adapted.
+        "contents": "training set and lineage",
     });
     directory.join(format!(
         "default-model-{}-{:016x}.json",
@@ -49,15 +60,36 @@ pub fn cache_path(params: &RecognizerParams) -> PathBuf {
     ))
 }
 
+/// The held-out simulation recorded in the default model's lineage: users 4-6 of the same seed,
+/// every task kind.
+pub fn held_out_simulation() -> HeldOutSimulation {
+    let simulation = training_simulation();
+    HeldOutSimulation {
+        seed: simulation.seed,
+        rate_hz: simulation.rate_hz,
+        users: HELD_OUT_USERS.to_vec(),
+        kinds: simulation
+            .kinds
+            .iter()
+            .map(|k| k.name().to_owned())
+            .collect(),
+    }
+}
+
 /// The default model: loaded from the cache, or simulated, trained and cached.
 pub fn default_model(use_cache: bool) -> anyhow::Result<RecognizerModel> {
+    Ok(default_model_file(use_cache)?.0.model)
+}
+
+/// The default model's whole file (with its training set and lineage) and where it is cached.
+pub fn default_model_file(use_cache: bool) -> anyhow::Result<(ModelFile, PathBuf)> {
     let params = RecognizerParams::default();
     let path = cache_path(&params);
     if use_cache && path.exists() {
-        match data::load_model(&path) {
-            Ok(model) => {
+        match data::load_model_file(&path) {
+            Ok(file) => {
                 eprintln!("using the cached default model {}", path.display());
-                return Ok(model);
+                return Ok((file, path));
             }
             Err(err) => eprintln!("warning: {err:#}; training a new default model"),
         }
@@ -71,14 +103,20 @@ pub fn default_model(use_cache: bool) -> anyhow::Result<RecognizerModel> {
         .into_iter()
         .map(|demo| demo.demonstration)
         .collect();
-    let model = train::train_with_progress(&params, &demos)?;
+    let (model, set) = train::train_with_progress(&params, &demos)?;
     let trained_on = format!(
-        "built-in default: {} simulated demonstrations of users {TRAINING_USERS:?}, seed {}",
+        "{NAME}: {} simulated demonstrations of users {TRAINING_USERS:?}, seed {}",
         demos.len(),
         simulation.seed
     );
-    if let Err(err) = data::save_model(&path, model.clone(), trained_on) {
+    let lineage = Lineage {
+        held_out: Some(held_out_simulation()),
+        adaptations: Vec::new(),
+    };
+    let file =
+        ModelFile::with_training(model, trained_on, &WeightedTrainingSet::new(&set), lineage);
+    if let Err(err) = data::save_model_file(&path, &file) {
         eprintln!("warning: could not cache the default model: {err:#}");
     }
-    Ok(model)
+    Ok((file, path))
 }

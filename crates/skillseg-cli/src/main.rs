@@ -36,6 +36,11 @@ enum Command {
     Report(commands::report::Args),
     /// Train a recogniser on labelled demonstrations.
     Train(commands::train::Args),
+    /// Adapt a model to the teacher's robot: retrain it with their labelled (corrected)
+    /// demonstrations added to its training set, checked on held-out demonstrations.
+    Adapt(commands::adapt::Args),
+    /// Print a model file's settings, training set per skill and lineage.
+    InspectModel(commands::inspect_model::Args),
     /// Recognise the skills of a demonstration file and print the task representation.
     Segment(commands::segment::Args),
     /// Serve the live task representation in the browser: watch, check and correct.
@@ -56,6 +61,8 @@ fn main() -> ExitCode {
         Command::Compare(args) => commands::compare::run(args),
         Command::Report(args) => commands::report::run(args),
         Command::Train(args) => commands::train::run(args),
+        Command::Adapt(args) => commands::adapt::run(args),
+        Command::InspectModel(args) => commands::inspect_model::run(args),
         Command::Segment(args) => commands::segment::run(args),
         Command::Serve(args) => commands::serve::run(args),
     };

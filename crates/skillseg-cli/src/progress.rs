@@ -2,6 +2,7 @@
 //! CLI draws them.
 
 use indicatif::{ProgressBar, ProgressStyle};
+use std::sync::Mutex;
 
 /// A bar with a message, counts, elapsed time and an estimate of the rest.
 pub fn bar(message: &str, total: usize) -> ProgressBar {
@@ -15,4 +16,35 @@ pub fn bar(message: &str, total: usize) -> ProgressBar {
     );
     bar.set_message(message.to_owned());
     bar
+}
+
+/// One progress bar per stage of long work, replaced when the stage changes; the callbacks of
+/// the libraries report `(stage, done, total)` to [`StageBars::update`].
+#[derive(Default)]
+pub struct StageBars {
+    current: Mutex<Option<(String, ProgressBar)>>,
+}
+
+impl StageBars {
+    /// Shows that `done` of `total` of `stage` are finished.
+    pub fn update(&self, stage: &str, done: usize, total: usize) {
+        let mut current = self.current.lock().unwrap_or_else(|p| p.into_inner());
+        if current.as_ref().is_none_or(|(shown, _)| shown != stage) {
+            if let Some((_, old)) = current.take() {
+                old.finish_and_clear();
+            }
+            *current = Some((stage.to_owned(), bar(stage, total)));
+        }
+        if let Some((_, bar)) = current.as_ref() {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
+    }
+
+    /// Clears the last bar.
+    pub fn finish(self) {
+        if let Some((_, bar)) = self.current.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            bar.finish_and_clear();
+        }
+    }
 }

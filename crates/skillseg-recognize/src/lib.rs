@@ -4,8 +4,11 @@
 //! candidate segments, what a candidate [`scoring`] is worth, how candidates are [`search`]ed,
 //! and the [`postprocess`]ing that folds short segments. [`RecognizerParams::fit`] trains a
 //! [`RecognizerModel`]; [`RecognizerModel::recognize`] runs offline and [`OnlineRecognizer`]
-//! online, on the same code. No I/O; deterministic.
+//! online, on the same code. A model file keeps its training set and lineage ([`adapt`]), so
+//! [`RecognizerParams::adapt`] can retrain it with a teacher's demonstrations. No I/O;
+//! deterministic.
 
+pub mod adapt;
 pub mod classifier;
 pub mod combine;
 pub mod model;
@@ -19,6 +22,10 @@ pub mod task;
 #[cfg(test)]
 mod test_support;
 
+pub use adapt::{
+    AdaptError, Adaptation, Adapted, AddedDemonstration, HeldOutCheck, HeldOutSimulation, Lineage,
+    ModelReference, StoredTrainingSet, WeightedTrainingSet,
+};
 pub use classifier::{ScoreKind, SkillClassifier};
 pub use model::{
     ModelFile, ModelHeader, RecognizerModel, RecognizerParams, SearchMode, TrainError, TrainStep,

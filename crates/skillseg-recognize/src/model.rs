@@ -1,5 +1,6 @@
 //! Hyper-parameters of the recogniser, training, and the fitted model.
 
+use crate::adapt::{AdaptError, Lineage, StoredTrainingSet, WeightedTrainingSet};
 use crate::classifier::{ClassifierError, ScoreKind, SkillClassifier, class_index};
 use crate::pool::PoolParams;
 use crate::scoring::SegmentValue;
@@ -502,7 +503,9 @@ pub const MODEL_FORMAT: &str = "skillseg-model";
 /// The layout version this build reads and writes.
 pub const MODEL_VERSION: u32 = 1;
 
-/// A model file: header, a note on what it was trained on, and the model.
+/// A model file: header, a note on what it was trained on, the model, and (since adaptation)
+/// its training set and lineage. Files without the last two still load; they cannot be
+/// adapted.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ModelFile {
     /// Format and version, checked before the rest is read.
@@ -512,6 +515,12 @@ pub struct ModelFile {
     pub trained_on: String,
     /// The model.
     pub model: RecognizerModel,
+    /// The feature rows both SVMs were trained on, so that the model can be adapted.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub training: Option<StoredTrainingSet>,
+    /// Held-out data and the adaptations that led to this model.
+    #[serde(default, skip_serializing_if = "Lineage::is_empty")]
+    pub lineage: Lineage,
 }
 
 impl ModelHeader {
@@ -543,13 +552,38 @@ impl ModelHeader {
 }
 
 impl ModelFile {
-    /// Wraps a model for saving.
+    /// Wraps a model for saving, without training set or lineage.
     pub fn new(model: RecognizerModel, trained_on: String) -> ModelFile {
         ModelFile {
             header: ModelHeader::current(),
             trained_on,
             model,
+            training: None,
+            lineage: Lineage::default(),
         }
+    }
+
+    /// Wraps a model for saving with the training set it was fitted on, so it can be adapted.
+    pub fn with_training(
+        model: RecognizerModel,
+        trained_on: String,
+        training: &WeightedTrainingSet,
+        lineage: Lineage,
+    ) -> ModelFile {
+        ModelFile {
+            training: Some(StoredTrainingSet::encode(training)),
+            lineage,
+            ..ModelFile::new(model, trained_on)
+        }
+    }
+
+    /// The training set to adapt this model from.
+    pub fn training_set(&self) -> Result<WeightedTrainingSet, AdaptError> {
+        self.training
+            .as_ref()
+            .ok_or(AdaptError::NoTrainingSet)?
+            .decode()
+            .map_err(AdaptError::StoredSet)
     }
 
     /// Checks header and parameters of a loaded file.

@@ -6,12 +6,15 @@
 //! - [`assign_folds`] makes the cross-validation folds by whole files, optionally by user;
 //!   [`cross_validate`] trains and tests in every fold.
 //! - [`confusion_svg`] and [`comparison_svg`] draw Fig. 5 and Fig. 7 (with the time-line).
+//! - [`adaptation`] guards an adaptation with held-out demonstrations and measures the k-shot
+//!   curve of adapting with k labelled real recordings.
 //! - [`tables`] formats the results as Markdown, shared by the CLI and the report.
 //! - [`write_report`] reproduces the experiments on simulated teachers and the real HIRO
 //!   recordings and writes `report.md` with its figures.
 //!
 //! Progress is reported through callbacks; the library draws no progress bars.
 
+pub mod adaptation;
 mod cv;
 mod evaluation;
 mod figures;

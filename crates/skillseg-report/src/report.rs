@@ -3,6 +3,7 @@
 //! sim-trained models, and write `report.md` with its SVG figures.
 
 use crate::ReportError;
+use crate::adaptation::{KShotSettings, k_shot_section};
 use crate::cv::{assign_folds, cross_validate};
 use crate::evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
 use crate::figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
@@ -16,7 +17,9 @@ use skillseg_eval::{
     Timeline, agreement_across_rates, contact_onset, contact_share, skill_sequence,
 };
 use skillseg_plot::{BandRow, FigureOptions, demonstration_figure};
-use skillseg_recognize::{RecognizerModel, RecognizerParams, SearchMode, TrainStep};
+use skillseg_recognize::{
+    RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet, WeightedTrainingSet,
+};
 use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -202,7 +205,7 @@ pub struct ReportOutcome {
     pub targets: Vec<TargetResult>,
 }
 
-type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
+pub(crate) type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
 
 /// Simulates the recordings of `users` and `kinds`, in parallel and deterministic.
 fn simulate_users(
@@ -213,9 +216,22 @@ fn simulate_users(
     stage: &str,
     progress: Progress<'_>,
 ) -> Result<Vec<SimulatedDemo>, ReportError> {
+    simulate_some_users(settings.seed, rate_hz, users, kinds, stage, progress)
+}
+
+/// Simulates the recordings of `users` and `kinds` with `seed`, in parallel: the same
+/// recordings as simulating every user up to the largest and keeping these.
+pub(crate) fn simulate_some_users(
+    seed: u64,
+    rate_hz: f64,
+    users: &[u32],
+    kinds: Vec<TaskKind>,
+    stage: &str,
+    progress: Progress<'_>,
+) -> Result<Vec<SimulatedDemo>, ReportError> {
     let params = SimParams {
         users: users.iter().copied().max().unwrap_or(1),
-        seed: settings.seed,
+        seed,
         rate_hz,
         kinds,
     };
@@ -234,25 +250,29 @@ fn simulate_users(
         .collect()
 }
 
+/// Trains a model; also returns its training set, which the k-shot curve adapts.
 fn train(
     choice: ModelChoice,
     demos: &[Demonstration],
     progress: Progress<'_>,
-) -> Result<Arc<RecognizerModel>, ReportError> {
+) -> Result<(Arc<RecognizerModel>, TrainingSet), ReportError> {
     let stage_features = format!("{} features", choice.name());
     let stage_svms = format!("{} SVMs", choice.name());
-    let model = choice.params().fit(demos, &|step, done, total| {
+    let report = |step, done, total| {
         let stage = match step {
             TrainStep::Features => &stage_features,
             TrainStep::Svms => &stage_svms,
         };
         progress(stage, done, total);
-    })?;
-    Ok(Arc::new(model))
+    };
+    let params = choice.params();
+    let set = params.training_set(demos, &report)?;
+    let model = params.fit_set(&set, &report)?;
+    Ok((Arc::new(model), set))
 }
 
 /// Evaluates named demonstrations under a model, in parallel.
-fn evaluate_all(
+pub(crate) fn evaluate_all(
     model: &Arc<RecognizerModel>,
     demos: &[(String, &Demonstration)],
     settings: &EvalSettings,
@@ -350,9 +370,16 @@ pub fn write_report(
     )?;
     let training_demos: Vec<Demonstration> =
         training.iter().map(|d| d.demonstration.clone()).collect();
+    let mut exact_training = TrainingSet::default();
     let models = ModelChoice::ALL
         .iter()
-        .map(|&choice| Ok((choice, train(choice, &training_demos, progress)?)))
+        .map(|&choice| {
+            let (model, set) = train(choice, &training_demos, progress)?;
+            if choice == ModelChoice::Exact {
+                exact_training = set;
+            }
+            Ok((choice, model))
+        })
         .collect::<Result<Vec<_>, ReportError>>()?;
 
     let test_named: Vec<(String, &Demonstration)> = test
@@ -892,6 +919,26 @@ pub fn write_report(
         }
     }
 
+    // Adapting the default model with k real recordings (issue 11).
+    let mut k_shot_targets = Vec::new();
+    if !real_demos.is_empty() {
+        let k_shot = k_shot_section(
+            &KShotSettings {
+                eval: settings.eval,
+                ..KShotSettings::for_recordings(real_demos.len())
+            },
+            &models[exact_index].1,
+            &WeightedTrainingSet::new(&exact_training),
+            &real_demos,
+            &test_named,
+            progress,
+        )?;
+        section.push_str(&k_shot.markdown);
+        section.push_str(&figures.add("k-shot.svg", "k-shot curve on real HIRO", &k_shot.svg)?);
+        section.push('\n');
+        k_shot_targets = k_shot.targets;
+    }
+
     // Observations: numbers that show where each recogniser stands, computed, not written.
     let _ = writeln!(section, "## Observations\n");
     for ((choice, _), files) in models.iter().zip(&held_out) {
@@ -977,6 +1024,7 @@ pub fn write_report(
         measured: share(pooled_share),
         met: pooled_share.map(|s| s >= target::PEG_SHARE),
     });
+    targets.extend(k_shot_targets);
     let target_rows: Vec<Vec<String>> = targets
         .iter()
         .map(|t| {
@@ -989,8 +1037,8 @@ pub fn write_report(
         .collect();
     let _ = writeln!(
         md,
-        "## Targets (issue 4)\n\nMeasured on the default (exact) combined recogniser; nothing \
-         was tuned to the test users.\n\n{}",
+        "## Targets (issues 4 and 11)\n\nMeasured on the default (exact) combined recogniser; \
+         nothing was tuned to the test users.\n\n{}",
         markdown(&["target", "measured", "met"], &target_rows)
     );
     md.push_str(&section);

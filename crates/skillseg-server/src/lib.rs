@@ -9,7 +9,8 @@
 //!   the robot-driver protocol (`PROTOCOL.md`);
 //! - [`sources`]: recorded files and the built-in simulated live demonstration;
 //! - [`routes`]: the HTTP API, server-sent events and the embedded page;
-//! - [`plot`]: decimation of what the page draws.
+//! - [`plot`]: decimation of what the page draws;
+//! - [`teach`]: a corrected session as labelled demonstrations, for `skillseg adapt`.
 
 #![warn(missing_docs)]
 
@@ -19,6 +20,7 @@ pub mod routes;
 pub mod runner;
 pub mod session;
 pub mod sources;
+pub mod teach;
 
 use session::Hub;
 use skillseg_recognize::RecognizerModel;

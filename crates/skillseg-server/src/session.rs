@@ -19,7 +19,7 @@ use tokio::sync::broadcast;
 /// Version of `session.json`.
 const SESSION_FILE_VERSION: u32 = 1;
 /// Name of the session file inside a session directory.
-const SESSION_FILE: &str = "session.json";
+pub(crate) const SESSION_FILE: &str = "session.json";
 /// Longest session id accepted from a client.
 const MAX_ID_LENGTH: usize = 64;
 
@@ -551,7 +551,10 @@ impl Session {
 
     /// Reads a saved session. A take whose recording was cut off by a restart is recognised
     /// again from its saved samples, so it comes back final.
-    fn load(directory: &Path, model: &Arc<RecognizerModel>) -> Result<Session, SessionError> {
+    pub(crate) fn load(
+        directory: &Path,
+        model: &Arc<RecognizerModel>,
+    ) -> Result<Session, SessionError> {
         let file: SessionFile = skillseg_io::read_json(directory.join(SESSION_FILE))
             .map_err(|err| SessionError::Storage(err.to_string()))?;
         let mut takes = Vec::with_capacity(file.takes.len());

@@ -1,10 +1,12 @@
 //! One module per subcommand: its clap arguments and its `run` function.
 
+pub mod adapt;
 pub mod compare;
 pub mod cv;
 pub mod demo;
 pub mod evaluate;
 pub mod inspect;
+pub mod inspect_model;
 pub mod plot;
 pub mod report;
 pub mod segment;

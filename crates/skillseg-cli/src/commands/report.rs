@@ -1,8 +1,6 @@
-use crate::progress;
-use indicatif::ProgressBar;
+use crate::progress::StageBars;
 use skillseg_report::{ReportSettings, write_report};
 use std::path::PathBuf;
-use std::sync::Mutex;
 
 /// Arguments of `skillseg report`.
 #[derive(clap::Args)]
@@ -39,33 +37,6 @@ fn default_real_data() -> PathBuf {
         })
 }
 
-/// One progress bar per stage of the report, replaced when the stage changes.
-struct StageBars {
-    current: Mutex<Option<(String, ProgressBar)>>,
-}
-
-impl StageBars {
-    fn update(&self, stage: &str, done: usize, total: usize) {
-        let mut current = self.current.lock().unwrap_or_else(|p| p.into_inner());
-        if current.as_ref().is_none_or(|(shown, _)| shown != stage) {
-            if let Some((_, old)) = current.take() {
-                old.finish_and_clear();
-            }
-            *current = Some((stage.to_owned(), progress::bar(stage, total)));
-        }
-        if let Some((_, bar)) = current.as_ref() {
-            bar.set_length(total as u64);
-            bar.set_position(done as u64);
-        }
-    }
-
-    fn finish(self) {
-        if let Some((_, bar)) = self.current.into_inner().unwrap_or_else(|p| p.into_inner()) {
-            bar.finish_and_clear();
-        }
-    }
-}
-
 /// Runs `skillseg report`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let real_data = args.real_data.unwrap_or_else(default_real_data);
@@ -79,9 +50,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         seed: args.seed,
         ..ReportSettings::new(args.quick, Some(real_data))
     };
-    let bars = StageBars {
-        current: Mutex::new(None),
-    };
+    let bars = StageBars::default();
     let outcome = write_report(&settings, &args.out, &|stage, done, total| {
         bars.update(stage, done, total);
     });

@@ -1,10 +1,12 @@
+use crate::progress::StageBars;
 use crate::{data, progress};
-use indicatif::ProgressBar;
 use skillseg_core::Demonstration;
-use skillseg_recognize::{RecognizerModel, RecognizerParams, SearchMode, TrainStep};
+use skillseg_recognize::{
+    Lineage, ModelFile, RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet,
+    WeightedTrainingSet,
+};
 use skillseg_svm::GridSearch;
 use std::path::PathBuf;
-use std::sync::Mutex;
 use std::time::Instant;
 
 /// The search modes selectable on the command line.
@@ -51,33 +53,26 @@ pub struct Args {
     pub params: Option<PathBuf>,
 }
 
-/// Trains a recogniser with progress bars for each step.
+/// The progress-bar name of a training step.
+pub fn step_name(step: TrainStep) -> &'static str {
+    match step {
+        TrainStep::Features => "features",
+        TrainStep::Svms => "SVMs",
+    }
+}
+
+/// Trains a recogniser with progress bars for each step; returns the model and the training
+/// set it was fitted on, which the model file keeps so the model can be adapted.
 pub fn train_with_progress(
     params: &RecognizerParams,
     demos: &[Demonstration],
-) -> anyhow::Result<RecognizerModel> {
-    let bar: Mutex<Option<(TrainStep, ProgressBar)>> = Mutex::new(None);
-    let progress = |step: TrainStep, done: usize, total: usize| {
-        let mut current = bar.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        if current.as_ref().is_none_or(|(shown, _)| *shown != step) {
-            if let Some((_, old)) = current.take() {
-                old.finish_and_clear();
-            }
-            let message = match step {
-                TrainStep::Features => "features",
-                TrainStep::Svms => "SVMs",
-            };
-            *current = Some((step, progress::bar(message, total)));
-        }
-        if let Some((_, shown)) = current.as_ref() {
-            shown.set_position(done as u64);
-        }
-    };
-    let model = params.fit(demos, &progress)?;
-    if let Some((_, shown)) = bar.into_inner().unwrap_or_else(|p| p.into_inner()) {
-        shown.finish_and_clear();
-    }
-    Ok(model)
+) -> anyhow::Result<(RecognizerModel, TrainingSet)> {
+    let bars = StageBars::default();
+    let progress = |step, done, total| bars.update(step_name(step), done, total);
+    let set = params.training_set(demos, &progress)?;
+    let model = params.fit_set(&set, &progress)?;
+    bars.finish();
+    Ok((model, set))
 }
 
 /// Runs `skillseg train`.
@@ -128,7 +123,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         params.window_svm.c = result.best.c;
         params.window_svm.gamma = result.best.gamma;
     }
-    let model = train_with_progress(&params, &demos)?;
+    let (model, set) = train_with_progress(&params, &demos)?;
     let trained_on = format!(
         "{} files from {}",
         files.len(),
@@ -136,7 +131,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     );
     let window_sv = model.window.support_vectors();
     let segment_sv = model.segment.support_vectors();
-    data::save_model(&args.out, model, trained_on)?;
+    let file = ModelFile::with_training(
+        model,
+        trained_on,
+        &WeightedTrainingSet::new(&set),
+        Lineage::default(),
+    );
+    data::save_model_file(&args.out, &file)?;
     println!(
         "trained on {} demonstrations in {:.1} s: window SVM {window_sv} support vectors, \
          segment SVM {segment_sv}; wrote {}",

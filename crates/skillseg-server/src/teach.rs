@@ -1,0 +1,82 @@
+//! A corrected session as labelled demonstrations, which `skillseg adapt` learns from: the
+//! teacher's corrections are the ground truth the model did not have.
+
+use crate::session::{Session, SessionError};
+use skillseg_core::{DemoMeta, Demonstration, Skill};
+use skillseg_recognize::RecognizerModel;
+use std::path::Path;
+use std::sync::Arc;
+
+impl Session {
+    /// Every part of the recordings that the edited program covers, labelled with the
+    /// program's skills. A span no final segment covers (deleted, replaced by another take, or
+    /// never finished) is no ground truth, so it splits its take: each demonstration returned
+    /// is one contiguous labelled stretch of one take, named `SESSION/take-T[.P]`.
+    pub fn labelled_demonstrations(&self) -> Vec<Demonstration> {
+        let mut labels: Vec<Vec<Option<Skill>>> = self
+            .takes
+            .iter()
+            .map(|take| vec![None; take.samples.len()])
+            .collect();
+        for entry in self.edited() {
+            if let Some(take) = labels.get_mut(entry.take) {
+                let end = entry.segment.end_index.min(take.len());
+                let start = entry.segment.start_index.min(end);
+                take[start..end].fill(Some(entry.segment.label));
+            }
+        }
+        let mut demos = Vec::new();
+        for (index, (take, labels)) in self.takes.iter().zip(&labels).enumerate() {
+            let mut parts = Vec::new();
+            let mut start = 0;
+            while start < labels.len() {
+                if labels[start].is_none() {
+                    start += 1;
+                    continue;
+                }
+                let end = labels[start..]
+                    .iter()
+                    .position(Option::is_none)
+                    .map_or(labels.len(), |length| start + length);
+                parts.push(start..end);
+                start = end;
+            }
+            let numbered = parts.len() > 1;
+            for (part, range) in parts.into_iter().enumerate() {
+                let source = if numbered {
+                    format!("{}/take-{index}.{part}", self.id)
+                } else {
+                    format!("{}/take-{index}", self.id)
+                };
+                let meta = DemoMeta {
+                    source,
+                    nominal_rate_hz: None,
+                };
+                let samples = take.samples[range.clone()].to_vec();
+                let labels = labels[range].iter().flatten().copied().collect();
+                // The samples were accepted into the take in strictly increasing time, so
+                // every part is a valid demonstration.
+                if let Ok(demo) = Demonstration::new(meta, samples, Some(labels)) {
+                    demos.push(demo);
+                }
+            }
+        }
+        demos
+    }
+}
+
+/// Reads the session saved in `directory` (a session directory of `skillseg serve`, holding
+/// `session.json`) and returns its corrected recordings as labelled demonstrations (see
+/// [`Session::labelled_demonstrations`]). `model` recognises a take whose recording was cut
+/// off, as loading a session always does.
+pub fn labelled_demonstrations(
+    directory: &Path,
+    model: &Arc<RecognizerModel>,
+) -> Result<Vec<Demonstration>, SessionError> {
+    Ok(Session::load(directory, model)?.labelled_demonstrations())
+}
+
+/// Whether `directory` holds a saved session.
+pub fn is_session_directory(directory: &Path) -> bool {
+    directory.join(crate::session::SESSION_FILE).is_file()
+}
