@@ -68,6 +68,31 @@ impl WeightedExamples {
     }
 }
 
+/// How many times each example of an added demonstration counts, per SVM. One demonstration
+/// gives hundreds of windows but only a handful of segments (each skill whole, its halves and
+/// the spans across skills), so it needs a different weight to count for each SVM.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ExampleWeights {
+    /// Weight of each window example (the window SVM).
+    pub windows: u32,
+    /// Weight of each segment example (the segment SVM).
+    pub segments: u32,
+}
+
+impl ExampleWeights {
+    /// Every example counts once, as in training.
+    pub const ONE: ExampleWeights = ExampleWeights {
+        windows: 1,
+        segments: 1,
+    };
+}
+
+impl fmt::Display for ExampleWeights {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "windows {}, segments {}", self.windows, self.segments)
+    }
+}
+
 /// The examples both SVMs of a model were trained on.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct WeightedTrainingSet {
@@ -96,19 +121,22 @@ impl WeightedTrainingSet {
     /// A training set whose examples all have weight 1.
     pub fn new(set: &TrainingSet) -> WeightedTrainingSet {
         let mut weighted = WeightedTrainingSet::default();
-        weighted.add(set, 1);
+        weighted.add(set, ExampleWeights::ONE);
         weighted
     }
 
-    /// Appends the examples of `set`, each with `weight`.
-    pub fn add(&mut self, set: &TrainingSet, weight: u32) {
+    /// Appends the examples of `set` with `weights`.
+    pub fn add(&mut self, set: &TrainingSet, weights: ExampleWeights) {
         self.windows.push_all(
             &set.windows,
             set.window_labels.iter().map(|&s| Some(s)),
-            weight,
+            weights.windows,
         );
-        self.segments
-            .push_all(&set.segments, set.segment_labels.iter().copied(), weight);
+        self.segments.push_all(
+            &set.segments,
+            set.segment_labels.iter().copied(),
+            weights.segments,
+        );
     }
 
     /// The training set the SVMs see: every example repeated by its weight.
@@ -369,8 +397,8 @@ pub struct Adaptation {
     pub base: ModelReference,
     /// The demonstrations added.
     pub demonstrations: Vec<AddedDemonstration>,
-    /// The weight of each added example.
-    pub weight: u32,
+    /// The weights of the added examples.
+    pub weights: ExampleWeights,
     /// When, RFC 3339 in UTC.
     pub created: String,
     /// C on the held-out demonstrations before and after, if any were available.
@@ -424,7 +452,7 @@ pub enum AdaptError {
         /// What is wrong.
         why: String,
     },
-    /// The weight is zero.
+    /// A weight is zero.
     Weight,
     /// Extracting or training failed.
     Train(TrainError),
@@ -439,7 +467,7 @@ impl fmt::Display for AdaptError {
             ),
             AdaptError::StoredSet(err) => write!(f, "the base model: {err}"),
             AdaptError::Labels { source, why } => write!(f, "{source}: {why}"),
-            AdaptError::Weight => f.write_str("the weight must be at least 1"),
+            AdaptError::Weight => f.write_str("weights must be at least 1"),
             AdaptError::Train(err) => write!(f, "{err}"),
         }
     }
@@ -483,16 +511,16 @@ pub struct Adapted {
 
 impl RecognizerParams {
     /// Extracts the examples of `demos` with these parameters, adds them to `base` with
-    /// `weight` each and trains a model on the result. Refuses demonstrations without labels,
+    /// `weights` and trains a model on the result. Refuses demonstrations without labels,
     /// with labels outside the skill set, or too short to give an example.
     pub fn adapt(
         &self,
         base: &WeightedTrainingSet,
         demos: &[skillseg_core::Demonstration],
-        weight: u32,
+        weights: ExampleWeights,
         progress: &(dyn Fn(TrainStep, usize, usize) + Sync),
     ) -> Result<Adapted, AdaptError> {
-        if weight == 0 {
+        if weights.windows == 0 || weights.segments == 0 {
             return Err(AdaptError::Weight);
         }
         self.check().map_err(AdaptError::Train)?;
@@ -510,7 +538,7 @@ impl RecognizerParams {
                 });
             }
             added.push((examples.windows.len(), examples.segments.len()));
-            training.add(&examples, weight);
+            training.add(&examples, weights);
             progress(TrainStep::Features, done + 1, demos.len());
         }
         let model = self
@@ -547,7 +575,13 @@ mod tests {
     #[test]
     fn a_stored_set_round_trips_with_its_weights() {
         let mut set = WeightedTrainingSet::new(&small_set());
-        set.add(&small_set(), 7);
+        set.add(
+            &small_set(),
+            ExampleWeights {
+                windows: 7,
+                segments: 7,
+            },
+        );
         let stored = StoredTrainingSet::encode(&set);
         let json = serde_json::to_string(&stored).unwrap();
         let back: StoredTrainingSet = serde_json::from_str(&json).unwrap();
@@ -568,11 +602,17 @@ mod tests {
     #[test]
     fn expanding_repeats_each_example_by_its_weight() {
         let mut set = WeightedTrainingSet::new(&small_set());
-        set.add(&small_set(), 3);
+        set.add(
+            &small_set(),
+            ExampleWeights {
+                windows: 3,
+                segments: 2,
+            },
+        );
         let expanded = set.expanded();
         assert_eq!(expanded.windows.len(), 2 + 2 * 3);
         assert_eq!(expanded.window_labels.len(), expanded.windows.len());
-        assert_eq!(expanded.segment_labels.len(), 3 + 3 * 3);
+        assert_eq!(expanded.segment_labels.len(), 3 + 3 * 2);
         assert_eq!(
             expanded.window_labels[2..5],
             [Skill::Move, Skill::Move, Skill::Move]

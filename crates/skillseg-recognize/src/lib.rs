@@ -23,8 +23,8 @@ pub mod task;
 mod test_support;
 
 pub use adapt::{
-    AdaptError, Adaptation, Adapted, AddedDemonstration, HeldOutCheck, HeldOutSimulation, Lineage,
-    ModelReference, StoredTrainingSet, WeightedTrainingSet,
+    AdaptError, Adaptation, Adapted, AddedDemonstration, ExampleWeights, HeldOutCheck,
+    HeldOutSimulation, Lineage, ModelReference, StoredTrainingSet, WeightedTrainingSet,
 };
 pub use classifier::{ScoreKind, SkillClassifier};
 pub use model::{

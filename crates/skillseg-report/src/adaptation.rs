@@ -10,19 +10,24 @@ use plotters::prelude::*;
 use rayon::prelude::*;
 use skillseg_core::Demonstration;
 use skillseg_recognize::{
-    HeldOutCheck, HeldOutSimulation, RecognizerModel, RecognizerParams, WeightedTrainingSet,
+    ExampleWeights, HeldOutCheck, HeldOutSimulation, RecognizerModel, RecognizerParams,
+    WeightedTrainingSet,
 };
 use skillseg_sim::{SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
 use std::sync::Arc;
 
-/// The default weight of an added example: each example of the teacher's demonstration counts
-/// this many times. Chosen on the k-shot curve of the real HIRO recordings (see the README's
-/// adaptation section): one trial at weight 1 is a few hundred examples among the simulated
-/// thousands and leaves most of the insertion called `move`; at 10 every choice of the one
-/// trial reaches C ≥ 0.95 on the other nine, and the held-out simulated users lose nothing
-/// measurable, while larger weights add no accuracy and only training time.
-pub const DEFAULT_WEIGHT: u32 = 10;
+/// The default weights of added examples, chosen on the k-shot curve of the real HIRO
+/// recordings (the `k_shot` example; numbers in the README): adding one trial's windows once
+/// already moves the window SVM, and weighting them more over-segments (k = 1, equal weights 10:
+/// line F1 0.69, 12/90 exact sequences), while one trial gives the segment SVM only 8 of its
+/// 3 400 examples, so it is the segment examples that need weight: at 30, k = 1 gives C 0.997 on
+/// the worst split, line F1 0.995 and 89/90 exact sequences (10: 0.993, 0.974, 85/90; 100:
+/// line F1 0.88).
+pub const DEFAULT_WEIGHTS: ExampleWeights = ExampleWeights {
+    windows: 1,
+    segments: 30,
+};
 
 /// Regenerates the held-out simulated demonstrations a lineage names.
 pub fn simulate_held_out(
@@ -92,8 +97,8 @@ pub struct KShotSettings {
     /// At most this many choices of the k recordings per k: all if there are fewer, else an
     /// evenly spread fixed sample of them in lexicographic order.
     pub max_splits: usize,
-    /// The weight of each added example.
-    pub weight: u32,
+    /// The weights of the added examples.
+    pub weights: ExampleWeights,
     /// The ks whose adapted models are also scored on the held-out simulated demonstrations
     /// (each costs a run over all of them per split).
     pub held_out_ks: Vec<usize>,
@@ -106,7 +111,7 @@ impl Default for KShotSettings {
         KShotSettings {
             ks: vec![0, 1, 2, 3],
             max_splits: 10,
-            weight: DEFAULT_WEIGHT,
+            weights: DEFAULT_WEIGHTS,
             held_out_ks: vec![1],
             eval: EvalSettings::default(),
         }
@@ -191,7 +196,7 @@ pub fn k_shot_curve(
                 let demos: Vec<Demonstration> =
                     training.iter().map(|&i| recordings[i].1.clone()).collect();
                 let adapted = params
-                    .adapt(base, &demos, settings.weight, &|_, _, _| {})
+                    .adapt(base, &demos, settings.weights, &|_, _, _| {})
                     .map_err(|err| ReportError::Recognition(format!("adapting: {err}")))?;
                 Arc::new(adapted.model)
             };
@@ -352,12 +357,12 @@ pub(crate) fn k_shot_section(
         md,
         "## Adapting to the robot: k-shot on real HIRO (issue 11)\n\nThe default (exact) model, \
          trained on the simulated users only, adapted as `skillseg adapt` does with k labelled \
-         real recordings (weight {} per added example) and tested on the other {} − k. Every \
+         real recordings (added examples weighted: {}) and tested on the other {} − k. Every \
          split for k ≤ 1; for larger k at most {} choices, evenly spread over all of them in \
          lexicographic order. C and line F1 are pooled over a split's test recordings; the \
          held-out column is C on the held-out simulated users ({} recordings; {:.4} before \
          adapting).\n",
-        settings.weight,
+        settings.weights,
         recordings.len(),
         settings.max_splits,
         held_out.len(),
@@ -444,8 +449,8 @@ pub(crate) fn k_shot_section(
     let svg = k_shot_svg(
         &splits,
         &format!(
-            "adapting the sim-trained model with k real recordings (weight {})",
-            settings.weight
+            "adapting the sim-trained model with k real recordings ({})",
+            settings.weights
         ),
     )?;
     Ok(KShotSection {

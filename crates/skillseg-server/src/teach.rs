@@ -80,3 +80,83 @@ pub fn labelled_demonstrations(
 pub fn is_session_directory(directory: &Path) -> bool {
     directory.join(crate::session::SESSION_FILE).is_file()
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::session::{EditRequest, Session, Take};
+    use skillseg_core::{Skill, label_runs};
+    use skillseg_recognize::task::task_segments;
+    use skillseg_recognize::{Stage, TaskProgram};
+    use skillseg_sim::{SimParams, TaskKind};
+
+    /// A session whose one take is a simulated stamping demonstration, "recognised" as its
+    /// ground truth, and that ground truth.
+    fn session() -> (Session, Vec<Skill>) {
+        let params = SimParams {
+            users: 1,
+            seed: 7,
+            rate_hz: 50.0,
+            kinds: vec![TaskKind::Stamping],
+        };
+        let demo = skillseg_sim::simulate_stamping(&params, 1, None).unwrap();
+        let (_, samples, labels) = demo.demonstration.into_parts();
+        let labels = labels.unwrap();
+        let end = samples.last().unwrap().time + 0.02;
+        let mut take = Take::new("simulated stamping".into());
+        take.task = TaskProgram {
+            segments: task_segments(&label_runs(&labels), &samples, end, Stage::Final),
+            ..TaskProgram::default()
+        };
+        take.samples = samples;
+        take.finished = true;
+        let session = Session {
+            id: "teach".into(),
+            name: "teach".into(),
+            created: 0,
+            takes: vec![take],
+            done: Vec::new(),
+            undone: Vec::new(),
+            pending_replace: None,
+            live_take: None,
+        };
+        (session, labels)
+    }
+
+    #[test]
+    fn an_uncorrected_take_is_one_demonstration_labelled_as_recognised() {
+        let (session, truth) = session();
+        let demos = session.labelled_demonstrations();
+        assert_eq!(demos.len(), 1);
+        assert_eq!(demos[0].labels().unwrap(), truth.as_slice());
+        assert_eq!(demos[0].meta.source, "teach/take-0");
+    }
+
+    #[test]
+    fn a_relabel_is_the_new_ground_truth_and_a_deletion_splits_the_take() {
+        let (mut session, truth) = session();
+        let runs = label_runs(&truth);
+        let press = runs.iter().position(|r| r.label == Skill::Press).unwrap();
+        session
+            .request(EditRequest::Relabel {
+                position: press,
+                label: Skill::Slide,
+            })
+            .unwrap();
+        let demos = session.labelled_demonstrations();
+        let relabelled = &demos[0].labels().unwrap()[runs[press].range.clone()];
+        assert!(relabelled.iter().all(|&s| s == Skill::Slide));
+
+        let deleted = press + 1;
+        session
+            .request(EditRequest::Delete { position: deleted })
+            .unwrap();
+        let demos = session.labelled_demonstrations();
+        assert_eq!(demos.len(), 2, "the deleted span cuts the take in two");
+        assert_eq!(demos[0].meta.source, "teach/take-0.0");
+        assert_eq!(demos[0].len(), runs[deleted].range.start);
+        assert_eq!(
+            demos[0].len() + demos[1].len() + runs[deleted].range.len(),
+            truth.len()
+        );
+    }
+}

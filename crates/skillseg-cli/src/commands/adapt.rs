@@ -8,11 +8,12 @@ use anyhow::Context;
 use skillseg_core::Demonstration;
 use skillseg_recognize::adapt::check_teaching_labels;
 use skillseg_recognize::{
-    Adaptation, AddedDemonstration, HeldOutCheck, ModelFile, ModelReference, RecognizerModel,
+    Adaptation, AddedDemonstration, ExampleWeights, HeldOutCheck, ModelFile, ModelReference,
+    RecognizerModel,
 };
 use skillseg_report::EvalSettings;
 use skillseg_report::adaptation::{
-    DEFAULT_WEIGHT, held_out_check, held_out_description, simulate_held_out,
+    DEFAULT_WEIGHTS, held_out_check, held_out_description, simulate_held_out,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -34,13 +35,36 @@ pub struct Args {
     #[arg(long, short)]
     pub out: PathBuf,
     /// How many times each example of the added demonstrations counts against one of the base
-    /// training set.
-    #[arg(long, default_value_t = DEFAULT_WEIGHT)]
-    pub weight: u32,
+    /// training set, for both SVMs. Without it (or the two below) the measured default: window
+    /// examples 1, segment examples 30.
+    #[arg(long)]
+    pub weight: Option<u32>,
+    /// The weight of the added window examples (overrides --weight for the window SVM).
+    #[arg(long)]
+    pub window_weight: Option<u32>,
+    /// The weight of the added segment examples (overrides --weight for the segment SVM).
+    #[arg(long)]
+    pub segment_weight: Option<u32>,
     /// Labelled demonstrations to check C on before and after, instead of the held-out
     /// simulated users recorded in the base model's lineage.
     #[arg(long, num_args = 1..)]
     pub held_out: Vec<PathBuf>,
+}
+
+impl Args {
+    /// The weights asked for, defaults filled in.
+    fn weights(&self) -> ExampleWeights {
+        ExampleWeights {
+            windows: self
+                .window_weight
+                .or(self.weight)
+                .unwrap_or(DEFAULT_WEIGHTS.windows),
+            segments: self
+                .segment_weight
+                .or(self.weight)
+                .unwrap_or(DEFAULT_WEIGHTS.segments),
+        }
+    }
 }
 
 /// A labelled demonstration to learn from and how the lineage names it.
@@ -222,7 +246,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let demos: Vec<Demonstration> = teaching.iter().map(|t| t.demonstration.clone()).collect();
     let params = base.params.clone();
     let bars = StageBars::default();
-    let adapted = params.adapt(&base_set, &demos, args.weight, &|step, done, total| {
+    let weights = args.weights();
+    let adapted = params.adapt(&base_set, &demos, weights, &|step, done, total| {
         bars.update(step_name(step), done, total)
     });
     bars.finish();
@@ -230,8 +255,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let trained_seconds = started.elapsed().as_secs_f64();
     for (taught, (windows, segments)) in teaching.iter().zip(&adapted.added) {
         println!(
-            "  {}: {} samples, {windows} window and {segments} segment examples, weight {}",
-            taught.added.file, taught.added.samples, args.weight
+            "  {}: {} samples, {windows} window and {segments} segment examples",
+            taught.added.file, taught.added.samples
         );
     }
     let model = Arc::new(adapted.model);
@@ -248,7 +273,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if check.harmful() {
             eprintln!(
                 "warning: the adaptation lowers C on the held-out demonstrations by {:.4} \
-                 (more than {}): it may break what worked; try a smaller --weight or check the \
+                 (more than {}): it may break what worked; try smaller weights or check the \
                  labels",
                 check.before - check.after,
                 HeldOutCheck::TOLERATED_DROP
@@ -259,16 +284,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     lineage.adaptations.push(Adaptation {
         base: base_reference,
         demonstrations: teaching.into_iter().map(|t| t.added).collect(),
-        weight: args.weight,
+        weights,
         created: now_rfc3339(),
         held_out: check,
     });
     let added = demos.len();
     let trained_on = format!(
-        "{}; adapted with {added} demonstration{} (weight {})",
+        "{}; adapted with {added} demonstration{} (weights: {})",
         base_file.trained_on,
         if added == 1 { "" } else { "s" },
-        args.weight
+        weights
     );
     let window_sv = model.window.support_vectors();
     let segment_sv = model.segment.support_vectors();
@@ -276,7 +301,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let file = ModelFile::with_training(model, trained_on, &adapted.training, lineage);
     data::save_model_file(&args.out, &file)?;
     println!(
-        "adapted with {added} demonstrations in {trained_seconds:.1} s: window SVM {window_sv} \
+        "adapted with {added} demonstrations (weights: {weights}) in {trained_seconds:.1} s: window SVM {window_sv} \
          support vectors, segment SVM {segment_sv}; wrote {}",
         args.out.display()
     );

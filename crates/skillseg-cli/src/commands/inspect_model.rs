@@ -100,12 +100,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     for (number, adaptation) in file.lineage.adaptations.iter().enumerate() {
         println!(
-            "  adaptation {}: {} of {} (sha256 {}), weight {}",
+            "  adaptation {}: {} of {} (sha256 {}), weights: {}",
             number + 1,
             adaptation.created,
             adaptation.base.name,
             adaptation.base.sha256,
-            adaptation.weight
+            adaptation.weights
         );
         for demo in &adaptation.demonstrations {
             println!(
