@@ -1252,6 +1252,7 @@ mod tests {
             predictions,
             metrics,
             timeline: LineMatch::default(),
+            uncertainty: crate::evaluation::UncertaintyCounts::default(),
         }
     }
 
