@@ -98,7 +98,7 @@ fn adapt_learns_a_relabelling_warns_on_harm_and_keeps_its_lineage() {
     assert_eq!(adaptation["demonstrations"][0]["sha256"], sha256(&taught));
     let samples = skillseg_io::read_demonstration(&taught).unwrap().len();
     assert_eq!(adaptation["demonstrations"][0]["samples"], samples);
-    assert_eq!(adaptation["weights"]["windows"], 1);
+    assert_eq!(adaptation["weights"]["windows"], 0);
     assert_eq!(adaptation["weights"]["segments"], 30);
     assert!(adaptation["created"].as_str().unwrap().ends_with('Z'));
     assert!(
@@ -212,5 +212,5 @@ fn adapt_refuses_bad_demonstrations_and_models_naming_the_file() {
     // ... still recognises.
     run_ok(&["segment", path(&stamping), "--model", path(&old_model)]);
 
-    refused(&base, &stamping, &["--weight", "0"], "at least 1");
+    refused(&base, &stamping, &["--weight", "0"], "both 0");
 }

@@ -47,7 +47,7 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
 
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for section in [
-        "## Targets (issue 4)",
+        "## Targets (issues 4 and 11)",
         "## Held-out simulated users",
         "-fold cross-validation on the training users (§3.1)",
         "## Sample rate",
@@ -69,7 +69,9 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
         .filter(|l| l.starts_with("| ") && !l.starts_with("| target"))
         .take_while(|l| !l.contains("recogniser"))
         .collect();
-    assert_eq!(targets.len(), 6, "{targets:?}");
+    // Issue 11's two adaptation targets are measured on the real recordings.
+    let expected = if real.is_dir() { 8 } else { 6 };
+    assert_eq!(targets.len(), expected, "{targets:?}");
     for row in &targets {
         let cells: Vec<&str> = row.split('|').map(str::trim).collect();
         let verdict = cells[3];
@@ -101,6 +103,8 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
     );
     if real.is_dir() {
         assert!(report.contains("hiro-20121127"), "real files are listed");
+        assert!(report.contains("## Adapting to the robot: k-shot on real HIRO"));
+        assert!(report.contains("k-shot.svg"));
     } else {
         assert!(report.contains("absent"));
     }

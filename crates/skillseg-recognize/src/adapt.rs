@@ -26,34 +26,49 @@ pub struct WeightedExamples {
     pub rows: Vec<[f64; FEATURE_COUNT]>,
     /// Their skills; `None` for a span across skills (the segment SVM's mixed class).
     pub labels: Vec<Option<Skill>>,
-    /// Their weights, each at least 1.
+    /// Their weights; 0 keeps an example on record without training on it.
     pub weights: Vec<u32>,
+    /// The demonstration each example came from (see [`TrainingSet::segment_sources`]): the
+    /// novelty measure holds a demonstration out whole, copies included.
+    pub sources: Vec<u32>,
 }
 
 impl WeightedExamples {
+    /// Appends examples with `weight`; `sources` are their demonstrations, offset by
+    /// `first_source`.
     fn push_all(
         &mut self,
         rows: &[[f64; FEATURE_COUNT]],
         labels: impl Iterator<Item = Option<Skill>>,
+        sources: impl Iterator<Item = u32>,
         weight: u32,
     ) {
         self.rows.extend_from_slice(rows);
         self.labels.extend(labels);
         self.weights.resize(self.rows.len(), weight);
+        self.sources.extend(sources);
+        self.sources.resize(self.rows.len(), 0);
     }
 
-    /// Rows and labels with every example repeated by its weight.
-    fn expanded(&self) -> (Vec<[f64; FEATURE_COUNT]>, Vec<Option<Skill>>) {
+    /// The first demonstration index not used yet.
+    fn next_source(&self) -> u32 {
+        self.sources.iter().max().map_or(0, |&last| last + 1)
+    }
+
+    /// Rows, labels and sources with every example repeated by its weight.
+    fn expanded(&self) -> (Vec<[f64; FEATURE_COUNT]>, Vec<Option<Skill>>, Vec<u32>) {
         let total = self.weights.iter().map(|&w| w as usize).sum();
         let mut rows = Vec::with_capacity(total);
         let mut labels = Vec::with_capacity(total);
-        for ((row, &label), &weight) in self.rows.iter().zip(&self.labels).zip(&self.weights) {
+        let mut sources = Vec::with_capacity(total);
+        for (i, &weight) in self.weights.iter().enumerate() {
             for _ in 0..weight {
-                rows.push(*row);
-                labels.push(label);
+                rows.push(self.rows[i]);
+                labels.push(self.labels[i]);
+                sources.push(self.sources[i]);
             }
         }
-        (rows, labels)
+        (rows, labels, sources)
     }
 
     /// (distinct examples, weighted count) of `label`.
@@ -125,30 +140,35 @@ impl WeightedTrainingSet {
         weighted
     }
 
-    /// Appends the examples of `set` with `weights`.
+    /// Appends the examples of `set` with `weights`; its demonstrations are numbered after
+    /// those already in the set.
     pub fn add(&mut self, set: &TrainingSet, weights: ExampleWeights) {
         self.windows.push_all(
             &set.windows,
             set.window_labels.iter().map(|&s| Some(s)),
+            std::iter::empty(),
             weights.windows,
         );
+        let first = self.segments.next_source();
         self.segments.push_all(
             &set.segments,
             set.segment_labels.iter().copied(),
+            set.segment_sources.iter().map(|&source| first + source),
             weights.segments,
         );
     }
 
     /// The training set the SVMs see: every example repeated by its weight.
     pub fn expanded(&self) -> TrainingSet {
-        let (windows, window_labels) = self.windows.expanded();
-        let (segments, segment_labels) = self.segments.expanded();
+        let (windows, window_labels, _) = self.windows.expanded();
+        let (segments, segment_labels, segment_sources) = self.segments.expanded();
         TrainingSet {
             windows,
             // Window examples always name a skill; `add` only ever stores `Some`.
             window_labels: window_labels.into_iter().flatten().collect(),
             segments,
             segment_labels,
+            segment_sources,
         }
     }
 
@@ -189,6 +209,9 @@ pub struct EncodedExamples {
     /// The weight of every example; absent when all are 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub weights: Option<Vec<u32>>,
+    /// The demonstration of every example; absent when all are 0 (always for windows).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sources: Option<Vec<u32>>,
 }
 
 /// The training set kept in a model file, decoded only when a model is adapted (loading a model
@@ -255,6 +278,11 @@ fn encode(examples: &WeightedExamples) -> EncodedExamples {
             .iter()
             .any(|&w| w != 1)
             .then(|| examples.weights.clone()),
+        sources: examples
+            .sources
+            .iter()
+            .any(|&source| source != 0)
+            .then(|| examples.sources.clone()),
     }
 }
 
@@ -296,13 +324,22 @@ fn decode(encoded: &EncodedExamples, what: &str) -> Result<WeightedExamples, Sto
         .collect::<Result<Vec<_>, _>>()?;
     let weights = match &encoded.weights {
         None => vec![1; encoded.count],
-        Some(weights) if weights.len() == encoded.count && weights.iter().all(|&w| w >= 1) => {
-            weights.clone()
-        }
+        Some(weights) if weights.len() == encoded.count => weights.clone(),
         Some(weights) => {
             return Err(corrupt(format!(
-                "{} weights (each at least 1) for {} examples",
+                "{} weights for {} examples",
                 weights.len(),
+                encoded.count
+            )));
+        }
+    };
+    let sources = match &encoded.sources {
+        None => vec![0; encoded.count],
+        Some(sources) if sources.len() == encoded.count => sources.clone(),
+        Some(sources) => {
+            return Err(corrupt(format!(
+                "{} sources for {} examples",
+                sources.len(),
                 encoded.count
             )));
         }
@@ -311,6 +348,7 @@ fn decode(encoded: &EncodedExamples, what: &str) -> Result<WeightedExamples, Sto
         rows,
         labels,
         weights,
+        sources,
     })
 }
 
@@ -452,7 +490,7 @@ pub enum AdaptError {
         /// What is wrong.
         why: String,
     },
-    /// A weight is zero.
+    /// Both weights are zero.
     Weight,
     /// Extracting or training failed.
     Train(TrainError),
@@ -467,7 +505,9 @@ impl fmt::Display for AdaptError {
             ),
             AdaptError::StoredSet(err) => write!(f, "the base model: {err}"),
             AdaptError::Labels { source, why } => write!(f, "{source}: {why}"),
-            AdaptError::Weight => f.write_str("weights must be at least 1"),
+            AdaptError::Weight => f.write_str(
+                "the window and segment weights are both 0, so nothing would be learned",
+            ),
             AdaptError::Train(err) => write!(f, "{err}"),
         }
     }
@@ -520,7 +560,7 @@ impl RecognizerParams {
         weights: ExampleWeights,
         progress: &(dyn Fn(TrainStep, usize, usize) + Sync),
     ) -> Result<Adapted, AdaptError> {
-        if weights.windows == 0 || weights.segments == 0 {
+        if weights.windows == 0 && weights.segments == 0 {
             return Err(AdaptError::Weight);
         }
         self.check().map_err(AdaptError::Train)?;
@@ -569,6 +609,7 @@ mod tests {
             window_labels: vec![Skill::Move, Skill::Press],
             segments: vec![row(2.0), row(3.0), row(4.0)],
             segment_labels: vec![Some(Skill::Move), None, Some(Skill::User)],
+            segment_sources: vec![0, 0, 1],
         }
     }
 
@@ -617,6 +658,8 @@ mod tests {
             expanded.window_labels[2..5],
             [Skill::Move, Skill::Move, Skill::Move]
         );
+        // The added demonstrations are numbered after the base's, copies keeping theirs.
+        assert_eq!(expanded.segment_sources, vec![0, 0, 1, 2, 2, 2, 2, 3, 3]);
     }
 
     #[test]

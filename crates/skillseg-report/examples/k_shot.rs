@@ -11,6 +11,7 @@
 //! `skillseg adapt` sees it. For every k and weight: C (mean and worst split), line F1, exact
 //! sequences, and for k = 1 C on the held-out simulated users 4-6. `--weights` are those of
 //! the segment examples, `--window-weights` those of the window examples; every pair is run.
+//! `--paper-features` trains the base model on the paper's features only.
 
 use skillseg_core::Demonstration;
 use skillseg_recognize::HeldOutSimulation;
@@ -36,6 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut window_weights: Vec<u32> = vec![defaults.windows];
     let mut settings = KShotSettings::default();
     let mut held_out = true;
+    let mut params = RecognizerParams::default();
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or(format!("{arg} needs a value"));
@@ -46,6 +48,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--ks" => settings.ks = list(&value()?),
             "--max-splits" => settings.max_splits = value()?.parse()?,
             "--no-held-out" => held_out = false,
+            // The paper's 35 features instead of the default transfer set: a base model that
+            // does not transfer to the robot by itself.
+            "--paper-features" => params.features = skillseg_features::FeatureSet::Paper,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
@@ -69,7 +74,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .into_iter()
         .map(|demo| demo.demonstration)
         .collect();
-    let params = RecognizerParams::default();
     let set = params.training_set(&training, &|_, _, _| {})?;
     let base_model = Arc::new(params.fit_set(&set, &|_, _, _| {})?);
     let base = StoredTrainingSet::encode(&WeightedTrainingSet::new(&set)).decode()?;

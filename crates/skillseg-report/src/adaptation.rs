@@ -18,14 +18,16 @@ use std::fmt::Write as _;
 use std::sync::Arc;
 
 /// The default weights of added examples, chosen on the k-shot curve of the real HIRO
-/// recordings (the `k_shot` example; numbers in the README): adding one trial's windows once
-/// already moves the window SVM, and weighting them more over-segments (k = 1, equal weights 10:
-/// line F1 0.69, 12/90 exact sequences), while one trial gives the segment SVM only 8 of its
-/// 3 400 examples, so it is the segment examples that need weight: at 30, k = 1 gives C 0.997 on
-/// the worst split, line F1 0.995 and 89/90 exact sequences (10: 0.993, 0.974, 85/90; 100:
-/// line F1 0.88).
+/// recordings (the `k_shot` example; numbers in the README). One trial gives the segment SVM
+/// only 8 of its 3 400 examples, so the segment examples need weight: at 30, k = 1 reaches
+/// C ≥ 0.995 on every split with either feature set. The window examples are left out of
+/// training by default (weight 0, kept on record): with the transfer features the base model
+/// already finds the real insertion's lines (k = 0: line F1 1.000, 10/10 exact), and adding one
+/// trial's windows once over-segments the others (line F1 0.84, 55/90 exact); only a base that
+/// does not transfer (the paper's features: line F1 0.87) gains from them (0.995), which
+/// `--window-weight 1` offers.
 pub const DEFAULT_WEIGHTS: ExampleWeights = ExampleWeights {
-    windows: 1,
+    windows: 0,
     segments: 30,
 };
 
@@ -357,11 +359,11 @@ pub(crate) fn k_shot_section(
         md,
         "## Adapting to the robot: k-shot on real HIRO (issue 11)\n\nThe default (exact) model, \
          trained on the simulated users only, adapted as `skillseg adapt` does with k labelled \
-         real recordings (added examples weighted: {}) and tested on the other {} − k. Every \
-         split for k ≤ 1; for larger k at most {} choices, evenly spread over all of them in \
-         lexicographic order. C and line F1 are pooled over a split's test recordings; the \
-         held-out column is C on the held-out simulated users ({} recordings; {:.4} before \
-         adapting).\n",
+         real recordings (added examples weighted: {}) and tested on the other {} − k. At most {} \
+         choices of the k recordings per k: all of them where there are no more, else an evenly \
+         spread fixed sample in lexicographic order. C and line F1 are pooled over a split's \
+         test recordings; the held-out column is C on the held-out simulated users ({} \
+         recordings; {:.4} before adapting).\n",
         settings.weights,
         recordings.len(),
         settings.max_splits,

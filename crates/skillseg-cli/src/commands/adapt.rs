@@ -36,10 +36,11 @@ pub struct Args {
     pub out: PathBuf,
     /// How many times each example of the added demonstrations counts against one of the base
     /// training set, for both SVMs. Without it (or the two below) the measured default: window
-    /// examples 1, segment examples 30.
+    /// examples 0 (kept in the file, not trained on), segment examples 30.
     #[arg(long)]
     pub weight: Option<u32>,
-    /// The weight of the added window examples (overrides --weight for the window SVM).
+    /// The weight of the added window examples (overrides --weight for the window SVM); 1 helps
+    /// when the base model misses the robot's skill boundaries.
     #[arg(long)]
     pub window_weight: Option<u32>,
     /// The weight of the added segment examples (overrides --weight for the segment SVM).
