@@ -50,7 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--no-held-out" => held_out = false,
             // The paper's 35 features instead of the default transfer set: a base model that
             // does not transfer to the robot by itself.
-            "--paper-features" => params.features = skillseg_features::FeatureSet::Paper,
+            "--paper-features" => params.features = skillseg_recognize::FeatureSet::Paper,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }

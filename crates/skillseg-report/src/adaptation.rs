@@ -234,12 +234,20 @@ pub fn k_shot_curve(
     Ok(splits)
 }
 
-/// C of every split against k, with the mean per k joined by a line (the k-shot curve).
-pub fn k_shot_svg(splits: &[KShotSplit], title: &str) -> Result<String, ReportError> {
+/// C of every split against k, with the mean per k joined by a line (the k-shot curve), for a
+/// base model and a contrasting one.
+pub fn k_shot_svg(
+    splits: &[KShotSplit],
+    contrast: &[KShotSplit],
+    name: &str,
+    contrast_name: &str,
+    title: &str,
+) -> Result<String, ReportError> {
     let figure_error = |err: String| ReportError::Figure(err);
     let max_k = splits.iter().map(|s| s.k).max().unwrap_or(0);
     let lowest = splits
         .iter()
+        .chain(contrast)
         .map(|s| s.accuracy)
         .fold(1.0_f64, f64::min)
         .min(0.9);
@@ -273,30 +281,26 @@ pub fn k_shot_svg(splits: &[KShotSplit], title: &str) -> Result<String, ReportEr
             .map_err(|err| figure_error(err.to_string()))?
             .label(format!("target C {target} (k = 1)"))
             .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], RGBColor(200, 60, 60)));
-        chart
-            .draw_series(
-                splits.iter().map(|s| {
-                    Circle::new((s.k as f64, s.accuracy), 3, RGBColor(90, 120, 200).filled())
-                }),
-            )
-            .map_err(|err| figure_error(err.to_string()))?
-            .label("one split")
-            .legend(|(x, y)| Circle::new((x + 8, y), 3, RGBColor(90, 120, 200).filled()));
-        let means: Vec<(f64, f64)> = (0..=max_k)
-            .filter_map(|k| {
-                let of_k: Vec<f64> = splits
-                    .iter()
-                    .filter(|s| s.k == k)
-                    .map(|s| s.accuracy)
-                    .collect();
-                (!of_k.is_empty()).then(|| (k as f64, of_k.iter().sum::<f64>() / of_k.len() as f64))
-            })
-            .collect();
-        chart
-            .draw_series(LineSeries::new(means, BLACK.stroke_width(2)))
-            .map_err(|err| figure_error(err.to_string()))?
-            .label("mean over splits")
-            .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(2)));
+        let series = [
+            (name, splits, RGBColor(90, 120, 200)),
+            (contrast_name, contrast, RGBColor(230, 140, 40)),
+        ];
+        for (label, curve, color) in series {
+            chart
+                .draw_series(
+                    curve
+                        .iter()
+                        .map(|s| Circle::new((s.k as f64, s.accuracy), 3, color.filled())),
+                )
+                .map_err(|err| figure_error(err.to_string()))?;
+            chart
+                .draw_series(LineSeries::new(means(curve, max_k), color.stroke_width(2)))
+                .map_err(|err| figure_error(err.to_string()))?
+                .label(format!("{label}: splits and their mean"))
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
+                });
+        }
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::LowerRight)
@@ -308,6 +312,15 @@ pub fn k_shot_svg(splits: &[KShotSplit], title: &str) -> Result<String, ReportEr
             .map_err(|err| figure_error(err.to_string()))?;
     }
     Ok(svg)
+}
+
+/// The mean C per k of a curve.
+fn means(splits: &[KShotSplit], max_k: usize) -> Vec<(f64, f64)> {
+    (0..=max_k)
+        .filter_map(|k| {
+            mean(splits.iter().filter(|s| s.k == k).map(|s| s.accuracy)).map(|c| (k as f64, c))
+        })
+        .collect()
 }
 
 /// Issue 11's target: with one labelled real recording, C on the others at least this.
@@ -335,20 +348,43 @@ fn number(value: Option<f64>) -> String {
 
 /// Runs the k-shot curve of the default recogniser on the real recordings and writes the
 /// report's section: a table per k, the k = 1 splits one by one, and the issue's targets.
+/// A base model of the k-shot curve and its training set.
+pub(crate) struct KShotBase<'a> {
+    /// How the tables name it.
+    pub name: &'a str,
+    /// The model.
+    pub model: &'a Arc<RecognizerModel>,
+    /// Its training set.
+    pub training: &'a WeightedTrainingSet,
+}
+
+/// Runs the k-shot curve of the default recogniser (`base`, with the held-out check) and of a
+/// contrasting base model (without it) on the real recordings and writes the report's
+/// section: a table per k, the k = 1 splits of the default one by one, and the issue's targets.
 pub(crate) fn k_shot_section(
     settings: &KShotSettings,
-    base_model: &Arc<RecognizerModel>,
-    base: &WeightedTrainingSet,
+    base: &KShotBase<'_>,
+    contrast: &KShotBase<'_>,
     recordings: &[(String, Demonstration)],
     held_out: &[(String, &Demonstration)],
     progress: Progress<'_>,
 ) -> Result<KShotSection, ReportError> {
+    let base_model = base.model;
     let splits = k_shot_curve(
         &base_model.params,
         base_model,
-        base,
+        base.training,
         recordings,
         Some(held_out),
+        settings,
+        progress,
+    )?;
+    let contrast_splits = k_shot_curve(
+        &contrast.model.params,
+        contrast.model,
+        contrast.training,
+        recordings,
+        None,
         settings,
         progress,
     )?;
@@ -357,13 +393,16 @@ pub(crate) fn k_shot_section(
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "## Adapting to the robot: k-shot on real HIRO (issue 11)\n\nThe default (exact) model, \
-         trained on the simulated users only, adapted as `skillseg adapt` does with k labelled \
+        "## Adapting to the robot: k-shot on real HIRO (issue 11)\n\nTwo base models trained on \
+         the simulated users only: the default (exact recogniser, {}) and, as a base that does \
+         not transfer to the robot by itself, the same recogniser on the {}; each adapted as `skillseg adapt` does with k labelled \
          real recordings (added examples weighted: {}) and tested on the other {} − k. At most {} \
          choices of the k recordings per k: all of them where there are no more, else an evenly \
          spread fixed sample in lexicographic order. C and line F1 are pooled over a split's \
          test recordings; the held-out column is C on the held-out simulated users ({} \
          recordings; {:.4} before adapting).\n",
+        base.name,
+        contrast.name,
         settings.weights,
         recordings.len(),
         settings.max_splits,
@@ -371,25 +410,29 @@ pub(crate) fn k_shot_section(
         held_out_before,
     );
     let mut rows = Vec::new();
-    for &k in &settings.ks {
-        let of_k: Vec<&KShotSplit> = splits.iter().filter(|s| s.k == k).collect();
-        let exact: usize = of_k.iter().map(|s| s.exact).sum();
-        let files: usize = of_k.iter().map(|s| s.files).sum();
-        rows.push(vec![
-            k.to_string(),
-            of_k.len().to_string(),
-            number(mean(of_k.iter().map(|s| s.accuracy))),
-            number(minimum(of_k.iter().map(|s| s.accuracy))),
-            number(mean(of_k.iter().map(|s| s.f1))),
-            format!("{exact} / {files}"),
-            number(minimum(of_k.iter().filter_map(|s| s.held_out))),
-        ]);
+    for (name, curve) in [(base.name, &splits), (contrast.name, &contrast_splits)] {
+        for &k in &settings.ks {
+            let of_k: Vec<&KShotSplit> = curve.iter().filter(|s| s.k == k).collect();
+            let exact: usize = of_k.iter().map(|s| s.exact).sum();
+            let files: usize = of_k.iter().map(|s| s.files).sum();
+            rows.push(vec![
+                name.to_owned(),
+                k.to_string(),
+                of_k.len().to_string(),
+                number(mean(of_k.iter().map(|s| s.accuracy))),
+                number(minimum(of_k.iter().map(|s| s.accuracy))),
+                number(mean(of_k.iter().map(|s| s.f1))),
+                format!("{exact} / {files}"),
+                number(minimum(of_k.iter().filter_map(|s| s.held_out))),
+            ]);
+        }
     }
     let _ = writeln!(
         md,
         "{}",
         markdown(
             &[
+                "base",
                 "k",
                 "splits",
                 "C mean",
@@ -403,7 +446,7 @@ pub(crate) fn k_shot_section(
     );
     let one_shot: Vec<&KShotSplit> = splits.iter().filter(|s| s.k == 1).collect();
     if !one_shot.is_empty() {
-        let _ = writeln!(md, "k = 1, split by split:\n");
+        let _ = writeln!(md, "k = 1 with the default base, split by split:\n");
         let rows: Vec<Vec<String>> = one_shot
             .iter()
             .map(|s| {
@@ -450,6 +493,9 @@ pub(crate) fn k_shot_section(
     ];
     let svg = k_shot_svg(
         &splits,
+        &contrast_splits,
+        base.name,
+        contrast.name,
         &format!(
             "adapting the sim-trained model with k real recordings ({})",
             settings.weights

@@ -3,7 +3,7 @@
 //! sim-trained models, and write `report.md` with its SVG figures.
 
 use crate::ReportError;
-use crate::adaptation::{KShotSettings, k_shot_section};
+use crate::adaptation::{KShotBase, KShotSettings, k_shot_section};
 use crate::cv::{assign_folds, cross_validate};
 use crate::evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
 use crate::figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
@@ -18,7 +18,8 @@ use skillseg_eval::{
 };
 use skillseg_plot::{BandRow, FigureOptions, demonstration_figure};
 use skillseg_recognize::{
-    RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet, WeightedTrainingSet,
+    FeatureSet, RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet,
+    WeightedTrainingSet,
 };
 use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
@@ -922,13 +923,36 @@ pub fn write_report(
     // Adapting the default model with k real recordings (issue 11).
     let mut k_shot_targets = Vec::new();
     if !real_demos.is_empty() {
+        // The contrast: the same recogniser on the paper's features, which do not carry over
+        // to the robot by themselves, so the curve shows what adapting adds.
+        let paper_features = RecognizerParams {
+            features: FeatureSet::Paper,
+            ..RecognizerParams::default()
+        };
+        let report = |step, done, total| {
+            let stage = match step {
+                TrainStep::Features => "paper-features features",
+                TrainStep::Svms => "paper-features SVMs",
+            };
+            progress(stage, done, total);
+        };
+        let contrast_set = paper_features.training_set(&training_demos, &report)?;
+        let contrast_model = Arc::new(paper_features.fit_set(&contrast_set, &report)?);
         let k_shot = k_shot_section(
             &KShotSettings {
                 eval: settings.eval,
                 ..KShotSettings::for_recordings(real_demos.len())
             },
-            &models[exact_index].1,
-            &WeightedTrainingSet::new(&exact_training),
+            &KShotBase {
+                name: "transfer features",
+                model: &models[exact_index].1,
+                training: &WeightedTrainingSet::new(&exact_training),
+            },
+            &KShotBase {
+                name: "paper's features",
+                model: &contrast_model,
+                training: &WeightedTrainingSet::new(&contrast_set),
+            },
             &real_demos,
             &test_named,
             progress,
