@@ -47,7 +47,7 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
 
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     for section in [
-        "## Targets (issue 4)",
+        "## Targets (issues 4 and 11)",
         "## Held-out simulated users",
         "-fold cross-validation on the training users (§3.1)",
         "## Sample rate",
@@ -73,8 +73,9 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
         .filter(|l| l.starts_with("| ") && !l.starts_with("| target"))
         .take_while(|l| !l.contains("recogniser"))
         .collect();
-    // Issue 4's six, issue 10's three, and the seeds on real data when it is there.
-    let expected = if real.is_dir() { 10 } else { 9 };
+    // Issue 4's six, issue 10's three, issue 11's two, and the seeds on real data when it is
+    // there (issue 11's are measured on the real recordings).
+    let expected = if real.is_dir() { 12 } else { 9 };
     assert_eq!(targets.len(), expected, "{targets:?}");
     for row in &targets {
         let cells: Vec<&str> = row.split('|').map(str::trim).collect();
@@ -107,6 +108,8 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
     );
     if real.is_dir() {
         assert!(report.contains("hiro-20121127"), "real files are listed");
+        assert!(report.contains("## Adapting to the robot: k-shot on real HIRO"));
+        assert!(report.contains("k-shot.svg"));
     } else {
         assert!(report.contains("absent"));
     }

@@ -3,6 +3,7 @@
 //! sim-trained models, and write `report.md` with its SVG figures.
 
 use crate::ReportError;
+use crate::adaptation::{KShotBase, KShotSettings, k_shot_section};
 use crate::cv::{assign_folds, cross_validate};
 use crate::evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals};
 use crate::figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
@@ -19,7 +20,10 @@ use skillseg_eval::{
     Timeline, agreement_across_rates, contact_onset, contact_share, skill_sequence,
 };
 use skillseg_plot::{BandRow, FigureOptions, demonstration_figure};
-use skillseg_recognize::{RecognizerModel, RecognizerParams, SearchMode, TrainStep};
+use skillseg_recognize::{
+    FeatureSet, RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet,
+    WeightedTrainingSet,
+};
 use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -206,7 +210,7 @@ pub struct ReportOutcome {
     pub targets: Vec<TargetResult>,
 }
 
-type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
+pub(crate) type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
 
 /// Simulates the recordings of `users` and `kinds`, in parallel and deterministic.
 fn simulate_users(
@@ -217,9 +221,22 @@ fn simulate_users(
     stage: &str,
     progress: Progress<'_>,
 ) -> Result<Vec<SimulatedDemo>, ReportError> {
+    simulate_some_users(settings.seed, rate_hz, users, kinds, stage, progress)
+}
+
+/// Simulates the recordings of `users` and `kinds` with `seed`, in parallel: the same
+/// recordings as simulating every user up to the largest and keeping these.
+pub(crate) fn simulate_some_users(
+    seed: u64,
+    rate_hz: f64,
+    users: &[u32],
+    kinds: Vec<TaskKind>,
+    stage: &str,
+    progress: Progress<'_>,
+) -> Result<Vec<SimulatedDemo>, ReportError> {
     let params = SimParams {
         users: users.iter().copied().max().unwrap_or(1),
-        seed: settings.seed,
+        seed,
         rate_hz,
         kinds,
     };
@@ -238,25 +255,29 @@ fn simulate_users(
         .collect()
 }
 
+/// Trains a model; also returns its training set, which the k-shot curve adapts.
 fn train(
     choice: ModelChoice,
     demos: &[Demonstration],
     progress: Progress<'_>,
-) -> Result<Arc<RecognizerModel>, ReportError> {
+) -> Result<(Arc<RecognizerModel>, TrainingSet), ReportError> {
     let stage_features = format!("{} features", choice.name());
     let stage_svms = format!("{} SVMs", choice.name());
-    let model = choice.params().fit(demos, &|step, done, total| {
+    let report = |step, done, total| {
         let stage = match step {
             TrainStep::Features => &stage_features,
             TrainStep::Svms => &stage_svms,
         };
         progress(stage, done, total);
-    })?;
-    Ok(Arc::new(model))
+    };
+    let params = choice.params();
+    let set = params.training_set(demos, &report)?;
+    let model = params.fit_set(&set, &report)?;
+    Ok((Arc::new(model), set))
 }
 
 /// Evaluates named demonstrations under a model, in parallel.
-fn evaluate_all(
+pub(crate) fn evaluate_all(
     model: &Arc<RecognizerModel>,
     demos: &[(String, &Demonstration)],
     settings: &EvalSettings,
@@ -354,9 +375,16 @@ pub fn write_report(
     )?;
     let training_demos: Vec<Demonstration> =
         training.iter().map(|d| d.demonstration.clone()).collect();
+    let mut exact_training = TrainingSet::default();
     let models = ModelChoice::ALL
         .iter()
-        .map(|&choice| Ok((choice, train(choice, &training_demos, progress)?)))
+        .map(|&choice| {
+            let (model, set) = train(choice, &training_demos, progress)?;
+            if choice == ModelChoice::Exact {
+                exact_training = set;
+            }
+            Ok((choice, model))
+        })
         .collect::<Result<Vec<_>, ReportError>>()?;
 
     let test_named: Vec<(String, &Demonstration)> = test
@@ -905,6 +933,49 @@ pub fn write_report(
         }
     }
 
+    // Adapting the default model with k real recordings (issue 11).
+    let mut k_shot_targets = Vec::new();
+    if !real_demos.is_empty() {
+        // The contrast: the same recogniser on the paper's features, which do not carry over
+        // to the robot by themselves, so the curve shows what adapting adds.
+        let paper_features = RecognizerParams {
+            features: FeatureSet::Paper,
+            ..RecognizerParams::default()
+        };
+        let report = |step, done, total| {
+            let stage = match step {
+                TrainStep::Features => "paper-features features",
+                TrainStep::Svms => "paper-features SVMs",
+            };
+            progress(stage, done, total);
+        };
+        let contrast_set = paper_features.training_set(&training_demos, &report)?;
+        let contrast_model = Arc::new(paper_features.fit_set(&contrast_set, &report)?);
+        let k_shot = k_shot_section(
+            &KShotSettings {
+                eval: settings.eval,
+                ..KShotSettings::for_recordings(real_demos.len())
+            },
+            &KShotBase {
+                name: "transfer features",
+                model: &models[exact_index].1,
+                training: &WeightedTrainingSet::new(&exact_training),
+            },
+            &KShotBase {
+                name: "paper's features",
+                model: &contrast_model,
+                training: &WeightedTrainingSet::new(&contrast_set),
+            },
+            &real_demos,
+            &test_named,
+            progress,
+        )?;
+        section.push_str(&k_shot.markdown);
+        section.push_str(&figures.add("k-shot.svg", "k-shot curve on real HIRO", &k_shot.svg)?);
+        section.push('\n');
+        k_shot_targets = k_shot.targets;
+    }
+
     // Observations: numbers that show where each recogniser stands, computed, not written.
     let _ = writeln!(section, "## Observations\n");
     for ((choice, _), files) in models.iter().zip(&held_out) {
@@ -991,6 +1062,7 @@ pub fn write_report(
         met: pooled_share.map(|s| s >= target::PEG_SHARE),
     });
     targets.extend(transfer_targets(&transfer));
+    targets.extend(k_shot_targets);
     let target_rows: Vec<Vec<String>> = targets
         .iter()
         .map(|t| {
@@ -1003,8 +1075,8 @@ pub fn write_report(
         .collect();
     let _ = writeln!(
         md,
-        "## Targets (issue 4)\n\nMeasured on the default (exact) combined recogniser; nothing \
-         was tuned to the test users.\n\n{}",
+        "## Targets (issues 4 and 11)\n\nMeasured on the default (exact) combined recogniser; \
+         nothing was tuned to the test users.\n\n{}",
         markdown(&["target", "measured", "met"], &target_rows)
     );
     md.push_str(&section);

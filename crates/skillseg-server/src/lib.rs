@@ -11,7 +11,8 @@
 //! - [`routes`]: the HTTP API, server-sent events and the embedded page;
 //! - [`guard`]: who may use it: the token, the Host and Origin checks, idle request bodies;
 //! - [`tls`]: the certificate and key for HTTPS;
-//! - [`plot`]: decimation of what the page draws.
+//! - [`plot`]: decimation of what the page draws;
+//! - [`teach`]: a corrected session as labelled demonstrations, for `skillseg adapt`.
 
 #![warn(missing_docs)]
 
@@ -22,6 +23,7 @@ pub mod routes;
 pub mod runner;
 pub mod session;
 pub mod sources;
+pub mod teach;
 pub mod tls;
 
 use axum::Router;
