@@ -8,12 +8,14 @@
 //! formats, simulation and user interfaces live in the crates above it.
 
 mod demonstration;
+mod gripper;
 mod sample;
 mod segment;
 mod skill;
 mod summary;
 
 pub use demonstration::{DemoMeta, Demonstration, DemonstrationError};
+pub use gripper::{GripperThresholds, derive_gripper_states};
 pub use sample::{GripperState, InvalidGripperState, Sample};
 pub use segment::{LabelRun, Segment, label_runs, runs_to_segments};
 pub use skill::{Skill, UnknownSkill};

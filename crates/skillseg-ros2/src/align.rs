@@ -1,0 +1,702 @@
+//! Reading a bag into a demonstration: every topic resampled onto the wrench's header stamps.
+//!
+//! Position and gripper width are interpolated linearly, orientation by slerp, the gripper
+//! state and the label are held from their last message. Header stamps are used, not receive
+//! times, except for `std_msgs` Int8 and String, which have no header: their receive times are
+//! moved onto the header clock by the median delay between the wrench's stamps and its receive
+//! times.
+
+use crate::error::BagError;
+use crate::interpolate;
+use crate::messages::{self, INT8, JOINT_STATE, POSE_STAMPED, STRING, TF_MESSAGE, WRENCH_STAMPED};
+use crate::storage::{self, RawMessage, StorageSummary};
+use crate::tf::{self, TfTree};
+use crate::topics::TopicMap;
+use serde::Serialize;
+use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
+use skillseg_core::{DemoMeta, Demonstration, GripperState, Sample, Skill, derive_gripper_states};
+use std::path::{Path, PathBuf};
+
+/// How far from unit length a recorded quaternion may be (as in CSV v1).
+const QUATERNION_TOLERANCE: f64 = 0.01;
+
+/// Gaps listed one by one per topic; the rest are counted.
+const GAPS_LISTED: usize = 3;
+
+/// A demonstration read from a bag, with what was found on the way.
+#[derive(Clone, Debug)]
+pub struct BagDemonstration {
+    /// The samples (times from the first wrench stamp) and labels.
+    pub demonstration: Demonstration,
+    /// Rates, gaps and warnings.
+    pub report: BagReport,
+}
+
+/// Where the gripper state came from.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GripperStateSource {
+    /// The `std_msgs/msg/Int8` topic named.
+    Topic(String),
+    /// Derived from the width with the map's thresholds.
+    DerivedFromWidth,
+}
+
+/// Messages, rate and gaps of one topic (or one dynamic link of a tf chain).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct TopicStats {
+    /// What it is used for: `wrench`, `pose`, `tf`, `gripper joints`, `gripper state`, `label`.
+    pub role: &'static str,
+    /// The topic (for tf, `TOPIC parent -> child`).
+    pub topic: String,
+    /// Messages used.
+    pub messages: usize,
+    /// First and last stamp, seconds from the first wrench stamp.
+    pub first_s: f64,
+    /// See `first_s`.
+    pub last_s: f64,
+    /// Median time between messages, if there are two or more.
+    pub median_period_s: Option<f64>,
+    /// Longest time between two messages.
+    pub largest_gap_s: Option<f64>,
+}
+
+/// What reading a bag found besides the samples; the CLI prints the warnings.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BagReport {
+    /// The bag as given.
+    pub path: PathBuf,
+    /// Its storage files.
+    pub files: Vec<PathBuf>,
+    /// The first wrench header stamp, ns: time 0 of the demonstration.
+    pub origin_stamp_ns: i64,
+    /// Median of receive time minus header stamp of the wrench, s: how unstamped topics were
+    /// moved onto the header clock.
+    pub receive_delay_s: f64,
+    /// Every topic used.
+    pub topics: Vec<TopicStats>,
+    /// Where the gripper state came from.
+    pub gripper_state: GripperStateSource,
+    /// Whether the demonstration has labels.
+    pub labelled: bool,
+    /// Gaps, late or missing topics, dropped messages, a cut-off file.
+    pub warnings: Vec<String>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Role {
+    Wrench,
+    Pose,
+    Tf,
+    TfStatic,
+    Joints,
+    State,
+    Label,
+}
+
+impl Role {
+    fn type_name(self) -> &'static str {
+        match self {
+            Role::Wrench => WRENCH_STAMPED,
+            Role::Pose => POSE_STAMPED,
+            Role::Tf | Role::TfStatic => TF_MESSAGE,
+            Role::Joints => JOINT_STATE,
+            Role::State => INT8,
+            Role::Label => STRING,
+        }
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Role::Wrench => "wrench",
+            Role::Pose => "pose",
+            Role::Tf | Role::TfStatic => "tf",
+            Role::Joints => "gripper joints",
+            Role::State => "gripper state",
+            Role::Label => "label",
+        }
+    }
+
+    /// Whether a bag without this topic cannot be read.
+    fn required(self) -> bool {
+        matches!(self, Role::Wrench | Role::Pose | Role::Tf | Role::Joints)
+    }
+}
+
+struct WrenchMessage {
+    stamp: i64,
+    receive_delay: i64,
+    force: [f64; 3],
+    torque: [f64; 3],
+}
+
+/// Everything decoded from the bag, before alignment.
+#[derive(Default)]
+struct Collected {
+    /// Messages seen per role (in `roles` order).
+    counts: Vec<u64>,
+    wrench: Vec<WrenchMessage>,
+    pose: Vec<(i64, Vector3<f64>, UnitQuaternion<f64>)>,
+    tf: TfTree,
+    joints: Vec<(i64, f64)>,
+    /// Joint-state messages without the named joints (another publisher on the topic).
+    joints_skipped: u64,
+    joint_names_seen: Vec<String>,
+    state: Vec<(i64, GripperState)>,
+    label: Vec<(i64, Skill)>,
+}
+
+/// Reads a bag (directory, `.mcap` or `.db3`) with a topic map into a demonstration.
+pub fn read_bag(path: &Path, map: &TopicMap) -> Result<BagDemonstration, BagError> {
+    map.check()
+        .map_err(|problem| BagError::file(path, format!("topic map: {problem}")))?;
+    let mut roles: Vec<(&str, Role)> = vec![(map.wrench.as_str(), Role::Wrench)];
+    if let Some(pose) = &map.pose {
+        roles.push((pose, Role::Pose));
+    }
+    if let Some(lookup) = &map.pose_tf {
+        roles.push((&lookup.topic, Role::Tf));
+        roles.push((&lookup.static_topic, Role::TfStatic));
+    }
+    roles.push((&map.gripper.joint_states, Role::Joints));
+    if let Some(state) = &map.gripper.state {
+        roles.push((state, Role::State));
+    }
+    if let Some(label) = &map.label {
+        roles.push((label, Role::Label));
+    }
+    let mut collected = Collected {
+        counts: vec![0; roles.len()],
+        ..Collected::default()
+    };
+    let wanted = |topic: &str| roles.iter().any(|(name, _)| *name == topic);
+    let summary = storage::read_messages(path, &wanted, &mut |message| {
+        collect(path, map, &roles, &mut collected, message)
+    })?;
+    check_present(path, &roles, &collected.counts, &summary)?;
+    align(path, map, &roles, collected, summary)
+}
+
+/// Decodes one message into its role's series.
+fn collect(
+    path: &Path,
+    map: &TopicMap,
+    roles: &[(&str, Role)],
+    collected: &mut Collected,
+    message: RawMessage<'_>,
+) -> Result<(), BagError> {
+    let Some(slot) = roles.iter().position(|(name, _)| *name == message.topic) else {
+        return Ok(());
+    };
+    let role = roles[slot].1;
+    collected.counts[slot] += 1;
+    let index = collected.counts[slot];
+    let fail = |problem: String| BagError::message(path, message.topic, index, problem);
+    if !message.type_name.is_empty() && message.type_name != role.type_name() {
+        return Err(BagError::topic(
+            path,
+            message.topic,
+            format!(
+                "has type {}, but the {} must be {} (choose topics with --topics MAP.toml)",
+                message.type_name,
+                role.name(),
+                role.type_name()
+            ),
+        ));
+    }
+    let decode =
+        |err: crate::cdr::CdrError| fail(format!("cannot decode {}: {err}", role.type_name()));
+    match role {
+        Role::Wrench => {
+            let wrench = messages::wrench_stamped(message.data).map_err(decode)?;
+            collected.wrench.push(WrenchMessage {
+                stamp: wrench.header.stamp_ns,
+                receive_delay: message.log_time_ns.saturating_sub(wrench.header.stamp_ns),
+                force: wrench.force,
+                torque: wrench.torque,
+            });
+        }
+        Role::Pose => {
+            let pose = messages::pose_stamped(message.data).map_err(decode)?;
+            let rotation =
+                tf::rotation(pose.orientation_xyzw, QUATERNION_TOLERANCE).map_err(fail)?;
+            collected
+                .pose
+                .push((pose.header.stamp_ns, Vector3::from(pose.position), rotation));
+        }
+        Role::Tf | Role::TfStatic => {
+            for transform in messages::tf_message(message.data).map_err(decode)? {
+                collected
+                    .tf
+                    .add(&transform, role == Role::TfStatic, QUATERNION_TOLERANCE)
+                    .map_err(|problem| {
+                        fail(format!(
+                            "transform of frame {}: {problem}",
+                            transform.child_frame_id
+                        ))
+                    })?;
+            }
+        }
+        Role::Joints => {
+            let joints = messages::joint_state(message.data).map_err(decode)?;
+            let gripper = &map.gripper;
+            let sum = if gripper.joints.is_empty() {
+                Some(joints.position.iter().sum::<f64>())
+            } else {
+                gripper
+                    .joints
+                    .iter()
+                    .map(|wanted| {
+                        joints
+                            .name
+                            .iter()
+                            .position(|name| name == wanted)
+                            .map(|at| joints.position[at])
+                    })
+                    .sum::<Option<f64>>()
+            };
+            match sum {
+                Some(sum) => collected.joints.push((
+                    joints.header.stamp_ns,
+                    gripper.width_offset + gripper.width_scale * sum,
+                )),
+                None => {
+                    collected.joints_skipped += 1;
+                    for name in joints.name {
+                        if !collected.joint_names_seen.contains(&name) {
+                            collected.joint_names_seen.push(name);
+                        }
+                    }
+                }
+            }
+        }
+        Role::State => {
+            let code = messages::int8(message.data).map_err(decode)?;
+            let state = GripperState::from_code(i64::from(code)).map_err(|_| {
+                fail(format!(
+                    "{code} is not a gripper state (-1 no object, 0 moving, 1 holding)"
+                ))
+            })?;
+            collected.state.push((message.log_time_ns, state));
+        }
+        Role::Label => {
+            let text = messages::string(message.data).map_err(decode)?;
+            let skill = match text.trim().parse::<Skill>() {
+                Ok(Skill::Contact) | Err(_) => {
+                    return Err(fail(format!(
+                        "unknown label `{text}` (valid labels: move, press, slide, contour, \
+                         peg_in_hole, user, pick, place, open_gripper, close_gripper)"
+                    )));
+                }
+                Ok(skill) => skill,
+            };
+            collected.label.push((message.log_time_ns, skill));
+        }
+    }
+    Ok(())
+}
+
+/// A required topic the bag lacks is an error listing what it has.
+fn check_present(
+    path: &Path,
+    roles: &[(&str, Role)],
+    counts: &[u64],
+    summary: &StorageSummary,
+) -> Result<(), BagError> {
+    for ((topic, role), &count) in roles.iter().zip(counts) {
+        if count > 0 || !role.required() {
+            continue;
+        }
+        let known = summary.topics.iter().find(|(name, _)| name == topic);
+        let problem = match known {
+            Some(_) => format!("the {} topic has no messages", role.name()),
+            None => {
+                let present: Vec<String> = summary
+                    .topics
+                    .iter()
+                    .map(|(name, type_name)| format!("{name} ({type_name})"))
+                    .collect();
+                format!(
+                    "the {} topic ({}) is not in the bag, which has: {}; choose topics with \
+                     --topics MAP.toml or a preset (franka, ur-robotiq)",
+                    role.name(),
+                    role.type_name(),
+                    if present.is_empty() {
+                        "no topics".into()
+                    } else {
+                        present.join(", ")
+                    }
+                )
+            }
+        };
+        return Err(BagError::topic(path, topic, problem));
+    }
+    Ok(())
+}
+
+/// Sorts by stamp and drops repeated stamps, keeping the first; returns how many were dropped.
+fn sort_unique<T>(series: &mut Vec<T>, stamp: impl Fn(&T) -> i64) -> usize {
+    series.sort_by_key(&stamp);
+    let before = series.len();
+    series.dedup_by(|later, earlier| stamp(later) == stamp(earlier));
+    before - series.len()
+}
+
+/// Moves receive times onto the header clock (stable, so messages received together keep
+/// their order).
+fn onto_header_clock<T>(series: &mut [(i64, T)], receive_delay: i64) {
+    for item in series.iter_mut() {
+        item.0 -= receive_delay;
+    }
+    series.sort_by_key(|item| item.0);
+}
+
+fn seconds(ns: i64) -> f64 {
+    ns as f64 * 1e-9
+}
+
+fn median(mut values: Vec<i64>) -> Option<i64> {
+    if values.is_empty() {
+        return None;
+    }
+    let middle = values.len() / 2;
+    Some(*values.select_nth_unstable(middle).1)
+}
+
+/// Statistics of a series of stamps, with warnings for gaps and a late start or early end.
+struct StatsInput<'a> {
+    role: &'static str,
+    topic: String,
+    stamps: &'a [i64],
+    /// Whether messages come at a rate (gaps and lateness mean something).
+    periodic: bool,
+}
+
+fn topic_stats(
+    input: StatsInput<'_>,
+    wrench: &[i64],
+    gap_periods: f64,
+    warnings: &mut Vec<String>,
+) -> TopicStats {
+    let origin = wrench[0];
+    let stamps = input.stamps;
+    let steps: Vec<i64> = stamps.windows(2).map(|pair| pair[1] - pair[0]).collect();
+    let median_period = median(steps.clone());
+    let largest = steps.iter().copied().max();
+    let topic = &input.topic;
+    if input.periodic
+        && let Some(period) = median_period.filter(|&period| period > 0)
+    {
+        let limit = (period as f64 * gap_periods) as i64;
+        let gaps: Vec<(usize, i64)> = steps
+            .iter()
+            .enumerate()
+            .filter(|(_, step)| **step > limit)
+            .map(|(index, step)| (index, *step))
+            .collect();
+        for (index, step) in gaps.iter().take(GAPS_LISTED) {
+            warnings.push(format!(
+                "topic {topic}: no message for {:.3} s after {:.3} s ({:.0} periods)",
+                seconds(*step),
+                seconds(stamps[*index] - origin),
+                *step as f64 / period as f64
+            ));
+        }
+        if gaps.len() > GAPS_LISTED {
+            warnings.push(format!(
+                "topic {topic}: {} more gap(s) over {gap_periods} periods",
+                gaps.len() - GAPS_LISTED
+            ));
+        }
+        if input.role != "wrench" {
+            let late = stamps[0] - wrench[0];
+            if late > limit {
+                let held = wrench.partition_point(|&s| s < stamps[0]);
+                warnings.push(format!(
+                    "topic {topic} starts {:.3} s after the first wrench: the first {held} \
+                     sample(s) hold its first value",
+                    seconds(late)
+                ));
+            }
+            let early = wrench[wrench.len() - 1] - stamps[stamps.len() - 1];
+            if early > limit {
+                let held =
+                    wrench.len() - wrench.partition_point(|&s| s <= stamps[stamps.len() - 1]);
+                warnings.push(format!(
+                    "topic {topic} ends {:.3} s before the last wrench: the last {held} \
+                     sample(s) hold its last value",
+                    seconds(early)
+                ));
+            }
+        }
+    }
+    if input.periodic && stamps.len() == 1 && input.role != "wrench" {
+        warnings.push(format!(
+            "topic {topic} has a single message: its value is held throughout"
+        ));
+    }
+    TopicStats {
+        role: input.role,
+        topic: input.topic,
+        messages: stamps.len(),
+        first_s: seconds(stamps[0] - origin),
+        last_s: seconds(stamps[stamps.len() - 1] - origin),
+        median_period_s: median_period.map(seconds),
+        largest_gap_s: largest.map(seconds),
+    }
+}
+
+fn align(
+    path: &Path,
+    map: &TopicMap,
+    roles: &[(&str, Role)],
+    mut collected: Collected,
+    summary: StorageSummary,
+) -> Result<BagDemonstration, BagError> {
+    let mut warnings = summary.warnings.clone();
+    let topic_of = |role: Role| {
+        roles
+            .iter()
+            .find(|(_, r)| *r == role)
+            .map_or_else(String::new, |(name, _)| (*name).to_owned())
+    };
+
+    // The wrench defines the samples.
+    let wrench_topic = topic_of(Role::Wrench);
+    if collected.wrench.iter().all(|w| w.stamp == 0) {
+        return Err(BagError::topic(
+            path,
+            &wrench_topic,
+            "every header stamp is zero: the driver does not stamp its messages, and skillseg \
+             needs the stamps to align the topics",
+        ));
+    }
+    let receive_delay =
+        median(collected.wrench.iter().map(|w| w.receive_delay).collect()).unwrap_or(0);
+    let dropped = sort_unique(&mut collected.wrench, |w| w.stamp);
+    if dropped > 0 {
+        warnings.push(format!(
+            "topic {wrench_topic}: dropped {dropped} message(s) repeating an earlier header stamp"
+        ));
+    }
+    let stamps: Vec<i64> = collected.wrench.iter().map(|w| w.stamp).collect();
+    let origin = stamps[0];
+    let mut topics = vec![topic_stats(
+        StatsInput {
+            role: "wrench",
+            topic: wrench_topic,
+            stamps: &stamps,
+            periodic: true,
+        },
+        &stamps,
+        map.gap_periods,
+        &mut warnings,
+    )];
+
+    // Pose: a PoseStamped topic or a tf chain.
+    let poses: Vec<(Vector3<f64>, UnitQuaternion<f64>)> = if map.pose.is_some() {
+        let topic = topic_of(Role::Pose);
+        sort_unique(&mut collected.pose, |p| p.0);
+        let pose_stamps: Vec<i64> = collected.pose.iter().map(|p| p.0).collect();
+        let positions: Vec<Vector3<f64>> = collected.pose.iter().map(|p| p.1).collect();
+        let rotations: Vec<UnitQuaternion<f64>> = collected.pose.iter().map(|p| p.2).collect();
+        topics.push(topic_stats(
+            StatsInput {
+                role: "pose",
+                topic,
+                stamps: &pose_stamps,
+                periodic: true,
+            },
+            &stamps,
+            map.gap_periods,
+            &mut warnings,
+        ));
+        stamps
+            .iter()
+            .map(|&s| {
+                (
+                    interpolate::linear(&pose_stamps, &positions, s),
+                    interpolate::slerp(&pose_stamps, &rotations, s),
+                )
+            })
+            .collect()
+    } else {
+        let lookup = map
+            .pose_tf
+            .as_ref()
+            .ok_or_else(|| BagError::file(path, "topic map: no pose source"))?;
+        collected.tf.finish();
+        let chain = collected
+            .tf
+            .chain(&lookup.parent, &lookup.child)
+            .map_err(|problem| BagError::topic(path, &lookup.topic, problem))?;
+        for (link, link_stamps) in &chain.dynamic {
+            topics.push(topic_stats(
+                StatsInput {
+                    role: "tf",
+                    topic: format!("{} {link}", lookup.topic),
+                    stamps: link_stamps,
+                    periodic: true,
+                },
+                &stamps,
+                map.gap_periods,
+                &mut warnings,
+            ));
+        }
+        stamps
+            .iter()
+            .map(|&s| {
+                let pose = chain.at(s);
+                (pose.translation.vector, pose.rotation)
+            })
+            .collect()
+    };
+
+    // Gripper width.
+    let joints_topic = topic_of(Role::Joints);
+    if collected.joints.is_empty() {
+        return Err(BagError::topic(
+            path,
+            &joints_topic,
+            format!(
+                "no message has every finger joint named in the map ({}); the messages name: {}",
+                map.gripper.joints.join(", "),
+                collected.joint_names_seen.join(", ")
+            ),
+        ));
+    }
+    if collected.joints_skipped > 0 {
+        warnings.push(format!(
+            "topic {joints_topic}: skipped {} message(s) without the finger joints",
+            collected.joints_skipped
+        ));
+    }
+    sort_unique(&mut collected.joints, |j| j.0);
+    let joint_stamps: Vec<i64> = collected.joints.iter().map(|j| j.0).collect();
+    let joint_widths: Vec<f64> = collected.joints.iter().map(|j| j.1).collect();
+    topics.push(topic_stats(
+        StatsInput {
+            role: "gripper joints",
+            topic: joints_topic,
+            stamps: &joint_stamps,
+            periodic: true,
+        },
+        &stamps,
+        map.gap_periods,
+        &mut warnings,
+    ));
+    let widths: Vec<f64> = stamps
+        .iter()
+        .map(|&s| interpolate::linear_scalar(&joint_stamps, &joint_widths, s))
+        .collect();
+
+    // Unstamped topics: receive times moved onto the header clock.
+    let times: Vec<f64> = stamps.iter().map(|&s| seconds(s - origin)).collect();
+    let (states, gripper_state) = if collected.state.is_empty() {
+        if let Some(topic) = &map.gripper.state {
+            warnings.push(format!(
+                "topic {topic} is not in the bag: the gripper state is derived from the width"
+            ));
+        }
+        (
+            derive_gripper_states(&times, &widths, &map.gripper.derive),
+            GripperStateSource::DerivedFromWidth,
+        )
+    } else {
+        onto_header_clock(&mut collected.state, receive_delay);
+        let topic = topic_of(Role::State);
+        let state_stamps: Vec<i64> = collected.state.iter().map(|s| s.0).collect();
+        let values: Vec<GripperState> = collected.state.iter().map(|s| s.1).collect();
+        topics.push(topic_stats(
+            StatsInput {
+                role: "gripper state",
+                topic: topic.clone(),
+                stamps: &state_stamps,
+                periodic: false,
+            },
+            &stamps,
+            map.gap_periods,
+            &mut warnings,
+        ));
+        (
+            stamps
+                .iter()
+                .map(|&s| interpolate::held(&state_stamps, &values, s))
+                .collect(),
+            GripperStateSource::Topic(topic),
+        )
+    };
+
+    let labels = if collected.label.is_empty() {
+        None
+    } else {
+        onto_header_clock(&mut collected.label, receive_delay);
+        let topic = topic_of(Role::Label);
+        let label_stamps: Vec<i64> = collected.label.iter().map(|l| l.0).collect();
+        let values: Vec<Skill> = collected.label.iter().map(|l| l.1).collect();
+        let before = stamps.partition_point(|&s| s < label_stamps[0]);
+        let wrench_period = topics[0].median_period_s.unwrap_or(0.0);
+        if seconds(label_stamps[0] - origin) > map.gap_periods * wrench_period && before > 0 {
+            warnings.push(format!(
+                "topic {topic}: the first {before} sample(s) come before the first label and \
+                 take it"
+            ));
+        }
+        topics.push(topic_stats(
+            StatsInput {
+                role: "label",
+                topic,
+                stamps: &label_stamps,
+                periodic: false,
+            },
+            &stamps,
+            map.gap_periods,
+            &mut warnings,
+        ));
+        Some(
+            stamps
+                .iter()
+                .map(|&s| interpolate::held(&label_stamps, &values, s))
+                .collect::<Vec<_>>(),
+        )
+    };
+
+    let samples: Vec<Sample> = collected
+        .wrench
+        .iter()
+        .zip(&times)
+        .zip(&poses)
+        .zip(widths.iter().zip(&states))
+        .map(
+            |(((wrench, &time), (position, rotation)), (&width, &state))| Sample {
+                time,
+                position: *position,
+                orientation: rotation.into_inner(),
+                force: Vector3::from(wrench.force),
+                torque: Vector3::from(wrench.torque),
+                gripper_width: width,
+                gripper_state: state,
+            },
+        )
+        .collect();
+    let labelled = labels.is_some();
+    let meta = DemoMeta {
+        source: path.display().to_string(),
+        nominal_rate_hz: None,
+    };
+    let demonstration = Demonstration::new(meta, samples, labels)
+        .map_err(|err| BagError::file(path, format!("the aligned samples are invalid: {err}")))?;
+    Ok(BagDemonstration {
+        demonstration,
+        report: BagReport {
+            path: path.to_owned(),
+            files: summary.files,
+            origin_stamp_ns: origin,
+            receive_delay_s: seconds(receive_delay),
+            topics,
+            gripper_state,
+            labelled,
+            warnings,
+        },
+    })
+}
