@@ -4,23 +4,170 @@ use crate::progress;
 use anyhow::Context;
 use rayon::prelude::*;
 use skillseg_core::Demonstration;
+use skillseg_io::{DemoReader, ReadError, Record, Repair, Repairs};
 use skillseg_recognize::{ModelFile, ModelHeader, RecognizerModel, RecognizerParams};
 use skillseg_sim::Manifest;
+use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
-/// The demonstration files named by `paths`: files as given, directories expanded to their
-/// CSV files. With `users`, a directory's `manifest.json` restricts it to those users' files.
+/// The topic map bags are read with: `--topics`, else the default map.
+#[cfg(feature = "ros2")]
+static TOPIC_MAP: std::sync::OnceLock<skillseg_ros2::TopicMap> = std::sync::OnceLock::new();
+
+/// Sets the topic map of every bag read from now on (`--topics PRESET|MAP.toml`).
+#[cfg(feature = "ros2")]
+pub fn set_topic_map(argument: &str) -> anyhow::Result<()> {
+    let map = skillseg_ros2::TopicMap::from_argument(argument).map_err(anyhow::Error::msg)?;
+    TOPIC_MAP
+        .set(map)
+        .map_err(|_| anyhow::anyhow!("the topic map is already set"))
+}
+
+/// Whether `path` is a rosbag2 recording (directory, `.mcap`, `.db3`) rather than a CSV file.
+pub fn is_bag(path: &Path) -> bool {
+    #[cfg(feature = "ros2")]
+    return skillseg_ros2::is_bag(path);
+    #[cfg(not(feature = "ros2"))]
+    {
+        let _ = path;
+        false
+    }
+}
+
+/// Reads a bag with the topic map and prints the warnings of its report.
+#[cfg(feature = "ros2")]
+pub fn read_bag(path: &Path) -> anyhow::Result<skillseg_ros2::BagDemonstration> {
+    let map = TOPIC_MAP.get_or_init(skillseg_ros2::TopicMap::default);
+    let bag = skillseg_ros2::read_bag(path, map)?;
+    for warning in &bag.report.warnings {
+        eprintln!("warning: {}: {warning}", path.display());
+    }
+    Ok(bag)
+}
+
+/// Reads one demonstration: a CSV v1 file (`.csv`, `.csv.gz`) or a rosbag2 bag.
+pub fn read_demonstration(path: &Path) -> anyhow::Result<Demonstration> {
+    #[cfg(feature = "ros2")]
+    if is_bag(path) {
+        return Ok(read_bag(path)?.demonstration);
+    }
+    Ok(skillseg_io::read_demonstration(path)?)
+}
+
+/// A demonstration read record by record: a CSV file streamed line by line, or a bag, which is
+/// aligned whole (every topic is resampled onto the wrench stamps) and then handed out sample by
+/// sample, its records numbered by sample instead of line.
+pub enum DemoInput {
+    /// A CSV v1 file.
+    Csv(DemoReader<Box<dyn BufRead + Send>>),
+    /// A bag, read.
+    #[cfg(feature = "ros2")]
+    Bag {
+        /// The bag as given.
+        path: PathBuf,
+        /// Its demonstration.
+        demo: Demonstration,
+        /// The next sample to hand out.
+        next: usize,
+    },
+}
+
+impl DemoInput {
+    /// Opens a CSV file (with the repairs allowed) or reads a bag.
+    pub fn open(path: &Path, repairs: Repairs) -> anyhow::Result<DemoInput> {
+        #[cfg(feature = "ros2")]
+        if is_bag(path) {
+            return Ok(DemoInput::Bag {
+                path: path.to_owned(),
+                demo: read_bag(path)?.demonstration,
+                next: 0,
+            });
+        }
+        Ok(DemoInput::Csv(
+            DemoReader::open(path)?.with_repairs(repairs),
+        ))
+    }
+
+    /// The file or bag, as given.
+    pub fn path(&self) -> &Path {
+        match self {
+            DemoInput::Csv(reader) => reader.path(),
+            #[cfg(feature = "ros2")]
+            DemoInput::Bag { path, .. } => path,
+        }
+    }
+
+    /// The repairs made so far (a bag reports its problems when it is read).
+    pub fn repairs(&self) -> &[Repair] {
+        match self {
+            DemoInput::Csv(reader) => reader.repairs(),
+            #[cfg(feature = "ros2")]
+            DemoInput::Bag { .. } => &[],
+        }
+    }
+
+    /// Reads every remaining record into a demonstration.
+    pub fn read_remaining(&mut self) -> Result<Demonstration, ReadError> {
+        match self {
+            DemoInput::Csv(reader) => reader.read_remaining(),
+            #[cfg(feature = "ros2")]
+            DemoInput::Bag { path, demo, next } => {
+                let (meta, mut samples, labels) = std::mem::take(demo).into_parts();
+                let labels = labels.map(|labels| labels[*next..].to_vec());
+                samples.drain(..*next);
+                *next = 0;
+                Demonstration::new(meta, samples, labels).map_err(|err| ReadError {
+                    path: path.clone(),
+                    line: None,
+                    column: None,
+                    kind: skillseg_io::ReadErrorKind::Demonstration(err),
+                })
+            }
+        }
+    }
+
+    /// Reads every remaining record, with the repairs made.
+    pub fn read_all_repaired(mut self) -> Result<(Demonstration, Vec<Repair>), ReadError> {
+        let demo = self.read_remaining()?;
+        Ok((demo, self.repairs().to_vec()))
+    }
+}
+
+impl Iterator for DemoInput {
+    type Item = Result<Record, ReadError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        match self {
+            DemoInput::Csv(reader) => reader.next(),
+            #[cfg(feature = "ros2")]
+            DemoInput::Bag { demo, next, .. } => {
+                let sample = *demo.samples().get(*next)?;
+                let label = demo.labels().map(|labels| labels[*next]);
+                *next += 1;
+                Some(Ok(Record {
+                    line: *next as u64,
+                    sample,
+                    label,
+                }))
+            }
+        }
+    }
+}
+
+/// The demonstration files named by `paths`: files and bags as given, directories expanded to
+/// their CSV files and bags. With `users`, a directory's `manifest.json` restricts it to those users' files.
 pub fn demonstration_files(
     paths: &[PathBuf],
     users: Option<&[u32]>,
 ) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for path in paths {
-        if !path.is_dir() {
+        if !path.is_dir() || is_bag(path) {
             files.push(path.clone());
             continue;
         }
-        let listed = skillseg_io::list_demonstrations(path)?;
+        let mut listed = skillseg_io::list_demonstrations(path)?;
+        listed.extend(bags_in(path)?);
         match users {
             None => files.extend(listed),
             Some(users) => {
@@ -48,6 +195,29 @@ pub fn demonstration_files(
     Ok(files)
 }
 
+/// The bags directly inside `directory` (`.mcap`, `.db3`, bag directories), sorted.
+fn bags_in(directory: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    if cfg!(not(feature = "ros2")) {
+        return Ok(Vec::new());
+    }
+    let mut bags = Vec::new();
+    for entry in
+        std::fs::read_dir(directory).with_context(|| format!("listing {}", directory.display()))?
+    {
+        let path = entry
+            .with_context(|| format!("listing {}", directory.display()))?
+            .path();
+        let hidden = path
+            .file_name()
+            .is_some_and(|name| name.to_string_lossy().starts_with('.'));
+        if !hidden && is_bag(&path) {
+            bags.push(path);
+        }
+    }
+    bags.sort();
+    Ok(bags)
+}
+
 /// Paths for a message, comma-separated.
 pub fn display_paths(paths: &[PathBuf]) -> String {
     paths
@@ -57,14 +227,14 @@ pub fn display_paths(paths: &[PathBuf]) -> String {
         .join(", ")
 }
 
-/// Reads demonstration files in parallel with a progress bar; the first bad file is an error
-/// naming it.
+/// Reads demonstration files (CSV or bags) in parallel with a progress bar; the first bad file
+/// is an error naming it.
 pub fn read_demonstrations(files: &[PathBuf]) -> anyhow::Result<Vec<Demonstration>> {
     let bar = progress::bar("reading", files.len());
     let demos = files
         .par_iter()
         .map(|file| {
-            let demo = skillseg_io::read_demonstration(file)?;
+            let demo = read_demonstration(file)?;
             bar.inc(1);
             anyhow::Ok(demo)
         })

@@ -15,6 +15,10 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Topic map for rosbag2 bags: a preset (default, franka, ur-robotiq) or a TOML file.
+    #[cfg(feature = "ros2")]
+    #[arg(long, global = true, value_name = "PRESET|MAP.toml")]
+    topics: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -42,10 +46,20 @@ enum Command {
     Serve(commands::serve::Args),
     /// Write simulated, labelled kinesthetic demonstrations and a manifest.json.
     Simulate(commands::simulate::Args),
+    /// Convert a rosbag2 bag (directory, .mcap or .db3) to demonstration CSV v1.
+    #[cfg(feature = "ros2")]
+    Convert(commands::convert::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    #[cfg(feature = "ros2")]
+    if let Some(topics) = &cli.topics
+        && let Err(err) = data::set_topic_map(topics)
+    {
+        eprintln!("error: {err:#}");
+        return ExitCode::from(2);
+    }
     let result = match cli.command {
         Command::Inspect(args) => commands::inspect::run(args),
         Command::Plot(args) => commands::plot::run(args),
@@ -58,6 +72,8 @@ fn main() -> ExitCode {
         Command::Train(args) => commands::train::run(args),
         Command::Segment(args) => commands::segment::run(args),
         Command::Serve(args) => commands::serve::run(args),
+        #[cfg(feature = "ros2")]
+        Command::Convert(args) => commands::convert::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

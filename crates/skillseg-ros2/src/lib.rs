@@ -5,7 +5,8 @@
 //! topics hold the wrench, the pose (a topic or a tf lookup), the gripper joints, the optional
 //! gripper state and the optional skill labels. [`read_bag`] resamples everything onto the
 //! header stamps of the wrench ([`align`]) and returns the demonstration with a [`BagReport`]
-//! of rates, gaps, late topics and a cut-off file. The recognition crates never see any of
+//! of rates, gaps, late topics and a cut-off file. [`write`] makes MCAP bags, for tests and
+//! tools. The recognition crates never see any of
 //! this: they get a [`skillseg_core::Demonstration`] as from a CSV file.
 
 pub mod align;
@@ -16,6 +17,7 @@ pub mod messages;
 pub mod storage;
 pub mod tf;
 pub mod topics;
+pub mod write;
 
 pub use align::{BagDemonstration, BagReport, GripperStateSource, TopicStats, read_bag};
 pub use error::BagError;

@@ -6,6 +6,7 @@
 use skillseg_core::nalgebra::UnitQuaternion;
 use skillseg_core::{Demonstration, GripperState, Skill};
 use skillseg_ros2::messages::{self, Header, encode};
+use skillseg_ros2::write::{BagMessage as Message, write_mcap};
 use skillseg_ros2::{BagError, GripperStateSource, TfLookup, TopicMap, read_bag};
 use skillseg_sim::{SimParams, simulate_stamping};
 use std::collections::BTreeMap;
@@ -15,13 +16,6 @@ use std::path::Path;
 const ORIGIN_NS: i64 = 1_700_000_000_000_000_000;
 /// Transport delay between a header stamp and the recorder's receive time.
 const DELAY_NS: i64 = 1_500_000;
-
-struct Message {
-    topic: &'static str,
-    type_name: &'static str,
-    log_time_ns: i64,
-    data: Vec<u8>,
-}
 
 /// A small deterministic generator of jitter, so the tests need no random crate.
 struct Jitter(u64);
@@ -103,8 +97,8 @@ fn record(demo: &Demonstration, recording: &Recording) -> Vec<Message> {
     for (index, sample) in samples.iter().enumerate() {
         let stamp = stamp_of(sample.time);
         messages.push(Message {
-            topic: "/wrench",
-            type_name: messages::WRENCH_STAMPED,
+            topic: "/wrench".into(),
+            type_name: messages::WRENCH_STAMPED.into(),
             log_time_ns: stamp + DELAY_NS,
             data: encode::wrench_stamped(&messages::WrenchStamped {
                 header: header(stamp, "ft_sensor"),
@@ -117,16 +111,16 @@ fn record(demo: &Demonstration, recording: &Recording) -> Vec<Message> {
             && (index == 0 || samples[index - 1].gripper_state != sample.gripper_state)
         {
             messages.push(Message {
-                topic: "/gripper/state",
-                type_name: messages::INT8,
+                topic: "/gripper/state".into(),
+                type_name: messages::INT8.into(),
                 log_time_ns: stamp + DELAY_NS,
                 data: encode::int8(sample.gripper_state.code()),
             });
         }
         if index == 0 || labels[index - 1] != labels[index] {
             messages.push(Message {
-                topic: "/skill_label",
-                type_name: messages::STRING,
+                topic: "/skill_label".into(),
+                type_name: messages::STRING.into(),
                 log_time_ns: stamp + DELAY_NS,
                 data: encode::string(labels[index].name()),
             });
@@ -137,8 +131,8 @@ fn record(demo: &Demonstration, recording: &Recording) -> Vec<Message> {
     let sensor_in_flange = skillseg_core::nalgebra::Isometry3::translation(0.0, 0.0, 0.1);
     if recording.pose_as_tf {
         messages.push(Message {
-            topic: "/tf_static",
-            type_name: messages::TF_MESSAGE,
+            topic: "/tf_static".into(),
+            type_name: messages::TF_MESSAGE.into(),
             log_time_ns: ORIGIN_NS,
             data: encode::tf_message(&[transform(
                 "flange",
@@ -161,15 +155,15 @@ fn record(demo: &Demonstration, recording: &Recording) -> Vec<Message> {
             );
             let flange = sensor * sensor_in_flange.inverse();
             messages.push(Message {
-                topic: "/tf",
-                type_name: messages::TF_MESSAGE,
+                topic: "/tf".into(),
+                type_name: messages::TF_MESSAGE.into(),
                 log_time_ns: stamp + DELAY_NS,
                 data: encode::tf_message(&[transform("base", "flange", stamp, &flange)]),
             });
         } else {
             messages.push(Message {
-                topic: "/ee_pose",
-                type_name: messages::POSE_STAMPED,
+                topic: "/ee_pose".into(),
+                type_name: messages::POSE_STAMPED.into(),
                 log_time_ns: stamp + DELAY_NS,
                 data: encode::pose_stamped(&messages::PoseStamped {
                     header: header(stamp, "base"),
@@ -185,8 +179,8 @@ fn record(demo: &Demonstration, recording: &Recording) -> Vec<Message> {
         let stamp = stamp_of(time) + jitter.next(recording.jitter_ns);
         let (_, _, width) = pose_at(demo, seconds_since_origin(stamp));
         messages.push(Message {
-            topic: "/gripper/joint_states",
-            type_name: messages::JOINT_STATE,
+            topic: "/gripper/joint_states".into(),
+            type_name: messages::JOINT_STATE.into(),
             log_time_ns: stamp + DELAY_NS,
             data: encode::joint_state(&messages::JointState {
                 header: header(stamp, ""),
@@ -219,43 +213,6 @@ fn seconds_since_origin(stamp: i64) -> f64 {
     (stamp - ORIGIN_NS) as f64 * 1e-9
 }
 
-/// Writes an MCAP file as rosbag2 does: a ros2msg schema per type, a cdr channel per topic.
-fn write_mcap(path: &Path, messages: &[Message], compression: Option<mcap::Compression>) {
-    let file = std::io::BufWriter::new(std::fs::File::create(path).unwrap());
-    let mut writer = mcap::WriteOptions::new()
-        .compression(compression)
-        .chunk_size(Some(64 * 1024))
-        .profile("ros2")
-        .create(file)
-        .unwrap();
-    let mut channels: BTreeMap<&str, u16> = BTreeMap::new();
-    for (sequence, message) in messages.iter().enumerate() {
-        let channel = match channels.get(message.topic) {
-            Some(&channel) => channel,
-            None => {
-                let schema = writer
-                    .add_schema(message.type_name, "ros2msg", b"")
-                    .unwrap();
-                let channel = writer
-                    .add_channel(schema, message.topic, "cdr", &BTreeMap::new())
-                    .unwrap();
-                channels.insert(message.topic, channel);
-                channel
-            }
-        };
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence: sequence as u32,
-            log_time: message.log_time_ns as u64,
-            publish_time: message.log_time_ns as u64,
-        };
-        writer
-            .write_to_known_channel(&header, &message.data)
-            .unwrap();
-    }
-    writer.finish().unwrap();
-}
-
 /// Writes a `.db3` file in rosbag2's SQLite schema.
 fn write_db3(path: &Path, messages: &[Message]) {
     let connection = rusqlite::Connection::open(path).unwrap();
@@ -274,7 +231,7 @@ fn write_db3(path: &Path, messages: &[Message]) {
     let transaction = connection.unchecked_transaction().unwrap();
     for message in messages {
         let next_id = topics.len() as i64 + 1;
-        let id = *topics.entry(message.topic).or_insert_with(|| {
+        let id = *topics.entry(&message.topic).or_insert_with(|| {
             transaction
                 .execute(
                     "INSERT INTO topics VALUES (?1, ?2, ?3, 'cdr', '')",
@@ -347,7 +304,8 @@ fn mcap_bag_directory_round_trips_with_jittered_rates() {
         &directory.path().join("demo_0.mcap"),
         &record(&demo, &Recording::default()),
         Some(mcap::Compression::Zstd),
-    );
+    )
+    .unwrap();
     write_metadata(directory.path(), "mcap", "demo_0.mcap");
     let read = read_bag(directory.path(), &TopicMap::default()).unwrap();
     assert_round_trip(&demo, &read.demonstration);
@@ -392,7 +350,7 @@ fn pose_from_a_tf_chain() {
         pose_as_tf: true,
         ..Recording::default()
     };
-    write_mcap(&path, &record(&demo, &recording), None);
+    write_mcap(&path, &record(&demo, &recording), None).unwrap();
     let map = TopicMap {
         pose: None,
         pose_tf: Some(TfLookup {
@@ -420,7 +378,7 @@ fn gripper_state_is_derived_from_the_width_without_a_state_topic() {
         jitter_ns: 0,
         ..Recording::default()
     };
-    write_mcap(&path, &record(&demo, &recording), None);
+    write_mcap(&path, &record(&demo, &recording), None).unwrap();
     let read = read_bag(&path, &TopicMap::default()).unwrap();
     assert_eq!(
         read.report.gripper_state,
@@ -461,7 +419,8 @@ fn a_truncated_mcap_is_read_up_to_its_last_complete_message() {
         &full,
         &record(&demo, &Recording::default()),
         Some(mcap::Compression::Zstd),
-    );
+    )
+    .unwrap();
     let bytes = std::fs::read(&full).unwrap();
     let complete = read_bag(&full, &TopicMap::default()).unwrap().demonstration;
     // Cut in the middle of a chunk, as a killed recorder leaves it.
@@ -507,7 +466,7 @@ fn a_missing_topic_is_an_error_naming_it_and_listing_the_bag() {
     let demo = demo_at(50.0);
     let directory = tempfile::tempdir().unwrap();
     let path = directory.path().join("demo.mcap");
-    write_mcap(&path, &record(&demo, &Recording::default()), None);
+    write_mcap(&path, &record(&demo, &Recording::default()), None).unwrap();
     let franka = TopicMap::preset("franka").unwrap();
     let err: BagError = read_bag(&path, &franka).unwrap_err();
     assert_eq!(
@@ -589,7 +548,7 @@ fn a_late_pose_and_a_gap_are_reported() {
         let t = seconds_since_origin(m.log_time_ns);
         m.topic != "/ee_pose" || (t > 0.5 && !(middle..middle + 1.0).contains(&t))
     });
-    write_mcap(&path, &messages, None);
+    write_mcap(&path, &messages, None).unwrap();
     let read = read_bag(&path, &TopicMap::default()).unwrap();
     let warnings = read.report.warnings.join("\n");
     // 0.5 s after time 0, less the first sample's time and the jitter.
@@ -602,4 +561,18 @@ fn a_late_pose_and_a_gap_are_reported() {
         "{warnings}"
     );
     assert_eq!(read.demonstration.labels().unwrap()[0], Skill::Move);
+}
+
+#[test]
+fn a_demonstration_published_on_the_default_topics_reads_back_exactly() {
+    let demo = demo_at(50.0);
+    let directory = tempfile::tempdir().unwrap();
+    let path = directory.path().join("exact.mcap");
+    let messages = skillseg_ros2::write::default_topic_messages(&demo, ORIGIN_NS, DELAY_NS);
+    write_mcap(&path, &messages, None).unwrap();
+    let read = read_bag(&path, &TopicMap::default()).unwrap();
+    // Every topic at the wrench stamps: nothing to interpolate.
+    let (position, rotation, width) = compare(&demo, &read.demonstration);
+    assert!(position < 1e-12 && rotation < 1e-7 && width < 1e-12);
+    assert_round_trip(&demo, &read.demonstration);
 }

@@ -31,7 +31,7 @@ pub struct Args {
 /// side as in the paper's Fig. 7, with the time-line representation of \[51\] under them.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let settings = args.scoring.settings()?;
-    let demo = skillseg_io::read_demonstration(&args.file)?;
+    let demo = crate::data::read_demonstration(&args.file)?;
     let model = Arc::new(model_for(args.model.as_ref(), args.search)?);
     let name = args
         .file

@@ -1,7 +1,7 @@
+use crate::data::DemoInput;
 use anyhow::Context;
 use skillseg_core::{DemoSummary, SummaryBuilder, ValueRange};
-use skillseg_io::{DemoReader, Repair, Repairs};
-use std::io::BufRead;
+use skillseg_io::{Repair, Repairs};
 use std::path::{Path, PathBuf};
 
 /// Sampling rates the recogniser is designed for; outside them `inspect` warns.
@@ -10,7 +10,7 @@ const SUPPORTED_RATES_HZ: std::ops::RangeInclusive<f64> = 20.0..=2000.0;
 /// Arguments of `skillseg inspect`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Demonstration CSV (or .csv.gz) to summarise.
+    /// Demonstration CSV (or .csv.gz), or a rosbag2 bag, to summarise.
     pub file: PathBuf,
     /// Print the summary as JSON instead of text.
     #[arg(long)]
@@ -21,17 +21,14 @@ pub struct Args {
     pub repair: bool,
 }
 
-/// Opens a demonstration for streaming, with every repair allowed if `repair`.
-pub fn open_reader(
-    path: &Path,
-    repair: bool,
-) -> anyhow::Result<DemoReader<Box<dyn BufRead + Send>>> {
+/// Opens a demonstration (CSV or bag) for streaming, with every repair allowed if `repair`.
+pub fn open_reader(path: &Path, repair: bool) -> anyhow::Result<DemoInput> {
     let repairs = if repair {
         Repairs::ALL
     } else {
         Repairs::default()
     };
-    Ok(DemoReader::open(path)?.with_repairs(repairs))
+    DemoInput::open(path, repairs)
 }
 
 /// Prints the repairs made while reading `path` as warnings.

@@ -1,6 +1,8 @@
 //! One module per subcommand: its clap arguments and its `run` function.
 
 pub mod compare;
+#[cfg(feature = "ros2")]
+pub mod convert;
 pub mod cv;
 pub mod demo;
 pub mod evaluate;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 /// Arguments of `skillseg plot`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Demonstration CSV (or .csv.gz) to draw.
+    /// Demonstration CSV (or .csv.gz), or a rosbag2 bag, to draw.
     pub file: PathBuf,
     /// The SVG file to write.
     #[arg(short, long)]

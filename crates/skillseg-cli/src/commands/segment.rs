@@ -1,13 +1,12 @@
 use crate::commands::inspect::{open_reader, warn_repairs};
 use crate::commands::train::SearchChoice;
+use crate::data::DemoInput;
 use crate::{data, default_model};
 use skillseg_core::LabelRun;
-use skillseg_io::DemoReader;
 use skillseg_recognize::task::task_segments;
 use skillseg_recognize::{
     OnlineEvent, OnlineRecognizer, RecognizerModel, Stage, TaskProgram, task::TASK_SCHEMA_VERSION,
 };
-use std::io::BufRead;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -28,7 +27,7 @@ pub enum Output {
 /// Arguments of `skillseg segment`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Demonstration CSV (or .csv.gz).
+    /// Demonstration CSV (or .csv.gz), or a rosbag2 bag.
     pub file: PathBuf,
     /// Model file from `skillseg train`; without it, the built-in default model.
     #[arg(long)]
@@ -119,9 +118,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// Pushes every record through the online recogniser as it is read; its final segments are
 /// the offline result (offline recognition is built on the same recogniser). Dropouts are
 /// reported as warnings.
-fn recognise_streaming<R: BufRead>(
+fn recognise_streaming(
     model: &Arc<RecognizerModel>,
-    reader: &mut DemoReader<R>,
+    reader: &mut DemoInput,
 ) -> anyhow::Result<TaskProgram> {
     let path = reader.path().to_owned();
     let mut recognizer = OnlineRecognizer::new(Arc::clone(model));

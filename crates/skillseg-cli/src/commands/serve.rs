@@ -16,7 +16,7 @@ pub struct Args {
     /// login). Port 0 picks a free port.
     #[arg(long, default_value = skillseg_server::DEFAULT_ADDR)]
     pub addr: SocketAddr,
-    /// Replay this demonstration CSV (or .csv.gz) into a new session right away.
+    /// Replay this demonstration CSV (or .csv.gz), or rosbag2 bag, into a new session right away.
     #[arg(long)]
     pub replay: Option<PathBuf>,
     /// Replay speed, times real time.
@@ -31,6 +31,11 @@ pub struct Args {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // The file is checked before a model is trained or loaded.
     let start = match &args.replay {
+        Some(path) if crate::data::is_bag(path) => Some(StartSource::Replay(Replay {
+            speed: skillseg_server::sources::check_speed(args.speed).map_err(anyhow::Error::msg)?,
+            source: path.display().to_string(),
+            samples: crate::data::read_demonstration(path)?.into_parts().1,
+        })),
         Some(path) => Some(StartSource::Replay(
             Replay::from_file(path, args.speed).map_err(anyhow::Error::msg)?,
         )),
