@@ -162,7 +162,9 @@ pub fn demonstration_files(
 ) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     for path in paths {
-        if !path.is_dir() || is_bag(path) {
+        // A directory is one bag only with its metadata.yaml: a data directory holding CSV
+        // files and a stray .mcap is still a data directory.
+        if !path.is_dir() || (is_bag(path) && path.join("metadata.yaml").is_file()) {
             files.push(path.clone());
             continue;
         }

@@ -343,10 +343,10 @@ fn sort_unique<T>(series: &mut Vec<T>, stamp: impl Fn(&T) -> i64) -> usize {
 }
 
 /// Moves receive times onto the header clock (stable, so messages received together keep
-/// their order).
+/// their order). Saturating: a corrupt receive time must not overflow.
 fn onto_header_clock<T>(series: &mut [(i64, T)], receive_delay: i64) {
     for item in series.iter_mut() {
-        item.0 -= receive_delay;
+        item.0 = item.0.saturating_sub(receive_delay);
     }
     series.sort_by_key(|item| item.0);
 }
@@ -380,7 +380,10 @@ fn topic_stats(
 ) -> TopicStats {
     let origin = wrench[0];
     let stamps = input.stamps;
-    let steps: Vec<i64> = stamps.windows(2).map(|pair| pair[1] - pair[0]).collect();
+    let steps: Vec<i64> = stamps
+        .windows(2)
+        .map(|pair| pair[1].saturating_sub(pair[0]))
+        .collect();
     let median_period = median(steps.clone());
     let largest = steps.iter().copied().max();
     let topic = &input.topic;
@@ -398,7 +401,7 @@ fn topic_stats(
             warnings.push(format!(
                 "topic {topic}: no message for {:.3} s after {:.3} s ({:.0} periods)",
                 seconds(*step),
-                seconds(stamps[*index] - origin),
+                seconds(stamps[*index].saturating_sub(origin)),
                 *step as f64 / period as f64
             ));
         }
@@ -409,7 +412,7 @@ fn topic_stats(
             ));
         }
         if input.role != "wrench" {
-            let late = stamps[0] - wrench[0];
+            let late = stamps[0].saturating_sub(wrench[0]);
             if late > limit {
                 let held = wrench.partition_point(|&s| s < stamps[0]);
                 warnings.push(format!(
@@ -418,7 +421,7 @@ fn topic_stats(
                     seconds(late)
                 ));
             }
-            let early = wrench[wrench.len() - 1] - stamps[stamps.len() - 1];
+            let early = wrench[wrench.len() - 1].saturating_sub(stamps[stamps.len() - 1]);
             if early > limit {
                 let held =
                     wrench.len() - wrench.partition_point(|&s| s <= stamps[stamps.len() - 1]);
@@ -439,8 +442,8 @@ fn topic_stats(
         role: input.role,
         topic: input.topic,
         messages: stamps.len(),
-        first_s: seconds(stamps[0] - origin),
-        last_s: seconds(stamps[stamps.len() - 1] - origin),
+        first_s: seconds(stamps[0].saturating_sub(origin)),
+        last_s: seconds(stamps[stamps.len() - 1].saturating_sub(origin)),
         median_period_s: median_period.map(seconds),
         largest_gap_s: largest.map(seconds),
     }
@@ -636,7 +639,9 @@ fn align(
         let values: Vec<Skill> = collected.label.iter().map(|l| l.1).collect();
         let before = stamps.partition_point(|&s| s < label_stamps[0]);
         let wrench_period = topics[0].median_period_s.unwrap_or(0.0);
-        if seconds(label_stamps[0] - origin) > map.gap_periods * wrench_period && before > 0 {
+        if seconds(label_stamps[0].saturating_sub(origin)) > map.gap_periods * wrench_period
+            && before > 0
+        {
             warnings.push(format!(
                 "topic {topic}: the first {before} sample(s) come before the first label and \
                  take it"

@@ -576,3 +576,60 @@ fn a_demonstration_published_on_the_default_topics_reads_back_exactly() {
     assert!(position < 1e-12 && rotation < 1e-7 && width < 1e-12);
     assert_round_trip(&demo, &read.demonstration);
 }
+
+#[test]
+fn corrupted_bags_are_errors_or_demonstrations_never_panics() {
+    let (meta, samples, labels) = demo_at(20.0).into_parts();
+    let demo = Demonstration::new(
+        meta,
+        samples[..30].to_vec(),
+        labels.map(|l| l[..30].to_vec()),
+    )
+    .unwrap();
+    let messages = skillseg_ros2::write::default_topic_messages(&demo, ORIGIN_NS, DELAY_NS);
+    let directory = tempfile::tempdir().unwrap();
+    let originals = [
+        ("plain.mcap", {
+            let path = directory.path().join("plain.mcap");
+            write_mcap(&path, &messages, None).unwrap();
+            std::fs::read(&path).unwrap()
+        }),
+        ("zstd.mcap", {
+            let path = directory.path().join("zstd.mcap");
+            write_mcap(&path, &messages, Some(mcap::Compression::Zstd)).unwrap();
+            std::fs::read(&path).unwrap()
+        }),
+        ("bag.db3", {
+            let path = directory.path().join("bag.db3");
+            write_db3(&path, &messages);
+            std::fs::read(&path).unwrap()
+        }),
+    ];
+    let mut outcomes = (0, 0);
+    for (name, bytes) in &originals {
+        let path = directory.path().join(format!("mutated-{name}"));
+        let step = (bytes.len() / 150).max(1);
+        for at in (0..bytes.len()).step_by(step) {
+            let mut flipped = bytes.clone();
+            flipped[at] ^= 0xa5;
+            for mutated in [&bytes[..at], &flipped[..]] {
+                std::fs::write(&path, mutated).unwrap();
+                match read_bag(&path, &TopicMap::default()) {
+                    Ok(bag) => {
+                        assert!(!bag.demonstration.is_empty());
+                        outcomes.0 += 1;
+                    }
+                    Err(err) => {
+                        assert!(err.to_string().contains("mutated-"), "{err}");
+                        outcomes.1 += 1;
+                    }
+                }
+            }
+        }
+    }
+    // Both kinds of outcome occur: the test exercises the reader, not only its first check.
+    assert!(
+        outcomes.0 > 50 && outcomes.1 > 50,
+        "{outcomes:?} read / rejected"
+    );
+}
