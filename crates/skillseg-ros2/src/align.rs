@@ -449,6 +449,27 @@ fn topic_stats(
     }
 }
 
+/// Collects the statistics and warnings of every topic against the wrench stamps.
+struct Reporter<'a> {
+    wrench: &'a [i64],
+    gap_periods: f64,
+    topics: Vec<TopicStats>,
+    warnings: Vec<String>,
+}
+
+impl Reporter<'_> {
+    fn add(&mut self, role: &'static str, topic: String, stamps: &[i64], periodic: bool) {
+        let input = StatsInput {
+            role,
+            topic,
+            stamps,
+            periodic,
+        };
+        let stats = topic_stats(input, self.wrench, self.gap_periods, &mut self.warnings);
+        self.topics.push(stats);
+    }
+}
+
 fn align(
     path: &Path,
     map: &TopicMap,
@@ -484,17 +505,13 @@ fn align(
     }
     let stamps: Vec<i64> = collected.wrench.iter().map(|w| w.stamp).collect();
     let origin = stamps[0];
-    let mut topics = vec![topic_stats(
-        StatsInput {
-            role: "wrench",
-            topic: wrench_topic,
-            stamps: &stamps,
-            periodic: true,
-        },
-        &stamps,
-        map.gap_periods,
-        &mut warnings,
-    )];
+    let mut report = Reporter {
+        wrench: &stamps,
+        gap_periods: map.gap_periods,
+        topics: Vec::new(),
+        warnings,
+    };
+    report.add("wrench", wrench_topic, &stamps, true);
 
     // Pose: a PoseStamped topic or a tf chain.
     let poses: Vec<(Vector3<f64>, UnitQuaternion<f64>)> = if map.pose.is_some() {
@@ -503,17 +520,7 @@ fn align(
         let pose_stamps: Vec<i64> = collected.pose.iter().map(|p| p.0).collect();
         let positions: Vec<Vector3<f64>> = collected.pose.iter().map(|p| p.1).collect();
         let rotations: Vec<UnitQuaternion<f64>> = collected.pose.iter().map(|p| p.2).collect();
-        topics.push(topic_stats(
-            StatsInput {
-                role: "pose",
-                topic,
-                stamps: &pose_stamps,
-                periodic: true,
-            },
-            &stamps,
-            map.gap_periods,
-            &mut warnings,
-        ));
+        report.add("pose", topic, &pose_stamps, true);
         stamps
             .iter()
             .map(|&s| {
@@ -534,17 +541,7 @@ fn align(
             .chain(&lookup.parent, &lookup.child)
             .map_err(|problem| BagError::topic(path, &lookup.topic, problem))?;
         for (link, link_stamps) in &chain.dynamic {
-            topics.push(topic_stats(
-                StatsInput {
-                    role: "tf",
-                    topic: format!("{} {link}", lookup.topic),
-                    stamps: link_stamps,
-                    periodic: true,
-                },
-                &stamps,
-                map.gap_periods,
-                &mut warnings,
-            ));
+            report.add("tf", format!("{} {link}", lookup.topic), link_stamps, true);
         }
         stamps
             .iter()
@@ -569,7 +566,7 @@ fn align(
         ));
     }
     if collected.joints_skipped > 0 {
-        warnings.push(format!(
+        report.warnings.push(format!(
             "topic {joints_topic}: skipped {} message(s) without the finger joints",
             collected.joints_skipped
         ));
@@ -577,17 +574,7 @@ fn align(
     sort_unique(&mut collected.joints, |j| j.0);
     let joint_stamps: Vec<i64> = collected.joints.iter().map(|j| j.0).collect();
     let joint_widths: Vec<f64> = collected.joints.iter().map(|j| j.1).collect();
-    topics.push(topic_stats(
-        StatsInput {
-            role: "gripper joints",
-            topic: joints_topic,
-            stamps: &joint_stamps,
-            periodic: true,
-        },
-        &stamps,
-        map.gap_periods,
-        &mut warnings,
-    ));
+    report.add("gripper joints", joints_topic, &joint_stamps, true);
     let widths: Vec<f64> = stamps
         .iter()
         .map(|&s| interpolate::linear_scalar(&joint_stamps, &joint_widths, s))
@@ -597,7 +584,7 @@ fn align(
     let times: Vec<f64> = stamps.iter().map(|&s| seconds(s - origin)).collect();
     let (states, gripper_state) = if collected.state.is_empty() {
         if let Some(topic) = &map.gripper.state {
-            warnings.push(format!(
+            report.warnings.push(format!(
                 "topic {topic} is not in the bag: the gripper state is derived from the width"
             ));
         }
@@ -610,17 +597,7 @@ fn align(
         let topic = topic_of(Role::State);
         let state_stamps: Vec<i64> = collected.state.iter().map(|s| s.0).collect();
         let values: Vec<GripperState> = collected.state.iter().map(|s| s.1).collect();
-        topics.push(topic_stats(
-            StatsInput {
-                role: "gripper state",
-                topic: topic.clone(),
-                stamps: &state_stamps,
-                periodic: false,
-            },
-            &stamps,
-            map.gap_periods,
-            &mut warnings,
-        ));
+        report.add("gripper state", topic.clone(), &state_stamps, false);
         (
             stamps
                 .iter()
@@ -638,26 +615,16 @@ fn align(
         let label_stamps: Vec<i64> = collected.label.iter().map(|l| l.0).collect();
         let values: Vec<Skill> = collected.label.iter().map(|l| l.1).collect();
         let before = stamps.partition_point(|&s| s < label_stamps[0]);
-        let wrench_period = topics[0].median_period_s.unwrap_or(0.0);
+        let wrench_period = report.topics[0].median_period_s.unwrap_or(0.0);
         if seconds(label_stamps[0].saturating_sub(origin)) > map.gap_periods * wrench_period
             && before > 0
         {
-            warnings.push(format!(
+            report.warnings.push(format!(
                 "topic {topic}: the first {before} sample(s) come before the first label and \
                  take it"
             ));
         }
-        topics.push(topic_stats(
-            StatsInput {
-                role: "label",
-                topic,
-                stamps: &label_stamps,
-                periodic: false,
-            },
-            &stamps,
-            map.gap_periods,
-            &mut warnings,
-        ));
+        report.add("label", topic, &label_stamps, false);
         Some(
             stamps
                 .iter()
@@ -698,10 +665,10 @@ fn align(
             files: summary.files,
             origin_stamp_ns: origin,
             receive_delay_s: seconds(receive_delay),
-            topics,
+            topics: report.topics,
             gripper_state,
             labelled,
-            warnings,
+            warnings: report.warnings,
         },
     })
 }

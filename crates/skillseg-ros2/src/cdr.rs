@@ -119,35 +119,32 @@ impl<'a> CdrReader<'a> {
         Ok(i8::from_ne_bytes(self.take::<1>(field)?))
     }
 
+    /// An `N`-byte number's bytes in little-endian order, whatever the message's order.
+    fn little_endian_bytes<const N: usize>(
+        &mut self,
+        field: &'static str,
+    ) -> Result<[u8; N], CdrError> {
+        let mut bytes = self.take::<N>(field)?;
+        if !self.little_endian {
+            bytes.reverse();
+        }
+        Ok(bytes)
+    }
+
     /// An `int32`.
     pub fn i32(&mut self, field: &'static str) -> Result<i32, CdrError> {
-        let bytes = self.take::<4>(field)?;
-        Ok(if self.little_endian {
-            i32::from_le_bytes(bytes)
-        } else {
-            i32::from_be_bytes(bytes)
-        })
+        Ok(i32::from_le_bytes(self.little_endian_bytes(field)?))
     }
 
     /// A `uint32`.
     pub fn u32(&mut self, field: &'static str) -> Result<u32, CdrError> {
-        let bytes = self.take::<4>(field)?;
-        Ok(if self.little_endian {
-            u32::from_le_bytes(bytes)
-        } else {
-            u32::from_be_bytes(bytes)
-        })
+        Ok(u32::from_le_bytes(self.little_endian_bytes(field)?))
     }
 
     /// A `float64`, which must be finite: NaN or infinity in a pose or wrench is a sensor or
     /// driver fault, not a measurement.
     pub fn f64(&mut self, field: &'static str) -> Result<f64, CdrError> {
-        let bytes = self.take::<8>(field)?;
-        let value = if self.little_endian {
-            f64::from_le_bytes(bytes)
-        } else {
-            f64::from_be_bytes(bytes)
-        };
+        let value = f64::from_le_bytes(self.little_endian_bytes(field)?);
         if value.is_finite() {
             Ok(value)
         } else {
@@ -237,40 +234,29 @@ impl CdrWriter {
         self
     }
 
+    /// An `N`-byte number, aligned, given in little-endian order.
+    fn number<const N: usize>(&mut self, mut little_endian_bytes: [u8; N]) -> &mut Self {
+        self.align(N);
+        if !self.little_endian {
+            little_endian_bytes.reverse();
+        }
+        self.bytes.extend(little_endian_bytes);
+        self
+    }
+
     /// An `int32`.
     pub fn i32(&mut self, value: i32) -> &mut Self {
-        self.align(4);
-        let bytes = if self.little_endian {
-            value.to_le_bytes()
-        } else {
-            value.to_be_bytes()
-        };
-        self.bytes.extend(bytes);
-        self
+        self.number(value.to_le_bytes())
     }
 
     /// A `uint32`.
     pub fn u32(&mut self, value: u32) -> &mut Self {
-        self.align(4);
-        let bytes = if self.little_endian {
-            value.to_le_bytes()
-        } else {
-            value.to_be_bytes()
-        };
-        self.bytes.extend(bytes);
-        self
+        self.number(value.to_le_bytes())
     }
 
     /// A `float64`.
     pub fn f64(&mut self, value: f64) -> &mut Self {
-        self.align(8);
-        let bytes = if self.little_endian {
-            value.to_le_bytes()
-        } else {
-            value.to_be_bytes()
-        };
-        self.bytes.extend(bytes);
-        self
+        self.number(value.to_le_bytes())
     }
 
     /// A `string`.
