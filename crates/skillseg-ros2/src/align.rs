@@ -79,7 +79,8 @@ pub struct BagReport {
     pub gripper_state: GripperStateSource,
     /// Whether the demonstration has labels.
     pub labelled: bool,
-    /// Gaps, late or missing topics, dropped messages, a cut-off file.
+    /// Gaps, late or missing topics, dropped messages, a cut-off file; about this bag, whose
+    /// path they do not repeat.
     pub warnings: Vec<String>,
 }
 

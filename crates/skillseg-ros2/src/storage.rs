@@ -35,7 +35,8 @@ pub struct StorageSummary {
     pub files: Vec<PathBuf>,
     /// Every topic of the bag with its type, in order of first appearance.
     pub topics: Vec<(String, String)>,
-    /// Problems that did not stop reading, e.g. a file cut off by a crash.
+    /// Problems that did not stop reading, e.g. a file cut off by a crash; each names its
+    /// storage file only if the bag has several (the caller names the bag).
     pub warnings: Vec<String>,
 }
 
@@ -105,6 +106,16 @@ pub fn read_messages(
         return Err(BagError::file(path, "no such file or directory"));
     };
     for file in files {
+        // Warnings are about the bag; they name a file only when the bag has several.
+        let label = if file == path {
+            String::new()
+        } else {
+            format!(
+                "{}: ",
+                file.file_name().unwrap_or_default().to_string_lossy()
+            )
+        };
+        let before = summary.warnings.len();
         match storage_kind(&file) {
             Some(StorageKind::Mcap) => read_mcap(&file, wanted, on_message, &mut summary)?,
             Some(StorageKind::Sqlite) => read_sqlite(&file, wanted, on_message, &mut summary)?,
@@ -114,6 +125,9 @@ pub fn read_messages(
                     "not a rosbag2 storage file (expected .mcap or .db3)",
                 ));
             }
+        }
+        for warning in &mut summary.warnings[before..] {
+            warning.insert_str(0, &label);
         }
         summary.files.push(file);
     }
@@ -136,8 +150,7 @@ fn bag_directory_files(
             ));
         }
         summary.warnings.push(format!(
-            "{}: no metadata.yaml (the recording did not close?); reading {}",
-            directory.display(),
+            "no metadata.yaml (the recording did not close?); reading {}",
             files
                 .iter()
                 .filter_map(|file| file.file_name().map(|name| name.to_string_lossy()))
@@ -238,7 +251,6 @@ fn read_mcap(
             Ok(LinearReadEvent::Record { opcode, data }) => (opcode, data),
             Err(mcap::McapError::UnexpectedEof) => {
                 summary.warnings.push(truncation_warning(
-                    path,
                     bytes_read,
                     messages,
                     last.as_ref(),
@@ -320,7 +332,6 @@ fn read_mcap(
 }
 
 fn truncation_warning(
-    path: &Path,
     bytes_read: u64,
     messages: u64,
     last: Option<&(String, i64)>,
@@ -328,22 +339,20 @@ fn truncation_warning(
 ) -> String {
     if data_ended {
         return format!(
-            "{}: the file is cut off in its summary after all {messages} message(s) (byte \
-             {bytes_read}); nothing was lost",
-            path.display()
+            "the file is cut off in its summary after all {messages} message(s) (byte \
+             {bytes_read}); nothing was lost"
         );
     }
     let last = match last {
         Some((topic, time)) => format!(
-            ", the last one on {topic} received at {:.6} s",
+            ", the last one on {topic} received at {:.6} s (bag clock)",
             *time as f64 * 1e-9
         ),
         None => String::new(),
     };
     format!(
-        "{}: the recording is cut off (no footer, a crash?) at byte {bytes_read}; read the \
-         {messages} complete message(s) before it{last}",
-        path.display()
+        "the recording is cut off (no footer, a crash?) at byte {bytes_read}; read the \
+         {messages} complete message(s) before it{last}"
     )
 }
 
@@ -408,8 +417,7 @@ fn read_sqlite(
             Ok(None) => return Ok(()),
             Err(err) if count > 0 => {
                 summary.warnings.push(format!(
-                    "{}: stopped after {count} message(s), the database breaks off: {err}",
-                    path.display()
+                    "stopped after {count} message(s), the database breaks off: {err}"
                 ));
                 return Ok(());
             }

@@ -434,7 +434,7 @@ fn a_truncated_mcap_is_read_up_to_its_last_complete_message() {
         .find(|w| w.contains("cut off"))
         .expect("a warning about the cut");
     assert!(
-        warning.contains("cut.mcap") && warning.contains("byte"),
+        warning.contains("at byte") && warning.contains("the last one on /"),
         "{warning}"
     );
     let kept = read.demonstration.len();
