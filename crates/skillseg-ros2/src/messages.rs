@@ -291,6 +291,25 @@ mod tests {
     }
 
     #[test]
+    fn a_big_endian_wrench_decodes_with_the_same_alignment() {
+        let mut writer = CdrWriter::new(false);
+        writer.i32(12).u32(34).string("ft");
+        for value in [1.0, 2.0, 3.0, 4.0, 5.0, 6.0] {
+            writer.f64(value);
+        }
+        let bytes = writer.finish();
+        // stamp 8 bytes, "ft" as 4 + 3, padding to 16, six float64.
+        assert_eq!(bytes.len(), 4 + 16 + 48);
+        let wrench = wrench_stamped(&bytes).unwrap();
+        assert_eq!(wrench.header.stamp_ns, 12_000_000_034);
+        assert_eq!(wrench.header.frame_id, "ft");
+        assert_eq!(
+            (wrench.force, wrench.torque),
+            ([1.0, 2.0, 3.0], [4.0, 5.0, 6.0])
+        );
+    }
+
+    #[test]
     fn big_endian_messages_decode() {
         // Int8 and String as a big-endian publisher writes them.
         assert_eq!(int8(&[0, 0, 0, 0, 0xff]).unwrap(), -1);
