@@ -55,6 +55,17 @@ fn a_bag_converts_to_its_csv_and_segments_the_same() {
     assert_eq!(read.labels(), demo.labels());
 
     assert_eq!(sequence(&bag, &model), sequence(&csv, &model));
+    // Pose and joints at half the wrench rate: interpolated, the same task.
+    let mut slower = messages.clone();
+    let mut count = 0;
+    slower.retain(|message| {
+        let resampled = message.topic == "/ee_pose" || message.topic == "/gripper/joint_states";
+        count += usize::from(resampled);
+        !resampled || count % 4 < 2
+    });
+    let half_rate = directory.join("half-rate.mcap");
+    write_mcap(&half_rate, &slower, None).unwrap();
+    assert_eq!(sequence(&half_rate, &model), sequence(&csv, &model));
     assert!(run_ok(&["inspect", path(&bag)]).contains("label run(s)"));
     // A directory of bags is data like a directory of CSV files.
     let evaluated = run_ok(&["evaluate", "--data", path(&bags), "--model", path(&model)]);
