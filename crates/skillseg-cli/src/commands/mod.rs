@@ -2,6 +2,8 @@
 
 pub mod adapt;
 pub mod compare;
+#[cfg(feature = "ros2")]
+pub mod convert;
 pub mod cv;
 pub mod demo;
 pub mod evaluate;
