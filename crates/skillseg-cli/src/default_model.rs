@@ -4,20 +4,24 @@
 use crate::commands::{simulate, train};
 use crate::data;
 use skillseg_recognize::{RecognizerModel, RecognizerParams};
-use skillseg_sim::{SimParams, TaskKind};
+use skillseg_sim::{RateRange, SetupFamily, SimParams, TaskKind};
 use std::path::PathBuf;
 
 /// The simulated users the default model is trained on; users 4 and up are never seen in
 /// training, so the demo and the report test on new teachers.
 pub const TRAINING_USERS: [u32; 3] = [1, 2, 3];
 
-/// The simulation behind the default model.
+/// The simulation behind the default model: every setup family, so that it has seen light
+/// clearance pegs, long snap fits, wipes, rotated and filtered sensors, and slow, fast,
+/// hesitant and restless teachers, at rates from 50 Hz to 1 kHz.
 pub fn training_simulation() -> SimParams {
     SimParams {
         users: TRAINING_USERS.len() as u32,
         seed: 42,
         rate_hz: 50.0,
         kinds: TaskKind::ALL.to_vec(),
+        families: SetupFamily::ALL.to_vec(),
+        rate_range: Some(RateRange::TYPICAL),
     }
 }
 

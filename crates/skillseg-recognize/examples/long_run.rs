@@ -53,6 +53,7 @@ fn main() {
         seed: 1,
         rate_hz: 50.0,
         kinds: vec![TaskKind::Batches, TaskKind::Stamping],
+        ..SimParams::default()
     };
     let model = Arc::new(train(&training));
     let source = SimParams {
@@ -60,6 +61,7 @@ fn main() {
         seed: 2,
         rate_hz: RATE_HZ,
         kinds: vec![TaskKind::Stamping, TaskKind::Assembly],
+        ..SimParams::default()
     };
     let mut pieces: Vec<Vec<Sample>> = skillseg_sim::simulate(&source, &|_, _| {})
         .unwrap()

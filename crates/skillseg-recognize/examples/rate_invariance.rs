@@ -52,6 +52,7 @@ fn main() {
             seed: 1000 + seed,
             rate_hz: 500.0,
             kinds: TaskKind::ALL.to_vec(),
+            ..SimParams::default()
         };
         let specs: Vec<_> = skillseg_sim::plan(&params)
             .expect("valid parameters")

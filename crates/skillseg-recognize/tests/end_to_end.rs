@@ -17,6 +17,7 @@ fn simulation(users: u32, kinds: Vec<TaskKind>) -> SimParams {
         seed: 7,
         rate_hz: 50.0,
         kinds,
+        ..SimParams::default()
     }
 }
 

@@ -40,6 +40,7 @@ fn pushes_without_events_do_not_allocate() {
         seed: 11,
         rate_hz: 50.0,
         kinds: vec![TaskKind::Stamping],
+        ..SimParams::default()
     };
     let stamping = skillseg_sim::simulate_stamping(&params, 1, None).unwrap();
     let samples = stamping.demonstration.samples();

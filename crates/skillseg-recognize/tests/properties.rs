@@ -21,6 +21,7 @@ fn sim(rate_hz: f64, seed: u64) -> SimParams {
         seed,
         rate_hz,
         kinds: vec![TaskKind::Stamping],
+        ..SimParams::default()
     }
 }
 

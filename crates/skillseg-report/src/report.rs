@@ -218,6 +218,7 @@ fn simulate_users(
         seed: settings.seed,
         rate_hz,
         kinds,
+        ..SimParams::default()
     };
     let specs: Vec<_> = skillseg_sim::plan(&params)?
         .into_iter()

@@ -108,6 +108,7 @@ impl SimulationRequest {
             seed: SIMULATION_SEED,
             rate_hz: self.rate,
             kinds: vec![TaskKind::Stamping, TaskKind::Assembly],
+            ..SimParams::default()
         };
         params.check().map_err(|err| err.to_string())?;
         let demo = match self.task {

@@ -19,6 +19,9 @@
 //! tool axis reads as positive `force_z`; a held object of mass `m` reads `+m·g` upwards in the
 //! base frame. The crate does no I/O; progress is reported through a callback.
 
+mod family;
+#[cfg(test)]
+mod family_tests;
 mod geometry;
 mod motion;
 mod params;
@@ -29,6 +32,7 @@ mod tasks;
 #[cfg(test)]
 mod tests;
 
+pub use family::{RateRange, SetupFamily, SetupParams, TeacherStyle, parse_families};
 pub use params::{MAX_USERS, SimError, SimParams, TaskKind, parse_kinds};
 pub use style::UserStyle;
 pub use tasks::{AssemblyStrategy, StampingStrategy};
@@ -58,17 +62,61 @@ pub enum Task {
     Random(u32),
 }
 
-/// One recording to generate: who, what, and its index among the user's recordings of that
-/// kind (part of its seed).
+/// One recording to generate: who, what, and in which setup family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct DemoSpec {
     /// The user, from 1.
     pub user: u32,
     /// The task.
     pub task: Task,
+    /// The setup family it is recorded in.
+    pub family: SetupFamily,
 }
 
+/// A stable number mixed into the seed of the family rotation.
+const FAMILY_TAG: u64 = 0x000F_A411;
+
 impl DemoSpec {
+    /// The recording of `task` by `user` in the family `params` assigns to it.
+    ///
+    /// Families rotate over each user's recordings (the ten batches, stamping, assembly, the
+    /// random sequences), shifted by one per user and by an offset drawn from the seed: with
+    /// at least as many users as families, every family gets every batch skill and task kind,
+    /// from different users, and every user teaches in several families.
+    pub fn new(params: &SimParams, user: u32, task: Task) -> Self {
+        let mut spec = DemoSpec {
+            user,
+            task,
+            family: SetupFamily::Bench,
+        };
+        let n = params.families.len().max(1) as u64;
+        let offset = style::derive_seed(&[params.seed, FAMILY_TAG]) % n;
+        let slot = (u64::from(user.max(1) - 1) + spec.ordinal() + offset) % n;
+        spec.family = params
+            .families
+            .get(slot as usize)
+            .copied()
+            .unwrap_or_default();
+        spec
+    }
+
+    /// The family this recording is made in.
+    pub fn family(&self) -> SetupFamily {
+        self.family
+    }
+
+    /// The position of the task among a user's recordings: batches, stamping, assembly,
+    /// random sequences.
+    fn ordinal(&self) -> u64 {
+        let batches = BATCH_SKILLS.len() as u64;
+        match self.task {
+            Task::Batch(_) => self.index(),
+            Task::Stamping(_) => batches,
+            Task::Assembly(_) => batches + 1,
+            Task::Random(n) => batches + 1 + u64::from(n),
+        }
+    }
+
     /// The kind of recording.
     pub fn kind(&self) -> TaskKind {
         match self.task {
@@ -147,6 +195,12 @@ pub struct SimulatedDemo {
     pub strategy: Option<String>,
     /// Samples with ground-truth labels.
     pub demonstration: Demonstration,
+    /// The setup family it was recorded in.
+    pub family: SetupFamily,
+    /// How its teacher behaved.
+    pub teacher: TeacherStyle,
+    /// Its sensor and physics, as randomised (the bench reports its own draws).
+    pub setup: SetupParams,
     /// Per-sample physical truth, aligned with the samples.
     pub truth: Vec<SampleTruth>,
     /// The scripted interactions.
@@ -170,43 +224,55 @@ pub fn plan(params: &SimParams) -> Result<Vec<DemoSpec>, SimError> {
     for &kind in &params.kinds {
         for user in 1..=params.users {
             match kind {
-                TaskKind::Batches => specs.extend(BATCH_SKILLS.iter().map(|&skill| DemoSpec {
+                TaskKind::Batches => specs.extend(
+                    BATCH_SKILLS
+                        .iter()
+                        .map(|&skill| DemoSpec::new(params, user, Task::Batch(skill))),
+                ),
+                TaskKind::Stamping => specs.push(DemoSpec::new(
+                    params,
                     user,
-                    task: Task::Batch(skill),
-                })),
-                TaskKind::Stamping => specs.push(DemoSpec {
+                    Task::Stamping(StampingStrategy::for_user(user)),
+                )),
+                TaskKind::Assembly => specs.push(DemoSpec::new(
+                    params,
                     user,
-                    task: Task::Stamping(StampingStrategy::for_user(user)),
-                }),
-                TaskKind::Assembly => specs.push(DemoSpec {
-                    user,
-                    task: Task::Assembly(AssemblyStrategy::for_user(user)),
-                }),
-                TaskKind::Random => specs.extend((1..=RANDOM_PER_USER).map(|n| DemoSpec {
-                    user,
-                    task: Task::Random(n),
-                })),
+                    Task::Assembly(AssemblyStrategy::for_user(user)),
+                )),
+                TaskKind::Random => specs.extend(
+                    (1..=RANDOM_PER_USER).map(|n| DemoSpec::new(params, user, Task::Random(n))),
+                ),
             }
         }
     }
     Ok(specs)
 }
 
-/// Simulates one recording. Deterministic: the result depends only on `params.seed`,
-/// `params.rate_hz` and `spec`.
+/// Simulates one recording. Deterministic: the result depends only on `params.seed`, the
+/// rate settings and `spec` (including its family).
 pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDemo, SimError> {
     params.check()?;
     params.check_user(spec.user)?;
     let kind = spec.kind();
-    let seed = style::derive_seed(&[
+    let seed_parts = [
         params.seed,
         u64::from(spec.user),
         kind.seed_tag(),
         spec.index(),
-    ]);
+    ];
+    let seed = style::derive_seed(&seed_parts);
     let user_style = UserStyle::draw(params.seed, spec.user);
+    let setup = family::Setup::draw(
+        spec.family,
+        &user_style,
+        params.rate_hz,
+        params.rate_range,
+        &seed_parts,
+    );
     let (start, rotation) = tasks::start_pose();
-    let mut world = sim::Sim::new(seed, user_style, params.rate_hz, start, rotation);
+    let mut world = sim::Sim::new(seed, setup.style.clone(), setup.rate_hz, start, rotation);
+    world.configure(&setup);
+    let setup_params = world.setup_params(&setup);
     match spec.task {
         Task::Batch(skill) => tasks::batch(&mut world, skill),
         Task::Stamping(strategy) => tasks::stamping(&mut world, strategy),
@@ -247,7 +313,7 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
     let name = spec.name();
     let meta = DemoMeta {
         source: format!("sim:{name}/seed{}", params.seed),
-        nominal_rate_hz: Some(params.rate_hz),
+        nominal_rate_hz: Some(setup.rate_hz),
     };
     // The engine writes strictly increasing, finite samples; a failure here is a bug, reported
     // as the simulator producing nothing rather than a panic.
@@ -261,6 +327,9 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
         kind,
         strategy: spec.strategy().map(str::to_owned),
         demonstration,
+        family: spec.family,
+        teacher: setup.teacher,
+        setup: setup_params,
         truth,
         interactions,
     })
@@ -289,7 +358,8 @@ pub fn simulate(
         .collect()
 }
 
-/// The stamping task for one user, with that user's Table 3 strategy unless one is given.
+/// The stamping task for one user, with that user's Table 3 strategy unless one is given, in
+/// the family [`DemoSpec::new`] assigns.
 pub fn simulate_stamping(
     params: &SimParams,
     user: u32,
@@ -298,14 +368,12 @@ pub fn simulate_stamping(
     let strategy = strategy.unwrap_or_else(|| StampingStrategy::for_user(user));
     simulate_spec(
         params,
-        &DemoSpec {
-            user,
-            task: Task::Stamping(strategy),
-        },
+        &DemoSpec::new(params, user, Task::Stamping(strategy)),
     )
 }
 
-/// The assembly task for one user, with that user's Table 3 strategy unless one is given.
+/// The assembly task for one user, with that user's Table 3 strategy unless one is given, in
+/// the family [`DemoSpec::new`] assigns.
 pub fn simulate_assembly(
     params: &SimParams,
     user: u32,
@@ -314,10 +382,7 @@ pub fn simulate_assembly(
     let strategy = strategy.unwrap_or_else(|| AssemblyStrategy::for_user(user));
     simulate_spec(
         params,
-        &DemoSpec {
-            user,
-            task: Task::Assembly(strategy),
-        },
+        &DemoSpec::new(params, user, Task::Assembly(strategy)),
     )
 }
 
@@ -339,6 +404,15 @@ pub struct ManifestEntry {
     pub samples: usize,
     /// Duration, s.
     pub duration_s: f64,
+    /// The setup family (`bench` in manifests written before families existed).
+    #[serde(default)]
+    pub family: SetupFamily,
+    /// How the teacher behaved.
+    #[serde(default)]
+    pub teacher: TeacherStyle,
+    /// The randomised sensor and physics, including this file's sample rate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub setup: Option<SetupParams>,
 }
 
 /// `manifest.json` of a simulated dataset.
@@ -346,12 +420,18 @@ pub struct ManifestEntry {
 pub struct Manifest {
     /// Master seed.
     pub seed: u64,
-    /// Sampling rate, Hz.
+    /// Sampling rate, Hz (each file's own rate is in its `setup` when `rate_range` is set).
     pub rate_hz: f64,
+    /// The range each file's rate was drawn from, if rates were random.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_range: Option<RateRange>,
     /// Number of users.
     pub users: u32,
     /// Kinds generated.
     pub kinds: Vec<TaskKind>,
+    /// Setup families the files are spread over.
+    #[serde(default)]
+    pub families: Vec<SetupFamily>,
     /// One entry per file.
     pub files: Vec<ManifestEntry>,
 }
@@ -378,8 +458,10 @@ impl Manifest {
         Manifest {
             seed: params.seed,
             rate_hz: params.rate_hz,
+            rate_range: params.rate_range,
             users: params.users,
             kinds: params.kinds.clone(),
+            families: params.families.clone(),
             files,
         }
     }
@@ -397,6 +479,9 @@ impl ManifestEntry {
             samples: demo.demonstration.len(),
             duration_s: demo.demonstration.end_time()
                 - demo.demonstration.samples().first().map_or(0.0, |s| s.time),
+            family: demo.family,
+            teacher: demo.teacher,
+            setup: Some(demo.setup.clone()),
         }
     }
 }

@@ -1,3 +1,4 @@
+use crate::family::{RateRange, SetupFamily};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
@@ -94,6 +95,12 @@ pub enum SimError {
     NoKinds,
     /// A kind name that is none of `batches, stamping, assembly, random`.
     UnknownKind(String),
+    /// The list of setup families is empty.
+    NoFamilies,
+    /// A family name that is none of `bench, precision, snap, surface`.
+    UnknownFamily(String),
+    /// A random-rate range that is empty or reaches outside 20..=2000 Hz.
+    RateRange(RateRange),
     /// A user number outside `1..=users`.
     UserOutOfRange {
         /// The user asked for.
@@ -128,6 +135,19 @@ impl fmt::Display for SimError {
                     kind_list()
                 )
             }
+            SimError::NoFamilies => {
+                write!(f, "no families given (expected some of: {})", family_list())
+            }
+            SimError::UnknownFamily(name) => write!(
+                f,
+                "unknown family {name:?} (expected one of: {})",
+                family_list()
+            ),
+            SimError::RateRange(range) => write!(
+                f,
+                "rate range {}..{} Hz is empty or outside the supported 20..=2000 Hz",
+                range.min_hz, range.max_hz
+            ),
             SimError::UserOutOfRange { user, users } => {
                 write!(f, "user {user} is outside 1..={users}")
             }
@@ -142,23 +162,39 @@ fn kind_list() -> String {
     TaskKind::ALL.map(TaskKind::name).join(", ")
 }
 
+fn family_list() -> String {
+    SetupFamily::ALL.map(SetupFamily::name).join(", ")
+}
+
 impl std::error::Error for SimError {}
 
 /// The largest number of users: styles and file names stay meaningful well below it, and it
 /// bounds the work a typo can request.
 pub const MAX_USERS: u32 = 1000;
 
-/// What to simulate: how many teachers, which recordings, at what rate, from which seed.
+/// What to simulate: how many teachers, which recordings, in which setups, at what rate,
+/// from which seed.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimParams {
     /// Number of simulated teachers, numbered `1..=users`. Each has a persistent style.
     pub users: u32,
     /// Master seed; every demonstration derives its own seed from it.
     pub seed: u64,
-    /// Sampling rate of the recording, Hz (20..=2000).
+    /// Sampling rate of the recording, Hz (20..=2000); ignored when `rate_range` is set.
     pub rate_hz: f64,
     /// Which recordings to generate.
     pub kinds: Vec<TaskKind>,
+    /// The setup families the recordings are spread over (see [`crate::plan`]). The default is
+    /// the bench alone, the setup of the paper's experiments; `skillseg simulate` uses all.
+    #[serde(default = "bench_only")]
+    pub families: Vec<SetupFamily>,
+    /// If set, every recording draws its own rate log-uniformly from this range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_range: Option<RateRange>,
+}
+
+fn bench_only() -> Vec<SetupFamily> {
+    vec![SetupFamily::Bench]
 }
 
 impl Default for SimParams {
@@ -168,6 +204,8 @@ impl Default for SimParams {
             seed: 42,
             rate_hz: 50.0,
             kinds: TaskKind::ALL.to_vec(),
+            families: bench_only(),
+            rate_range: None,
         }
     }
 }
@@ -186,6 +224,15 @@ impl SimParams {
         }
         if self.kinds.is_empty() {
             return Err(SimError::NoKinds);
+        }
+        if self.families.is_empty() {
+            return Err(SimError::NoFamilies);
+        }
+        if let Some(range) = self.rate_range {
+            let supported = |rate: f64| rate.is_finite() && (20.0..=2000.0).contains(&rate);
+            if !supported(range.min_hz) || !supported(range.max_hz) || range.min_hz > range.max_hz {
+                return Err(SimError::RateRange(range));
+            }
         }
         Ok(())
     }

@@ -6,6 +6,7 @@
 //! it (gripper, fingers, held object). Pressing the tool into a surface therefore reads as force
 //! along the tool's +z axis, and a held object's weight as `+m·g` upwards in the base frame.
 
+use crate::family::{Setup, SetupFamily, SetupParams, Tuning};
 use crate::geometry::{Material, Shape, Solid};
 use crate::motion::Path;
 use crate::style::UserStyle;
@@ -256,6 +257,57 @@ struct Sensor {
     com_error: Vector3<f64>,
 }
 
+/// A snap fit inside a hole: a latch the held peg's bottom rests on until the push along the
+/// hole's axis exceeds its yield force, then the peg snaps past it (and the latch re-arms once
+/// the peg has left the hole).
+#[derive(Clone, Debug)]
+pub(crate) struct Latch {
+    /// Centre of the hole's mouth; the hole's axis is vertical.
+    pub top: Vector3<f64>,
+    /// Hole radius, m.
+    pub radius: f64,
+    /// Depth of the latch below the mouth, m.
+    pub depth: f64,
+    /// Contact stiffness of the latch's catch.
+    pub material: Material,
+    /// Axial force at which the catch gives way, N.
+    pub yield_force: f64,
+    /// Whether the peg is past the catch.
+    pub passed: bool,
+    slot: Slot,
+}
+
+impl Latch {
+    pub(crate) fn new(
+        top: Vector3<f64>,
+        radius: f64,
+        depth: f64,
+        material: Material,
+        yield_force: f64,
+    ) -> Self {
+        Latch {
+            top,
+            radius,
+            depth,
+            material,
+            yield_force,
+            passed: false,
+            slot: Slot::default(),
+        }
+    }
+}
+
+/// How the sensor is mounted and filtered, beyond its noise: only outside the bench family.
+#[derive(Clone, Debug)]
+struct Mounting {
+    /// Rotation from the tool frame to the sensor frame.
+    to_sensor: UnitQuaternion<f64>,
+    /// Smoothing factor of the first-order low-pass at the recording rate, if filtered.
+    lowpass_alpha: Option<f64>,
+    /// The filter's state: (force, torque) in the sensor frame.
+    filtered: Option<(Vector3<f64>, Vector3<f64>)>,
+}
+
 /// Per-sample bookkeeping from which labels and physical truth are derived.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SampleInfo {
@@ -312,6 +364,16 @@ pub(crate) struct Sim {
     current: Option<u32>,
     contact_now: bool,
     pending_grasp: Option<usize>,
+    /// The setup family: which skill tuning the scripts use.
+    pub family: SetupFamily,
+    stiffness_scale: f64,
+    friction_scale: f64,
+    /// Whether contacts may sink deeper than the rigid-contact cap (soft setups).
+    compliant: bool,
+    mounting: Option<Mounting>,
+    hesitations_per_second: f64,
+    /// The snap fit of the scene's hole, if it has one.
+    pub latch: Option<Latch>,
 }
 
 fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
@@ -417,6 +479,91 @@ impl Sim {
             current: None,
             contact_now: false,
             pending_grasp: None,
+            family: SetupFamily::Bench,
+            stiffness_scale: 1.0,
+            friction_scale: 1.0,
+            compliant: false,
+            mounting: None,
+            hesitations_per_second: 0.0,
+            latch: None,
+        }
+    }
+
+    /// Applies a demonstration's setup: its family's tuning and, outside the bench, the
+    /// randomised sensor and physics. The bench is left exactly as [`Sim::new`] made it.
+    pub(crate) fn configure(&mut self, setup: &Setup) {
+        self.family = setup.family;
+        self.hesitations_per_second = setup.teacher.hesitations_per_second();
+        let Some(params) = &setup.randomised else {
+            return;
+        };
+        self.stiffness_scale = params.stiffness_scale;
+        self.friction_scale = params.friction_scale;
+        self.compliant = true;
+        let sensor = &mut self.sensor;
+        // Rescale the bias already drawn, so no extra draws shift the engine's random stream.
+        let bias_scale = params.force_bias_n / 0.08;
+        sensor.force_bias *= bias_scale;
+        sensor.torque_bias *= bias_scale;
+        sensor.force_noise = params.force_noise_n;
+        sensor.torque_noise = params.force_noise_n * 0.04;
+        sensor.drift = params.drift_n;
+        let to_sensor = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), params.mount_yaw_rad)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), params.mount_tilt_rad);
+        let lowpass_alpha = params
+            .lowpass_hz
+            .map(|cutoff| 1.0 - (-std::f64::consts::TAU * cutoff / self.rate).exp());
+        self.mounting = Some(Mounting {
+            to_sensor,
+            lowpass_alpha,
+            filtered: None,
+        });
+    }
+
+    /// The sensor as configured, for the manifest: the bench reports what [`Sim::new`] drew.
+    pub(crate) fn setup_params(&self, setup: &Setup) -> SetupParams {
+        setup.randomised.clone().unwrap_or(SetupParams {
+            rate_hz: self.rate,
+            stiffness_scale: 1.0,
+            friction_scale: 1.0,
+            force_noise_n: self.sensor.force_noise,
+            force_bias_n: 0.08,
+            drift_n: self.sensor.drift,
+            lowpass_hz: None,
+            mount_yaw_rad: 0.0,
+            mount_tilt_rad: 0.0,
+        })
+    }
+
+    /// The force levels and part sizes of this setup family.
+    pub(crate) fn tuning(&self) -> &'static Tuning {
+        Tuning::of(self.family)
+    }
+
+    /// Whether the held peg is past the scene's snap fit.
+    pub(crate) fn latch_passed(&self) -> bool {
+        self.latch.as_ref().is_some_and(|l| l.passed)
+    }
+
+    /// A surface's material as this setup's stiffness and friction make it.
+    fn scaled(&self, material: Material) -> Material {
+        Material {
+            stiffness: material.stiffness * self.stiffness_scale,
+            mu_kinetic: material.mu_kinetic * self.friction_scale,
+            mu_static: material.mu_static * self.friction_scale,
+            ..material
+        }
+    }
+
+    /// How deep a contact may sink: rigid contacts are capped at 4 mm for stability; soft
+    /// setups allow the depth at which the contact carries 200 N.
+    fn depth_cap(&self, surface: f64, probe: f64) -> f64 {
+        if self.compliant {
+            (200.0 / series(surface, probe).max(1.0))
+                .powf(2.0 / 3.0)
+                .max(0.004)
+        } else {
+            0.004
         }
     }
 
@@ -507,6 +654,7 @@ impl Sim {
 
     /// Starts a scripted contact interaction; its label covers its physical contact.
     pub(crate) fn begin(&mut self, skill: Skill, mu_kinetic: f64) {
+        let mu_kinetic = mu_kinetic * self.friction_scale;
         self.interactions
             .push(InteractionRecord { skill, mu_kinetic });
         self.current = Some(self.interactions.len() as u32 - 1);
@@ -523,24 +671,45 @@ impl Sim {
         self.run_until(duration, &mut command, |_| false);
     }
 
-    /// Runs until `stop` holds or `max` seconds have passed; returns the time taken.
+    /// Runs until `stop` holds or `max` seconds of the script have passed; returns the script
+    /// time taken. A hesitant teacher freezes the script now and then (stop-and-go): the hand
+    /// holds its last command, and the run lasts that much longer.
     pub(crate) fn run_until(
         &mut self,
         max: f64,
         mut command: impl FnMut(f64, &Sim) -> Command,
         mut stop: impl FnMut(&Sim) -> bool,
     ) -> f64 {
-        let start = self.step_index;
         let steps = (max / self.dt).round().max(0.0) as u64;
-        while self.step_index - start < steps {
-            let tau = (self.step_index - start + 1) as f64 * self.dt;
-            let cmd = command(tau, self);
+        let mut done = 0;
+        let mut paused = 0u64;
+        let mut last = None;
+        while done < steps {
+            if paused == 0
+                && self.hesitations_per_second > 0.0
+                && self
+                    .rng
+                    .random_bool((self.hesitations_per_second * self.dt).min(1.0))
+            {
+                paused = (self.rng.random_range(0.3..1.2) / self.dt) as u64;
+            }
+            let cmd = match last {
+                Some(held) if paused > 0 => {
+                    paused -= 1;
+                    held
+                }
+                _ => {
+                    done += 1;
+                    command(done as f64 * self.dt, self)
+                }
+            };
+            last = Some(cmd);
             self.step(cmd);
             if stop(self) {
                 break;
             }
         }
-        (self.step_index - start) as f64 * self.dt
+        done as f64 * self.dt
     }
 
     /// Holds the current reference pose for `duration` seconds.
@@ -632,9 +801,6 @@ fn point_force(
     probe_stiffness: f64,
 ) -> PointForce {
     let k = series(material.stiffness, probe_stiffness);
-    // Real structures bottom out long before a few millimetres of penetration; the cap keeps
-    // the explicit integration stable should a script ever drive the tool deep into a solid.
-    let depth = depth.min(0.004);
     let root = depth.sqrt();
     let elastic = k * depth * root;
     let k_lin = 1.5 * k * root;
@@ -786,7 +952,17 @@ impl Sim {
             match self.nearest(&p, FINGERTIP_RADIUS, true, self.held_object()) {
                 Some((depth, n, material)) => {
                     let vel = self.v + omega.cross(&(p - self.x));
-                    let pf = point_force(slot, &p, &vel, depth, &n, &material, FINGERTIP_STIFFNESS);
+                    let material = self.scaled(material);
+                    let cap = self.depth_cap(material.stiffness, FINGERTIP_STIFFNESS);
+                    let pf = point_force(
+                        slot,
+                        &p,
+                        &vel,
+                        depth.min(cap),
+                        &n,
+                        &material,
+                        FINGERTIP_STIFFNESS,
+                    );
                     wrench.add(&pf, &(p - s), 1.0);
                 }
                 None => *slot = Slot::default(),
@@ -796,7 +972,7 @@ impl Sim {
         if let Some(mut held) = self.held.take() {
             let object = &self.objects[held.object];
             let share = held.grip;
-            let material = object.material;
+            let material = self.scaled(object.material);
             let n_probes = held.probes.len() as f64;
             let per_probe = material.stiffness / n_probes.sqrt();
             for (slot, local) in held.slots.iter_mut().zip(&held.probes) {
@@ -804,7 +980,10 @@ impl Sim {
                 match self.nearest(&p, 0.0, false, Some(held.object)) {
                     Some((depth, n, surface)) => {
                         let vel = self.v + omega.cross(&(p - self.x));
-                        let pf = point_force(slot, &p, &vel, depth, &n, &surface, per_probe);
+                        let surface = self.scaled(surface);
+                        let cap = self.depth_cap(surface.stiffness, per_probe);
+                        let pf =
+                            point_force(slot, &p, &vel, depth.min(cap), &n, &surface, per_probe);
                         wrench.add(&pf, &(p - s), share);
                     }
                     None => *slot = Slot::default(),
@@ -815,11 +994,13 @@ impl Sim {
                     Some(p) => match self.nearest(&p, 0.0, false, Some(held.object)) {
                         Some((depth, n, surface)) => {
                             let vel = self.v + omega.cross(&(p - self.x));
+                            let surface = self.scaled(surface);
+                            let cap = self.depth_cap(surface.stiffness, material.stiffness);
                             let pf = point_force(
                                 &mut held.side_slot,
                                 &p,
                                 &vel,
-                                depth,
+                                depth.min(cap),
                                 &n,
                                 &surface,
                                 material.stiffness,
@@ -830,10 +1011,54 @@ impl Sim {
                     },
                     None => held.side_slot = Slot::default(),
                 }
+                if let Some(pf) = self.latch_contact(&held, omega) {
+                    wrench.add(&pf.0, &(pf.1 - s), share);
+                }
             }
             self.held = Some(held);
         }
         wrench
+    }
+
+    /// The force of the snap fit's catch on the held peg's bottom centre, and that point, while
+    /// the peg rests on the catch; the catch gives way above its yield force.
+    fn latch_contact(
+        &mut self,
+        held: &Held,
+        omega: &Vector3<f64>,
+    ) -> Option<(PointForce, Vector3<f64>)> {
+        let object = &self.objects[held.object];
+        let size_z = object.size.z;
+        let peg_stiffness = self.scaled(object.material).stiffness;
+        let bottom = self.sensor_origin()
+            + self.rot * (held.center - held.rotation * Vector3::z() * size_z / 2.0);
+        let vel = self.v + omega.cross(&(bottom - self.x));
+        let latch = self.latch.as_mut()?;
+        if bottom.z > latch.top.z + 0.005 {
+            latch.passed = false;
+            latch.slot = Slot::default();
+            return None;
+        }
+        let catch = latch.top.z - latch.depth;
+        let inside = (bottom - latch.top).xy().norm() < latch.radius;
+        if latch.passed || !inside || bottom.z >= catch {
+            latch.slot = Slot::default();
+            return None;
+        }
+        let depth = (catch - bottom.z).min(0.004);
+        let pf = point_force(
+            &mut latch.slot,
+            &bottom,
+            &vel,
+            depth,
+            &Vector3::z(),
+            &latch.material,
+            peg_stiffness,
+        );
+        if pf.normal > latch.yield_force {
+            latch.passed = true;
+        }
+        Some((pf, bottom))
     }
 
     /// The point of a held peg's side that faces away from a hole's axis at the height of the
@@ -1046,6 +1271,11 @@ impl Sim {
             - (r * sensor.com_error).cross(&(GRAVITY * GRIPPER_MASS));
         let mut force = r.inverse() * force;
         let mut torque = r.inverse() * torque;
+        if let Some(mounting) = &self.mounting {
+            let to_sensor = mounting.to_sensor.inverse();
+            force = to_sensor * force;
+            torque = to_sensor * torque;
+        }
 
         // Slow bias drift (Ornstein-Uhlenbeck, 40 s), white noise, rare spikes.
         let tau = 40.0;
@@ -1055,8 +1285,21 @@ impl Sim {
         let dq =
             gaussian3(&mut self.rng) * (drift * 0.05) - self.sensor.torque_bias * (period / tau);
         self.sensor.torque_bias += dq;
-        force += self.sensor.force_bias + gaussian3(&mut self.rng) * self.sensor.force_noise;
-        torque += self.sensor.torque_bias + gaussian3(&mut self.rng) * self.sensor.torque_noise;
+        if let Some(mounting) = self.mounting.as_mut()
+            && let Some(alpha) = mounting.lowpass_alpha
+        {
+            // The sensor's own filter smooths the wrench; its electronics add noise after it.
+            force += self.sensor.force_bias;
+            torque += self.sensor.torque_bias;
+            let (f, t) = mounting.filtered.get_or_insert((force, torque));
+            *f += (force - *f) * alpha;
+            *t += (torque - *t) * alpha;
+            force = *f + gaussian3(&mut self.rng) * self.sensor.force_noise;
+            torque = *t + gaussian3(&mut self.rng) * self.sensor.torque_noise;
+        } else {
+            force += self.sensor.force_bias + gaussian3(&mut self.rng) * self.sensor.force_noise;
+            torque += self.sensor.torque_bias + gaussian3(&mut self.rng) * self.sensor.torque_noise;
+        }
         if self
             .rng
             .random_bool((self.sensor.spike_rate * period).min(1.0))

@@ -147,9 +147,9 @@ fn ramp_time(sim: &mut Sim, low: f64, high: f64) -> f64 {
     (sim.rng.random_range(low..high) * sim.style.care).clamp(0.05, 2.0)
 }
 
-/// A nominal pressing force of this user, scaled into the 5-45 N press range.
+/// A nominal pressing force of this user in this setup (bench: within the 5-45 N press range).
 pub(crate) fn press_force(sim: &mut Sim) -> f64 {
-    (sim.rng.random_range(9.0..28.0) * sim.style.force).clamp(7.0, 36.0)
+    sim.tuning().press.draw(&mut sim.rng, sim.style.force)
 }
 
 /// `press`: approach, load over ~0.3-2 s, hold, unload, lift off. With `release` the gripper
@@ -251,6 +251,65 @@ pub(crate) fn slide(
     sim.end();
 }
 
+/// Where and how long to wipe a flat face.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct WipeArea {
+    /// The face: its centre, normal and friction.
+    pub surface: Surface,
+    /// Two unit vectors spanning the face.
+    pub axes: [Vector3<f64>; 2],
+    /// How far from the centre the tool may go, m.
+    pub reach: f64,
+    /// How long the wipe lasts, s.
+    pub seconds: f64,
+}
+
+/// `slide` as a long wipe (the surface family): load the face with `force`, then circle
+/// around its centre or stroke back and forth across it for `area.seconds`, spiralling out
+/// from and back into the centre so the motion starts and ends at rest; unload.
+pub(crate) fn wipe(sim: &mut Sim, area: &WipeArea, force: f64) {
+    let surface = &area.surface;
+    let n = surface.normal;
+    let rotation = tool_into(&n, current_yaw(sim));
+    let above = touch_point(sim, surface) + n * sim.rng.random_range(0.02..0.04);
+    move_to(sim, above, rotation);
+    sim.rest(0.1, 0.3);
+    sim.begin(Skill::Slide, surface.mu);
+    let rise = ramp_time(sim, 0.3, 0.8);
+    let speed = sim.rng.random_range(0.005..0.02);
+    make_contact(sim, surface, force, rise, speed);
+    sim.rest(0.1, 0.4);
+    let [u, v] = area.axes;
+    let radius = area.reach * sim.rng.random_range(0.5..1.0);
+    let speed = (sim.rng.random_range(0.06..0.18) * (sim.style.speed / 0.2)).clamp(0.03, 0.3);
+    let omega = speed / radius.max(0.01);
+    let phase = sim.rng.random_range(0.0..TAU);
+    let spin = if sim.rng.random_bool(0.5) { 1.0 } else { -1.0 };
+    let circular = sim.rng.random_bool(0.55);
+    let stroke = u * phase.cos() + v * phase.sin();
+    let f = sim.rng.random_range(0.3..1.0);
+    let wave_amp = force * 0.12 / sim.style.hand_stiffness;
+    let seconds = area.seconds;
+    let ramp = 1.0_f64.min(seconds / 4.0);
+    let base = sim.reference();
+    sim.run(seconds, |t, _| {
+        let envelope = min_jerk(t / ramp) * min_jerk((seconds - t) / ramp);
+        let offset = if circular {
+            let a = phase + spin * omega * t;
+            (u * a.cos() + v * a.sin()) * (radius * envelope)
+        } else {
+            stroke * (radius * envelope * (omega * t).sin())
+        };
+        let wave = (TAU * f * t).sin() * wave_amp;
+        Command::at(base.position + offset - n * wave, base.rotation)
+    });
+    sim.rest(0.05, 0.3);
+    let fall = ramp_time(sim, 0.2, 0.6);
+    let lift = sim.rng.random_range(0.02..0.04);
+    break_contact(sim, n, force, lift, fall);
+    sim.end();
+}
+
 /// Point and outward normal on the outline of a rounded rectangle (half extents `half`,
 /// corner radius `radius`) at arc length `s` from the middle of its +x side, counter-clockwise.
 fn outline_point(half: Vector2<f64>, radius: f64, s: f64) -> (Vector2<f64>, Vector2<f64>) {
@@ -297,8 +356,16 @@ pub(crate) struct Outline {
 }
 
 /// `contour`: bring the fingertip against the side of a cylinder or a rounded box edge,
-/// follow the outline with lateral force for `length` of arc, the tool turning with it.
-pub(crate) fn contour(sim: &mut Sim, outline: &Outline, start: f64, length: f64, force: f64) {
+/// follow the outline with lateral force for `length` of arc, the tool turning with it; to
+/// wipe a curved surface for about `wipe_seconds`, sweep back and forth along that arc.
+pub(crate) fn contour(
+    sim: &mut Sim,
+    outline: &Outline,
+    start: f64,
+    length: f64,
+    force: f64,
+    wipe_seconds: Option<f64>,
+) {
     let turn = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), outline.yaw);
     let at = |s: f64| {
         let (p, n) = outline_point(outline.half, outline.radius, s);
@@ -337,31 +404,54 @@ pub(crate) fn contour(sim: &mut Sim, outline: &Outline, start: f64, length: f64,
     let max_lead = outline.mu * 1.4 * depth + 0.005;
     let z = sim.reference().position.z;
     let progress = std::cell::Cell::new(start);
-    let end = start + length;
-    sim.run_until(
-        duration * 2.0 + 2.0,
-        |t, s| {
-            let x = s.tcp_position();
-            // Where along the outline the fingertip is: search near the last estimate.
-            let last = progress.get();
-            let mut best = (f64::INFINITY, last);
-            for i in -10..=30 {
-                let arc = last + f64::from(i) * 0.001;
-                let (p, n) = at(arc);
-                let d = (p + n * reach - x).xy().norm();
-                if d < best.0 {
-                    best = (d, arc);
+    let sweeps = wipe_seconds.map_or(1, |seconds| {
+        ((seconds / duration).round() as u32).clamp(2, 8)
+    });
+    // Each sweep follows the outline from where the fingertip is, alternating direction.
+    let began = sim.time();
+    for sweep in 0..sweeps {
+        if wipe_seconds.is_some_and(|seconds| sweep > 0 && sim.time() - began >= seconds) {
+            break;
+        }
+        let direction = if sweep % 2 == 0 { 1.0 } else { -1.0 };
+        let from = progress.get();
+        let end = from + direction * length;
+        sim.run_until(
+            duration * 2.0 + 2.0,
+            |t, s| {
+                let x = s.tcp_position();
+                // Where along the outline the fingertip is: search near the last estimate.
+                let last = progress.get();
+                let mut best = (f64::INFINITY, last);
+                for i in -10..=30 {
+                    let arc = last + f64::from(i) * 0.001 * direction;
+                    let (p, n) = at(arc);
+                    let d = (p + n * reach - x).xy().norm();
+                    if d < best.0 {
+                        best = (d, arc);
+                    }
                 }
-            }
-            progress.set(best.1);
-            let planned = start + length * min_jerk(t / duration);
-            let (p, n) = at(planned.min(best.1 + max_lead));
-            let mut target = p + n * (reach - depth);
-            target.z = z;
-            Command::at(target, tool_down(yaw_of(&n) + yaw_offset))
-        },
-        |_| progress.get() >= end - 0.002,
-    );
+                progress.set(best.1);
+                let planned = from + direction * length * min_jerk(t / duration);
+                let led = if direction > 0.0 {
+                    planned.min(best.1 + max_lead)
+                } else {
+                    planned.max(best.1 - max_lead)
+                };
+                let (p, n) = at(led);
+                let mut target = p + n * (reach - depth);
+                target.z = z;
+                Command::at(target, tool_down(yaw_of(&n) + yaw_offset))
+            },
+            |_| {
+                if direction > 0.0 {
+                    progress.get() >= end - 0.002
+                } else {
+                    progress.get() <= end + 0.002
+                }
+            },
+        );
+    }
     let normal_at = |p: &Vector3<f64>| {
         let local = turn.inverse() * (p - outline.center);
         let (_, g) = crate::geometry::rounded_rect(local.xy(), outline.half, outline.radius);
@@ -443,7 +533,7 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
     };
     let azimuth = sim.rng.random_range(0.0..TAU);
     let u = Vector3::new(azimuth.cos(), azimuth.sin(), 0.0);
-    let force = (sim.rng.random_range(3.0..7.0) * sim.style.force).clamp(2.5, 9.0);
+    let force = sim.tuning().peg_search.draw(&mut sim.rng, sim.style.force);
     let depth = depth_for(sim, force);
     let top = hole.top;
     let radius = hole.radius;
@@ -525,7 +615,33 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             );
         }
     }
-    // Insertion: push down to depth, with a small residual tilt that may jam.
+    let lift = if sim.latch.is_some() {
+        snap_home(sim, hole, upright)
+    } else {
+        push_home(sim, hole, belief, ext, upright)
+    };
+    sim.rest(0.2, 0.8);
+    if release {
+        release_in_contact(sim, Vector3::z());
+        return;
+    }
+    // Pull out straight up past the rim, then a little further.
+    let out = sim.reference().position + Vector3::z() * lift;
+    let duration = ramp_time(sim, 0.8, 1.6);
+    glide(sim, out, Vector3::zeros(), duration);
+    sim.end();
+}
+
+/// Pushes a peg that has found the hole down to depth, with a small residual tilt that may
+/// jam (then the user wiggles it free). Returns how far to lift to pull it out.
+fn push_home(
+    sim: &mut Sim,
+    hole: &Hole,
+    belief: Vector3<f64>,
+    ext: f64,
+    upright: UnitQuaternion<f64>,
+) -> f64 {
+    let top = hole.top;
     let insert = (hole.depth - 0.003).clamp(0.008, 0.03) * sim.rng.random_range(0.7..1.0);
     let residual = sim.rng.random_range(0.0..0.03) * (1.0 - sim.style.smoothness * 0.5);
     let axis = Vector3::new(
@@ -540,7 +656,7 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
     };
     let skewed = UnitQuaternion::from_scaled_axis(axis * residual) * upright;
     // Real insertions take 10-40 N once the peg is in (cf. the recordings in shared/data/real).
-    let push = (sim.rng.random_range(10.0..28.0) * sim.style.force).clamp(8.0, 35.0);
+    let push = sim.tuning().peg_push.draw(&mut sim.rng, sim.style.force);
     let push_depth = depth_for(sim, push);
     let start_rotation = sim.reference().rotation;
     let start = sim.tcp_position() + start_rotation * Vector3::z() * ext;
@@ -591,16 +707,91 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             tip_z <= floor && t - t_start >= duration
         },
     );
-    sim.rest(0.2, 0.8);
-    if release {
-        release_in_contact(sim, Vector3::z());
-        return;
+    insert + push_depth + 0.03
+}
+
+/// Pushes a peg that has found the hole through its snap fit, as people do with stiff snaps:
+/// several slow pushes along the part, easing off and re-grasping in between, each harder
+/// than the last, until the catch gives way (10-40 s in all); then seats it on the floor.
+/// Returns how far to lift to pull it out.
+fn snap_home(sim: &mut Sim, hole: &Hole, upright: UnitQuaternion<f64>) -> f64 {
+    let Some((catch_depth, yield_force)) = sim.latch.as_ref().map(|l| (l.depth, l.yield_force))
+    else {
+        return 0.03;
+    };
+    let ext = sim.tool_extension();
+    let stiffness = sim.style.hand_stiffness;
+    let start = sim.reference().position;
+    // The hand's aim for an axial force `f` with the tip held at height `z`.
+    let aim = move |z: f64, f: f64| Vector3::new(start.x, start.y, z + ext - f / stiffness);
+    let catch = hole.top.z - catch_depth;
+    let total = sim.rng.random_range(11.0..34.0);
+    let pushes = sim.rng.random_range(2..=5u32);
+    let cycle = total / f64::from(pushes);
+    // Align the part while the first push starts.
+    let align = sim.reference().rotation;
+    let align_time = ramp_time(sim, 0.8, 1.6);
+    let first = cycle * sim.rng.random_range(0.25..0.4);
+    let target = aim(catch, yield_force * 0.3);
+    let segment = Quintic::new(start, Vector3::zeros(), target, Vector3::zeros(), first);
+    sim.run(first, |t, _| {
+        Command::at(
+            segment.at(t),
+            align.slerp(&upright, min_jerk(t / align_time)),
+        )
+    });
+    let mut level = yield_force * 0.3;
+    let mut push = 0;
+    while !sim.latch_passed() && push < pushes + 4 {
+        let final_push = push + 1 >= pushes;
+        level = if final_push {
+            level.max(yield_force) * sim.rng.random_range(1.05..1.15)
+        } else {
+            let share = f64::from(push) / f64::from((pushes - 1).max(1));
+            yield_force * (0.55 + 0.3 * share) * sim.rng.random_range(0.9..1.0)
+        };
+        let rise = cycle * sim.rng.random_range(0.25..0.4);
+        let from = sim.reference().position;
+        let segment = Quintic::new(
+            from,
+            Vector3::zeros(),
+            aim(catch, level),
+            Vector3::zeros(),
+            rise,
+        );
+        let rotation = sim.reference().rotation;
+        sim.run_until(
+            rise,
+            |t, _| Command::at(segment.at(t), rotation),
+            Sim::latch_passed,
+        );
+        if sim.latch_passed() {
+            break;
+        }
+        let hold = cycle * sim.rng.random_range(0.25..0.4);
+        hold_force(sim, &Vector3::z(), hold, level * 0.06);
+        if sim.latch_passed() {
+            break;
+        }
+        // Ease off and re-grasp: the force drops to a few newtons, the part stays in contact.
+        let low = sim.rng.random_range(1.0..4.0);
+        let ease = cycle * sim.rng.random_range(0.1..0.2);
+        glide(sim, aim(catch, low), Vector3::zeros(), ease);
+        let loosened = sim.rng.random_range(0.6..0.9);
+        sim.set_hand_firmness(loosened);
+        sim.rest(0.3, 1.0);
+        sim.set_hand_firmness(1.0);
+        push += 1;
     }
-    // Pull out straight up past the rim, then a little further.
-    let out = sim.reference().position + Vector3::z() * (insert + push_depth + 0.03);
-    let duration = ramp_time(sim, 0.8, 1.6);
-    glide(sim, out, Vector3::zeros(), duration);
-    sim.end();
+    // Felt the snap: ease to a seating force on the floor and hold the part in place.
+    sim.rest(0.15, 0.3);
+    let seat = sim.tuning().peg_push.draw(&mut sim.rng, sim.style.force);
+    let floor = hole.top.z - hole.depth;
+    let settle = ramp_time(sim, 0.4, 0.9);
+    glide(sim, aim(floor, seat), Vector3::zeros(), settle);
+    let hold = sim.rng.random_range(1.0..3.0);
+    hold_force(sim, &Vector3::z(), hold, seat * 0.08);
+    hole.depth + seat / stiffness + 0.03
 }
 
 /// Ways a person interacts with the robot body.
@@ -652,7 +843,7 @@ pub(crate) fn user_touch(sim: &mut Sim, touch: Touch) {
     };
     let rotation = sim.reference().rotation;
     let direction = rotation * direction_local.normalize();
-    let magnitude = (sim.rng.random_range(6.0..22.0) * sim.style.force).clamp(5.0, 30.0);
+    let magnitude = sim.tuning().user.draw(&mut sim.rng, sim.style.force);
     let base = sim.reference();
     sim.begin(Skill::User, 0.0);
     match touch {

@@ -1,12 +1,13 @@
 //! Scenes and scripts of the recordings: skill batches (§3.1), the stamping and assembly tasks
 //! of the user study (§4.2, Table 3) and random skill sequences.
 
+use crate::family::SetupFamily;
 use crate::geometry::{Material, Shape, Solid};
 use crate::params::{SimError, TaskKind};
-use crate::sim::{Object, ObjectShape, Sim};
+use crate::sim::{Latch, Object, ObjectShape, Sim};
 use crate::skills::{
-    self, Hole, Outline, Search, Surface, Touch, close_empty, contour, open_empty, pause, pick,
-    place, press, press_force, slide, tool_down, user_touch, wander_to,
+    self, Hole, Outline, Search, Surface, Touch, WipeArea, close_empty, contour, open_empty, pause,
+    pick, place, press, press_force, slide, tool_down, user_touch, wander_to, wipe,
 };
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
 use rand::RngExt;
@@ -221,12 +222,31 @@ fn slide_anywhere(sim: &mut Sim, sites: &Sites) {
     let lateral = (surface.point - center).dot(&(pose.rotation * Vector3::y()));
     surface.point =
         center - axis * (sign * length / 2.0) + pose.rotation * Vector3::y() * (lateral * 0.5);
+    if let Some((shortest, longest)) = sim.tuning().wipe_seconds {
+        let force = sim.tuning().slide.draw(&mut sim.rng, sim.style.force);
+        // Wipe around the middle of the face, keeping the tool (and anything held) on it.
+        let margin = sim.held_object().map_or(0.012, |i| {
+            let size = sim.objects[i].size;
+            size.x.max(size.y) / 2.0 + 0.008
+        });
+        let area = WipeArea {
+            surface: Surface {
+                point: center,
+                ..surface
+            },
+            axes: [axis, pose.rotation * Vector3::y()],
+            reach: (half_xy.x.min(half_xy.y) - margin).max(0.015),
+            seconds: sim.rng.random_range(shortest..longest),
+        };
+        wipe(sim, &area, force);
+        return;
+    }
     let angle = sim.rng.random_range(-0.15..0.15);
     let direction =
         UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(surface.normal), angle)
             * axis
             * sign;
-    let force = (sim.rng.random_range(5.0..18.0) * sim.style.force).clamp(4.0, 25.0);
+    let force = sim.tuning().slide.draw(&mut sim.rng, sim.style.force);
     slide(sim, &surface, direction, length, force);
 }
 
@@ -237,9 +257,20 @@ fn add_outlines(sim: &mut Sim) -> Vec<Outline> {
         (Vector2::new(0.35, -0.2), true),
         (Vector2::new(0.6, 0.28), false),
     ];
+    // Wiped curved surfaces are soft-covered (a foam or rubber skin).
+    let wiped = sim.tuning().wipe_seconds.is_some();
     for (xy, round) in specs {
         let height = sim.rng.random_range(0.06..0.1);
-        let mu = sim.rng.random_range(0.2..0.5);
+        let mu = if wiped {
+            sim.rng.random_range(0.3..0.6)
+        } else {
+            sim.rng.random_range(0.2..0.5)
+        };
+        let stiffness = if wiped {
+            sim.rng.random_range(1e5..6e5)
+        } else {
+            3e6
+        };
         let (half, radius) = if round {
             (Vector2::zeros(), sim.rng.random_range(0.03..0.08))
         } else {
@@ -262,7 +293,7 @@ fn add_outlines(sim: &mut Sim) -> Vec<Outline> {
                 radius,
                 half_z: height / 2.0,
             },
-            material: Material::new(3e6, mu, 1.3),
+            material: Material::new(stiffness, mu, 1.3),
         });
         let level = height * sim.rng.random_range(0.35..0.65);
         outlines.push(Outline {
@@ -282,15 +313,27 @@ fn contour_anywhere(sim: &mut Sim, outlines: &[Outline]) {
     let outline = outlines[index];
     let start = sim.rng.random_range(0.0..1.0);
     let length = sim.rng.random_range(0.08..0.22);
-    let force = (sim.rng.random_range(4.0..14.0) * sim.style.force).clamp(3.0, 20.0);
-    contour(sim, &outline, start, length, force);
+    let force = sim.tuning().contour.draw(&mut sim.rng, sim.style.force);
+    // A wipe of a curved surface sweeps back and forth along the arc for its duration.
+    let wipe = sim
+        .tuning()
+        .wipe_seconds
+        .map(|(shortest, longest)| sim.rng.random_range(shortest..longest));
+    contour(sim, &outline, start, length, force, wipe);
 }
 
 /// A block with a hole, and the peg that fits it with sub-millimetre clearance.
 fn add_hole_and_peg(sim: &mut Sim, peg_xy: Vector2<f64>) -> (Hole, usize) {
-    let peg_radius = sim.rng.random_range(0.006..0.012);
-    let clearance = sim.rng.random_range(0.0001..0.0005);
-    let depth = sim.rng.random_range(0.02..0.035);
+    let tuning = sim.tuning();
+    let peg_radius = sim
+        .rng
+        .random_range(tuning.peg_radius.0..tuning.peg_radius.1);
+    let clearance = sim
+        .rng
+        .random_range(tuning.peg_clearance.0..tuning.peg_clearance.1);
+    let depth = sim
+        .rng
+        .random_range(tuning.hole_depth.0..tuning.hole_depth.1);
     let height = depth + 0.01;
     let mu = sim.rng.random_range(0.15..0.4);
     let top = Vector3::new(0.5, 0.05, height);
@@ -305,7 +348,7 @@ fn add_hole_and_peg(sim: &mut Sim, peg_xy: Vector2<f64>) -> (Hole, usize) {
         },
         material: Material::new(4e6, mu, 1.3),
     });
-    let peg_mass = sim.rng.random_range(0.03..0.12);
+    let peg_mass = sim.rng.random_range(tuning.peg_mass.0..tuning.peg_mass.1);
     let peg = add_object(
         sim,
         peg_xy,
@@ -320,6 +363,20 @@ fn add_hole_and_peg(sim: &mut Sim, peg_xy: Vector2<f64>) -> (Hole, usize) {
         depth,
         mu,
     };
+    if let Some((weakest, strongest)) = tuning.snap_yield {
+        // The catch sits partway down; it deflects 1-2 mm before it gives way.
+        let catch_depth = depth * sim.rng.random_range(0.4..0.7);
+        let yield_force = sim.rng.random_range(weakest..strongest);
+        let deflection: f64 = sim.rng.random_range(0.001..0.002);
+        let stiffness = yield_force / deflection.powf(1.5);
+        sim.latch = Some(Latch::new(
+            top,
+            hole.radius,
+            catch_depth,
+            Material::new(stiffness, mu, 1.3),
+            yield_force,
+        ));
+    }
     (hole, peg)
 }
 
@@ -330,7 +387,7 @@ fn add_block_object(sim: &mut Sim, xy: Vector2<f64>) -> usize {
         sim.rng.random_range(0.035..0.06),
         sim.rng.random_range(0.03..0.05),
     );
-    let mass = sim.rng.random_range(0.03..0.5);
+    let mass = sim.rng.random_range(0.03..0.5) * sim.tuning().mass_scale;
     let mu = sim.rng.random_range(0.3..0.6);
     add_object(
         sim,
@@ -340,6 +397,27 @@ fn add_block_object(sim: &mut Sim, xy: Vector2<f64>) -> usize {
         mass,
         Material::new(3e6, mu, 1.25),
     )
+}
+
+/// Starts with a soft sponge in the fingers: the compliant tool of the surface family.
+fn hold_sponge(sim: &mut Sim) {
+    let size = Vector3::new(
+        sim.rng.random_range(0.06..0.08),
+        sim.rng.random_range(0.045..0.06),
+        sim.rng.random_range(0.03..0.045),
+    );
+    let mass = sim.rng.random_range(0.03..0.1);
+    let stiffness = sim.rng.random_range(2e4..1.5e5);
+    let sponge = add_object(
+        sim,
+        Vector2::new(0.2, 0.3),
+        size,
+        ObjectShape::Block,
+        mass,
+        Material::new(stiffness, 0.8, 1.2),
+    );
+    let grasp = size.z * sim.rng.random_range(0.55..0.8);
+    sim.start_holding(sponge, grasp);
 }
 
 fn start_and_end_rest(sim: &mut Sim) {
@@ -353,6 +431,9 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
     match skill {
         Skill::Press | Skill::Slide => {
             let sites = add_sites(sim);
+            if sim.family == SetupFamily::Surface {
+                hold_sponge(sim);
+            }
             start_and_end_rest(sim);
             for _ in 0..10 {
                 if skill == Skill::Press {
@@ -377,7 +458,8 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
             let grasp = sim.rng.random_range(0.02..0.035);
             sim.start_holding(peg, grasp);
             start_and_end_rest(sim);
-            let tilt_share = sim.rng.random_range(0.0..1.0);
+            let least = sim.tuning().min_tilt_share;
+            let tilt_share = least + (1.0 - least) * sim.rng.random_range(0.0..1.0);
             for _ in 0..10 {
                 let search = if sim.rng.random_bool(tilt_share) {
                     Search::Tilt
@@ -662,7 +744,7 @@ pub(crate) fn stamping(sim: &mut Sim, strategy: StampingStrategy) {
         0.0,
         sim.rng.random_range(0.05..0.07),
     );
-    let stamp_mass = sim.rng.random_range(0.08..0.35);
+    let stamp_mass = sim.rng.random_range(0.08..0.35) * sim.tuning().mass_scale;
     let stamp = add_object(
         sim,
         stamp_xy,
@@ -718,7 +800,7 @@ pub(crate) fn assembly(sim: &mut Sim, strategy: AssemblyStrategy) {
         0.0,
         sim.rng.random_range(0.08..0.1),
     );
-    let glue_mass = sim.rng.random_range(0.02..0.05);
+    let glue_mass = sim.rng.random_range(0.02..0.05) * sim.tuning().mass_scale;
     let glue = add_object(
         sim,
         glue_xy,

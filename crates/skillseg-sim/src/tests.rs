@@ -204,7 +204,7 @@ fn contact_forces_are_continuous_at_1khz() {
 }
 
 /// Checks the ground-truth conventions on a labelled task demonstration.
-fn check_conventions(demo: &crate::SimulatedDemo) {
+pub(crate) fn check_conventions(demo: &crate::SimulatedDemo) {
     let samples = demo.demonstration.samples();
     let labels = demo.demonstration.labels().unwrap_or_default();
     assert_eq!(labels.len(), samples.len());

@@ -185,14 +185,7 @@ fn online_and_offline_agree_and_tile_random_simulated_demonstrations() {
         ..SimParams::default()
     };
     for user in 1..=4 {
-        let demo = simulate_spec(
-            &params,
-            &DemoSpec {
-                user,
-                task: Task::Random(1),
-            },
-        )
-        .unwrap();
+        let demo = simulate_spec(&params, &DemoSpec::new(&params, user, Task::Random(1))).unwrap();
         let samples = demo.demonstration.samples();
         let offline = recognize(samples, &SymbolicParams::default()).unwrap();
         assert_tiles(&offline, samples.len());

@@ -2,7 +2,7 @@ use crate::default_model;
 use skillseg_core::{Skill, label_runs};
 use skillseg_eval::{FileMetrics, skill_sequence};
 use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition, TaskSegment, expand};
-use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
+use skillseg_sim::{SetupFamily, SimParams, SimulatedDemo, TaskKind};
 use std::net::SocketAddr;
 use std::sync::Arc;
 use std::time::Instant;
@@ -124,6 +124,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         users: args.user.max(6),
         rate_hz: args.rate,
         kinds: vec![TaskKind::Stamping, TaskKind::Assembly],
+        // The quick start shows the bench setup at the rate asked for.
+        families: vec![SetupFamily::Bench],
+        rate_range: None,
         ..default_model::training_simulation()
     };
     params.check()?;

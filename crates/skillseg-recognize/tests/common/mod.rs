@@ -14,6 +14,7 @@ pub fn three_teachers() -> SimParams {
         seed: 42,
         rate_hz: 50.0,
         kinds: TaskKind::ALL.to_vec(),
+        ..SimParams::default()
     }
 }
 
@@ -39,6 +40,7 @@ pub fn model() -> Arc<RecognizerModel> {
                 seed: 11,
                 rate_hz: 50.0,
                 kinds: vec![TaskKind::Batches, TaskKind::Stamping],
+                ..SimParams::default()
             }))
         })
         .clone()
