@@ -393,9 +393,9 @@ const SNAP: Tuning = Tuning {
     peg_radius: (0.008, 0.014),
     peg_clearance: (0.0002, 0.0006),
     hole_depth: (0.025, 0.035),
-    peg_mass: (0.2, 0.6),
+    peg_mass: (0.08, 0.25),
     mass_scale: 3.0,
-    snap_yield: Some((26.0, 40.0)),
+    snap_yield: Some((27.0, 38.0)),
     min_tilt_share: 0.6,
     wipe_seconds: None,
 };

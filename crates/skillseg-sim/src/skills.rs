@@ -728,10 +728,10 @@ fn snap_home(sim: &mut Sim, hole: &Hole, upright: UnitQuaternion<f64>) -> f64 {
     let total = sim.rng.random_range(11.0..34.0);
     let pushes = sim.rng.random_range(2..=5u32);
     let cycle = total / f64::from(pushes);
-    // Align the part while the first push starts.
+    // Rotate the part into alignment, slowly and under load, as the first push starts.
     let align = sim.reference().rotation;
-    let align_time = ramp_time(sim, 0.8, 1.6);
-    let first = cycle * sim.rng.random_range(0.25..0.4);
+    let align_time = sim.rng.random_range(3.0..9.0);
+    let first = (cycle * sim.rng.random_range(0.25..0.4)).max(align_time);
     let target = aim(catch, yield_force * 0.3);
     let segment = Quintic::new(start, Vector3::zeros(), target, Vector3::zeros(), first);
     sim.run(first, |t, _| {

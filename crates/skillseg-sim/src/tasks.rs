@@ -364,7 +364,8 @@ fn add_hole_and_peg(sim: &mut Sim, peg_xy: Vector2<f64>) -> (Hole, usize) {
         mu,
     };
     if let Some((weakest, strongest)) = tuning.snap_yield {
-        // The catch sits partway down; it deflects 1-2 mm before it gives way.
+        // The catch sits partway down (above where the fingers would meet the block); it
+        // deflects 1-2 mm before it gives way.
         let catch_depth = depth * sim.rng.random_range(0.4..0.7);
         let yield_force = sim.rng.random_range(weakest..strongest);
         let deflection: f64 = sim.rng.random_range(0.001..0.002);
