@@ -72,18 +72,7 @@ impl FromStr for SetupFamily {
 /// Parses a comma-separated list of families such as `bench,snap` (the CLI's `--families`).
 /// Duplicates are dropped; order follows [`SetupFamily::ALL`].
 pub fn parse_families(list: &str) -> Result<Vec<SetupFamily>, SimError> {
-    let mut families = Vec::new();
-    for part in list.split(',').filter(|p| !p.trim().is_empty()) {
-        let family: SetupFamily = part.parse()?;
-        if !families.contains(&family) {
-            families.push(family);
-        }
-    }
-    if families.is_empty() {
-        return Err(SimError::NoFamilies);
-    }
-    families.sort();
-    Ok(families)
+    crate::params::parse_list(list, SimError::NoFamilies)
 }
 
 /// How the teacher of one demonstration behaves, on top of the user's persistent

@@ -14,6 +14,20 @@
 //!   gripper inertia, and the uncompensated weight and inertia of a held object.
 //! * **Ground truth**: gripper skills on the samples while the fingers move; a contact skill from
 //!   the first to the last sample of physical contact of its interaction; `move` elsewhere.
+//! * **Setup families** ([`SetupFamily`]): physically different robots, sensors, parts and
+//!   teachers, in each of which every contact skill occurs, so that a model can be tested on a
+//!   family it was not trained on. `bench` is the simulator above, bit for bit. `precision`:
+//!   small light parts, pegs with 0.3-1 mm clearance inserted with 3-10 N, light presses, a
+//!   stiff low-noise sensor. `snap`: snap fits whose catch gives way at 27-38 N after several
+//!   pushes along the part with easing off and re-grasping in between (10-40 s, the part
+//!   rotated into alignment under load), strong presses, heavy parts. `surface`: 5-30 s
+//!   circular or back-and-forth wipes with a held sponge on flat faces (`slide`) and
+//!   back-and-forth sweeps along soft curved ones (`contour`), 10-30 N, high friction.
+//!   Outside the bench every recording also draws its contact stiffness and friction scales,
+//!   sensor noise, bias, drift, low-pass filter and mounting rotation, and a teacher style
+//!   ([`TeacherStyle`]: slow, fast, hesitant, restless or usual), all recorded in its
+//!   [`SetupParams`]. [`SimParams::rate_range`] draws each recording's rate (50 Hz-1 kHz).
+//!   Families rotate over each user's recordings ([`DemoSpec::new`]).
 //!
 //! The recorded wrench is the one the sensor flange exerts on the tool side: pressing along the
 //! tool axis reads as positive `force_z`; a held object of mass `m` reads `+m·g` upwards in the

@@ -68,18 +68,25 @@ impl FromStr for TaskKind {
 /// Parses a comma-separated list of kinds such as `batches,stamping` (the CLI's `--kinds`).
 /// Duplicates are dropped; order follows [`TaskKind::ALL`].
 pub fn parse_kinds(list: &str) -> Result<Vec<TaskKind>, SimError> {
-    let mut kinds = Vec::new();
-    for part in list.split(',').filter(|p| !p.trim().is_empty()) {
-        let kind: TaskKind = part.parse()?;
-        if !kinds.contains(&kind) {
-            kinds.push(kind);
-        }
+    parse_list(list, SimError::NoKinds)
+}
+
+/// Parses a comma-separated list of names into sorted, distinct values; `empty` if none.
+pub(crate) fn parse_list<T>(list: &str, empty: SimError) -> Result<Vec<T>, SimError>
+where
+    T: FromStr<Err = SimError> + Ord,
+{
+    let mut values: Vec<T> = list
+        .split(',')
+        .filter(|part| !part.trim().is_empty())
+        .map(str::parse)
+        .collect::<Result<_, _>>()?;
+    if values.is_empty() {
+        return Err(empty);
     }
-    if kinds.is_empty() {
-        return Err(SimError::NoKinds);
-    }
-    kinds.sort();
-    Ok(kinds)
+    values.sort();
+    values.dedup();
+    Ok(values)
 }
 
 /// Why simulation parameters are unusable.

@@ -217,15 +217,7 @@ pub(crate) fn slide(
     length: f64,
     force: f64,
 ) {
-    let rotation = tool_into(&surface.normal, current_yaw(sim));
-    let above = touch_point(sim, surface) + surface.normal * sim.rng.random_range(0.02..0.04);
-    move_to(sim, above, rotation);
-    sim.rest(0.1, 0.3);
-    sim.begin(Skill::Slide, surface.mu);
-    let rise = ramp_time(sim, 0.2, 0.6);
-    let speed = sim.rng.random_range(0.005..0.02);
-    make_contact(sim, surface, force, rise, speed);
-    sim.rest(0.1, 0.4);
+    load_for_slide(sim, surface, force, (0.2, 0.6));
     let n = surface.normal;
     let along = (direction - n * n.dot(&direction)).normalize();
     let side = n.cross(&along);
@@ -244,8 +236,27 @@ pub(crate) fn slide(
             base.rotation,
         )
     });
+    unload_slide(sim, n, force, (0.15, 0.5));
+}
+
+/// Approaches `surface` above its point, begins a `slide` and loads it to `force` with a rise
+/// time drawn from `rise` (scaled by the user's care).
+fn load_for_slide(sim: &mut Sim, surface: &Surface, force: f64, rise: (f64, f64)) {
+    let rotation = tool_into(&surface.normal, current_yaw(sim));
+    let above = touch_point(sim, surface) + surface.normal * sim.rng.random_range(0.02..0.04);
+    move_to(sim, above, rotation);
+    sim.rest(0.1, 0.3);
+    sim.begin(Skill::Slide, surface.mu);
+    let rise = ramp_time(sim, rise.0, rise.1);
+    let speed = sim.rng.random_range(0.005..0.02);
+    make_contact(sim, surface, force, rise, speed);
+    sim.rest(0.1, 0.4);
+}
+
+/// Ends a slide: a short rest, unloading over a time drawn from `fall`, lift-off along `n`.
+fn unload_slide(sim: &mut Sim, n: Vector3<f64>, force: f64, fall: (f64, f64)) {
     sim.rest(0.05, 0.3);
-    let fall = ramp_time(sim, 0.15, 0.5);
+    let fall = ramp_time(sim, fall.0, fall.1);
     let lift = sim.rng.random_range(0.02..0.04);
     break_contact(sim, n, force, lift, fall);
     sim.end();
@@ -268,17 +279,8 @@ pub(crate) struct WipeArea {
 /// around its centre or stroke back and forth across it for `area.seconds`, spiralling out
 /// from and back into the centre so the motion starts and ends at rest; unload.
 pub(crate) fn wipe(sim: &mut Sim, area: &WipeArea, force: f64) {
-    let surface = &area.surface;
-    let n = surface.normal;
-    let rotation = tool_into(&n, current_yaw(sim));
-    let above = touch_point(sim, surface) + n * sim.rng.random_range(0.02..0.04);
-    move_to(sim, above, rotation);
-    sim.rest(0.1, 0.3);
-    sim.begin(Skill::Slide, surface.mu);
-    let rise = ramp_time(sim, 0.3, 0.8);
-    let speed = sim.rng.random_range(0.005..0.02);
-    make_contact(sim, surface, force, rise, speed);
-    sim.rest(0.1, 0.4);
+    let n = area.surface.normal;
+    load_for_slide(sim, &area.surface, force, (0.3, 0.8));
     let [u, v] = area.axes;
     let radius = area.reach * sim.rng.random_range(0.5..1.0);
     let speed = (sim.rng.random_range(0.06..0.18) * (sim.style.speed / 0.2)).clamp(0.03, 0.3);
@@ -303,11 +305,7 @@ pub(crate) fn wipe(sim: &mut Sim, area: &WipeArea, force: f64) {
         let wave = (TAU * f * t).sin() * wave_amp;
         Command::at(base.position + offset - n * wave, base.rotation)
     });
-    sim.rest(0.05, 0.3);
-    let fall = ramp_time(sim, 0.2, 0.6);
-    let lift = sim.rng.random_range(0.02..0.04);
-    break_contact(sim, n, force, lift, fall);
-    sim.end();
+    unload_slide(sim, n, force, (0.2, 0.6));
 }
 
 /// Point and outward normal on the outline of a rounded rectangle (half extents `half`,
