@@ -781,13 +781,18 @@ fn snap_home(sim: &mut Sim, hole: &Hole, upright: UnitQuaternion<f64>) -> f64 {
         sim.set_hand_firmness(1.0);
         push += 1;
     }
-    // Felt the snap: ease to a seating force on the floor and hold the part in place.
+    // Felt the snap: ease to a seating force on the floor and hold the part home, some
+    // teachers lightly and briefly, others firmly for several seconds to be sure it is seated.
     sim.rest(0.15, 0.3);
-    let seat = sim.tuning().peg_push.draw(&mut sim.rng, sim.style.force);
+    let seat = if sim.rng.random_bool(0.5) {
+        sim.tuning().peg_push.draw(&mut sim.rng, sim.style.force)
+    } else {
+        yield_force * sim.rng.random_range(0.5..0.9)
+    };
     let floor = hole.top.z - hole.depth;
     let settle = ramp_time(sim, 0.4, 0.9);
     glide(sim, aim(floor, seat), Vector3::zeros(), settle);
-    let hold = sim.rng.random_range(1.0..3.0);
+    let hold = sim.rng.random_range(1.0..10.0);
     hold_force(sim, &Vector3::z(), hold, seat * 0.08);
     hole.depth + seat / stiffness + 0.03
 }
