@@ -6,7 +6,7 @@ use crate::data;
 use skillseg_recognize::{
     HeldOutSimulation, Lineage, ModelFile, RecognizerModel, RecognizerParams, WeightedTrainingSet,
 };
-use skillseg_sim::{SimParams, TaskKind};
+use skillseg_sim::{SetupFamily, SimParams, TaskKind};
 use std::path::PathBuf;
 
 /// The simulated users the default model is trained on; users 4 and up are never seen in
@@ -20,13 +20,18 @@ pub const HELD_OUT_USERS: [u32; 3] = [4, 5, 6];
 /// The name lineage gives the default model.
 pub const NAME: &str = "built-in default";
 
-/// The simulation behind the default model.
+/// The simulation behind the default model: every setup family, so that it has seen light
+/// clearance pegs, long snap fits, wipes, rotated and filtered sensors, and slow, fast,
+/// hesitant and restless teachers. At 50 Hz: trained on random rates (50 Hz-1 kHz) the
+/// paper's features took the demo's light open-finger press of user 4 for a peg_in_hole.
 pub fn training_simulation() -> SimParams {
     SimParams {
         users: TRAINING_USERS.len() as u32,
         seed: 42,
         rate_hz: 50.0,
         kinds: TaskKind::ALL.to_vec(),
+        families: SetupFamily::ALL.to_vec(),
+        rate_range: None,
     }
 }
 

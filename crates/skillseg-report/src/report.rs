@@ -239,6 +239,7 @@ pub(crate) fn simulate_some_users(
         seed,
         rate_hz,
         kinds,
+        ..SimParams::default()
     };
     let specs: Vec<_> = skillseg_sim::plan(&params)?
         .into_iter()
