@@ -66,7 +66,7 @@ pub fn cache_path(params: &RecognizerParams) -> PathBuf {
 }
 
 /// The held-out simulation recorded in the default model's lineage: users 4-6 of the same seed,
-/// every task kind.
+/// every task kind and setup family.
 pub fn held_out_simulation() -> HeldOutSimulation {
     let simulation = training_simulation();
     HeldOutSimulation {
@@ -77,6 +77,11 @@ pub fn held_out_simulation() -> HeldOutSimulation {
             .kinds
             .iter()
             .map(|k| k.name().to_owned())
+            .collect(),
+        families: simulation
+            .families
+            .iter()
+            .map(|f| f.name().to_owned())
             .collect(),
     }
 }

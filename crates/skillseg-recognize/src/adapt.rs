@@ -456,6 +456,14 @@ pub struct HeldOutSimulation {
     pub users: Vec<u32>,
     /// The task kinds, by name.
     pub kinds: Vec<String>,
+    /// The simulator's setup families, by name (lineages written before families existed
+    /// simulated the bench alone).
+    #[serde(default = "bench_family")]
+    pub families: Vec<String>,
+}
+
+fn bench_family() -> Vec<String> {
+    vec!["bench".to_owned()]
 }
 
 /// Where a model comes from: what held-out data guards it and every adaptation, oldest first.

@@ -19,7 +19,7 @@ use skillseg_recognize::{
     ExampleWeights, RecognizerParams, StoredTrainingSet, WeightedTrainingSet,
 };
 use skillseg_report::adaptation::{KShotSettings, k_shot_curve, simulate_held_out};
-use skillseg_sim::{SimParams, TaskKind};
+use skillseg_sim::{SetupFamily, SimParams, TaskKind};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -69,6 +69,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         seed: 42,
         rate_hz: 50.0,
         kinds: TaskKind::ALL.to_vec(),
+        families: SetupFamily::ALL.to_vec(),
+        rate_range: None,
     };
     let training: Vec<Demonstration> = skillseg_sim::simulate(&simulation, &|_, _| {})?
         .into_iter()
@@ -82,6 +84,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         rate_hz: 50.0,
         users: vec![4, 5, 6],
         kinds: TaskKind::ALL.iter().map(|k| k.name().to_owned()).collect(),
+        families: SetupFamily::ALL
+            .iter()
+            .map(|f| f.name().to_owned())
+            .collect(),
     };
     let held_out_demos = if held_out {
         simulate_held_out(&spec, &|_, _, _| {})?

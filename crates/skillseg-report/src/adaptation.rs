@@ -13,7 +13,7 @@ use skillseg_recognize::{
     ExampleWeights, HeldOutCheck, HeldOutSimulation, RecognizerModel, RecognizerParams,
     WeightedTrainingSet,
 };
-use skillseg_sim::{SimulatedDemo, TaskKind};
+use skillseg_sim::{SetupFamily, SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
 use std::sync::Arc;
 
@@ -41,11 +41,17 @@ pub fn simulate_held_out(
         .iter()
         .map(|name| name.parse::<TaskKind>())
         .collect::<Result<Vec<_>, _>>()?;
+    let families = spec
+        .families
+        .iter()
+        .map(|name| name.parse::<SetupFamily>())
+        .collect::<Result<Vec<_>, _>>()?;
     simulate_some_users(
         spec.seed,
         spec.rate_hz,
         &spec.users,
         kinds,
+        families,
         "simulating held-out users",
         progress,
     )
@@ -54,11 +60,12 @@ pub fn simulate_held_out(
 /// How a held-out simulation is named in messages and the lineage.
 pub fn held_out_description(spec: &HeldOutSimulation) -> String {
     format!(
-        "simulated users {:?} (seed {}, {} Hz, {})",
+        "simulated users {:?} (seed {}, {} Hz, {}; families {})",
         spec.users,
         spec.seed,
         spec.rate_hz,
-        spec.kinds.join(", ")
+        spec.kinds.join(", "),
+        spec.families.join(", ")
     )
 }
 

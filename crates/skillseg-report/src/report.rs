@@ -24,7 +24,7 @@ use skillseg_recognize::{
     FeatureSet, RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet,
     WeightedTrainingSet,
 };
-use skillseg_sim::{SimParams, SimulatedDemo, TaskKind};
+use skillseg_sim::{SetupFamily, SimParams, SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -62,6 +62,8 @@ pub struct ReportSettings {
     pub eval: EvalSettings,
     /// Directory of the real HIRO recordings; reported as absent if it does not exist.
     pub real_data: Option<PathBuf>,
+    /// The simulator's setup families (every one, as the default model).
+    pub families: Vec<SetupFamily>,
 }
 
 impl ReportSettings {
@@ -74,6 +76,7 @@ impl ReportSettings {
             rate_hz: 50.0,
             eval: EvalSettings::default(),
             real_data,
+            families: SetupFamily::ALL.to_vec(),
         }
     }
 
@@ -221,7 +224,15 @@ fn simulate_users(
     stage: &str,
     progress: Progress<'_>,
 ) -> Result<Vec<SimulatedDemo>, ReportError> {
-    simulate_some_users(settings.seed, rate_hz, users, kinds, stage, progress)
+    simulate_some_users(
+        settings.seed,
+        rate_hz,
+        users,
+        kinds,
+        settings.families.clone(),
+        stage,
+        progress,
+    )
 }
 
 /// Simulates the recordings of `users` and `kinds` with `seed`, in parallel: the same
@@ -231,6 +242,7 @@ pub(crate) fn simulate_some_users(
     rate_hz: f64,
     users: &[u32],
     kinds: Vec<TaskKind>,
+    families: Vec<SetupFamily>,
     stage: &str,
     progress: Progress<'_>,
 ) -> Result<Vec<SimulatedDemo>, ReportError> {
@@ -239,6 +251,7 @@ pub(crate) fn simulate_some_users(
         seed,
         rate_hz,
         kinds,
+        families,
         ..SimParams::default()
     };
     let specs: Vec<_> = skillseg_sim::plan(&params)?
@@ -1116,7 +1129,7 @@ fn transfer_section_of(
         .map(|d| GroupedDemo {
             name: d.name.clone(),
             demo: &d.demonstration,
-            group: d.kind.name().to_owned(),
+            group: d.family.name().to_owned(),
         })
         .collect();
     let seed_count = if settings.quick {
@@ -1151,7 +1164,7 @@ fn transfer_section_of(
         training: &training_demos,
         test: test_named,
         grouped: &grouped,
-        group_name: "task kind",
+        group_name: "setup family",
         real: real_named,
         seeds: &seeds,
         eval: &settings.eval,

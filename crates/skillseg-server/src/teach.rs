@@ -97,6 +97,7 @@ mod tests {
             seed: 7,
             rate_hz: 50.0,
             kinds: vec![TaskKind::Stamping],
+            ..SimParams::default()
         };
         let demo = skillseg_sim::simulate_stamping(&params, 1, None).unwrap();
         let (_, samples, labels) = demo.demonstration.into_parts();
