@@ -1,10 +1,13 @@
 //! Which of the computed features a classifier uses: the paper's 35, the transfer set, or any
 //! union of groups (for the feature ablation).
 
-use crate::features::{FEATURE_COUNT, FEATURE_NAMES, PAPER_FEATURE_COUNT};
+use crate::features::{FEATURE_NAMES, PAPER_FEATURE_COUNT};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
+
+/// The column of `normal_direction_spread`, added after the logarithms.
+const NORMAL_DIRECTION_SPREAD: usize = 52;
 
 /// A group of features with one physical meaning, the unit of the feature ablation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -23,7 +26,7 @@ pub enum FeatureGroup {
     /// Logarithms of duration, distances, force, torque and speeds: scale enters as a shift.
     LogScale,
     /// How motion relates to the force direction: alignment, direction spread, straightness,
-    /// lateral reversals, depth along the force.
+    /// lateral reversals, depth along the force, and whether the surface normal turns.
     Direction,
     /// The force profile normalised by its peak: mean and spread over peak, time of the peak.
     ForceProfile,
@@ -51,10 +54,13 @@ impl FeatureGroup {
         FeatureGroup::Extent,
     ];
 
-    /// The groups of the transfer set: nothing that grows with a skill's length unbounded.
-    pub const TRANSFER: [FeatureGroup; 6] = [
+    /// The groups of the transfer set: nothing that grows with a skill's length unbounded, and
+    /// force magnitudes only as logarithms. Leaving the raw `|f|`, `|τ|` statistics out raised
+    /// leave-one-family-out C in every family (e.g. held-out snap 0.931 → 0.937, surface
+    /// 0.898 → 0.926) and the real HIRO trials from 0.900 to 0.997: twelve correlated force
+    /// scales otherwise outweigh the six directional descriptors in the RBF distance.
+    pub const TRANSFER: [FeatureGroup; 5] = [
         FeatureGroup::Kinematics,
-        FeatureGroup::Wrench,
         FeatureGroup::Table1,
         FeatureGroup::LogScale,
         FeatureGroup::Direction,
@@ -88,11 +94,13 @@ impl FeatureGroup {
             FeatureGroup::Sums => vec![1, 8, 15, 22],
             FeatureGroup::Table1 => vec![28, 29, 30, 31, 34],
             FeatureGroup::Extent => vec![32, 33],
-            FeatureGroup::Direction => (PAPER_FEATURE_COUNT..PAPER_FEATURE_COUNT + 5).collect(),
+            FeatureGroup::Direction => (PAPER_FEATURE_COUNT..PAPER_FEATURE_COUNT + 5)
+                .chain([NORMAL_DIRECTION_SPREAD])
+                .collect(),
             FeatureGroup::ForceProfile => {
                 (PAPER_FEATURE_COUNT + 5..PAPER_FEATURE_COUNT + 8).collect()
             }
-            FeatureGroup::LogScale => (PAPER_FEATURE_COUNT + 8..FEATURE_COUNT).collect(),
+            FeatureGroup::LogScale => (PAPER_FEATURE_COUNT + 8..NORMAL_DIRECTION_SPREAD).collect(),
         }
     }
 }
@@ -124,8 +132,8 @@ pub enum FeatureSet {
     /// The paper's 35 features, as the paper defines them.
     Paper,
     /// Features meant to carry over between robots, sensors and teachers: the paper's bounded
-    /// statistics, logarithms of what grows with length and strength, and the directional and
-    /// force-profile descriptors ([`FeatureGroup::TRANSFER`]).
+    /// motion statistics and Table 1 features, logarithms of what grows with length and
+    /// strength, and the directional and force-profile descriptors ([`FeatureGroup::TRANSFER`]).
     Transfer,
     /// Any union of groups, for ablations.
     Groups(Vec<FeatureGroup>),
@@ -222,7 +230,7 @@ mod tests {
             .flat_map(FeatureGroup::columns)
             .collect();
         all.sort_unstable();
-        assert_eq!(all, (0..FEATURE_COUNT).collect::<Vec<_>>());
+        assert_eq!(all, (0..crate::FEATURE_COUNT).collect::<Vec<_>>());
     }
 
     #[test]
@@ -254,7 +262,7 @@ mod tests {
             FeatureSet::transfer_without(FeatureGroup::Direction)
                 .groups()
                 .len(),
-            5
+            4
         );
         assert!(FeatureSet::Groups(Vec::new()).check().is_err());
     }

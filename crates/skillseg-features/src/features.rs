@@ -10,7 +10,7 @@ use skillseg_core::nalgebra::Vector3;
 
 /// Number of features computed per window or segment: the paper's [`PAPER_FEATURE_COUNT`]
 /// followed by the transfer descriptors. A classifier uses a subset ([`crate::FeatureSet`]).
-pub const FEATURE_COUNT: usize = 52;
+pub const FEATURE_COUNT: usize = 53;
 
 /// The paper's features (28 tsfresh statistics and the seven of Table 1) come first.
 pub const PAPER_FEATURE_COUNT: usize = 35;
@@ -89,6 +89,7 @@ pub const FEATURE_NAMES: [&str; FEATURE_COUNT] = [
     "log_peak_torque",
     "log_mean_speed",
     "log_mean_angular_speed",
+    "normal_direction_spread",
 ];
 
 /// Reference scales of the logarithmic features, `ln(1 + x / scale)`: each about the smallest
@@ -139,6 +140,11 @@ pub(crate) struct DirectionalTerms {
     pub lateral: Vector3<f64>,
     /// `|f| |v⊥|`, W.
     pub lateral_norm: f64,
+    /// `f∥n = f − (f·v̂) v̂`: the force without its component along the motion, which is
+    /// where friction acts, so what is left points along the surface normal. N.
+    pub normal: Vector3<f64>,
+    /// `|f∥n|`, N.
+    pub normal_norm: f64,
 }
 
 impl DirectionalTerms {
@@ -154,6 +160,11 @@ impl DirectionalTerms {
         } else {
             Vector3::zeros()
         };
+        let normal = if sample.speed > 0.0 {
+            force - velocity * (along / (sample.speed * sample.speed))
+        } else {
+            force
+        };
         DirectionalTerms {
             force,
             velocity,
@@ -161,6 +172,8 @@ impl DirectionalTerms {
             power_scale: sample.speed * force_norm,
             lateral,
             lateral_norm: lateral.norm(),
+            normal,
+            normal_norm: normal.norm(),
         }
     }
 }
@@ -169,7 +182,7 @@ impl DirectionalTerms {
 /// the same terms for hours does not drift.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct DirectionalSums {
-    sums: [CompensatedSum; 12],
+    sums: [CompensatedSum; 16],
 }
 
 impl DirectionalSums {
@@ -188,6 +201,10 @@ impl DirectionalSums {
             terms.lateral.y,
             terms.lateral.z,
             terms.lateral_norm,
+            terms.normal.x,
+            terms.normal.y,
+            terms.normal.z,
+            terms.normal_norm,
         ];
         for (sum, value) in self.sums.iter_mut().zip(values) {
             sum.add(sign * value);
@@ -204,6 +221,8 @@ impl DirectionalSums {
             power_scale: v(7).max(0.0),
             lateral: Vector3::new(v(8), v(9), v(10)),
             lateral_norm: v(11).max(0.0),
+            normal: Vector3::new(v(12), v(13), v(14)),
+            normal_norm: v(15).max(0.0),
         }
     }
 }
@@ -361,6 +380,7 @@ impl Summary {
             log_feature(self.channels[TORQUE].maximum, log_scale::TORQUE),
             log_feature(speed.clean_mean(), log_scale::SPEED),
             log_feature(self.channels[1].clean_mean(), log_scale::ANGULAR_SPEED),
+            (1.0 - ratio(terms.normal.norm(), terms.normal_norm)).clamp(0.0, 1.0),
         ];
         out[PAPER_FEATURE_COUNT..].copy_from_slice(&transfer);
     }

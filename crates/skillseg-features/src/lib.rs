@@ -83,7 +83,7 @@
 //! | 33 | `distance` | `\|p_n − p_1\|`, m |
 //! | 34 | `force_torque_r2` | `R²` of the least-squares line `\|f\| ≈ a + b·\|τ\|`, i.e. `cov(\|f\|,\|τ\|)² / (var\|f\| · var\|τ\|)` in `[0, 1]`; 0 when either series is constant (`max = min`), including `n = 1` |
 //!
-//! # Transfer features (indices 35–51)
+//! # Transfer features (indices 35–52)
 //! The paper's features describe a skill in the units of the robot it was recorded on: a
 //! 40 N snap fit or a 25 s insertion lies far outside a simulator's 10 N, 2 s pegs, and
 //! `sum_values`, `duration` and `distance` grow without bound with a skill's length. These
@@ -101,6 +101,8 @@
 //! | 41 | `force_deviation_over_peak` | `std\|f\| / max\|f\|` | |
 //! | 42 | `peak_force_time_fraction` | `(t_m − t_1) / (t_n − t_1)` | when the force peaks: at the end of an insertion, in the middle of a press |
 //! | 43–51 | `log_duration`, `log_distance`, `log_path_length`, `log_peak_force`, `log_mean_force`, `log_force_deviation`, `log_peak_torque`, `log_mean_speed`, `log_mean_angular_speed` | `ln(1 + x / s)` with `s` = 1 s, 1 mm, 1 mm, 1 N, 1 N, 1 N, 0.1 Nm, 1 mm/s, 0.01 rad/s | a robot's force scale or a teacher's pace becomes a shift, and a long skill stays near the short ones |
+//!
+//! | 52 | `normal_direction_spread` | `1 − \|Σf∥n\| / Σ\|f∥n\|`, `f∥n = f − (f·v̂) v̂` | the force without its share along the motion (friction) points along the surface normal: it holds still on a flat wipe, however the wipe circles, and turns around a contour |
 //!
 //! The path length is `mean\|v\| · duration`. Every ratio is 0 when its denominator is 0.
 //! [`FeatureGroup`] names the groups of the ablation; [`FeatureSet::Transfer`] is the paper's

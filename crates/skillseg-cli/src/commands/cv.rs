@@ -29,6 +29,10 @@ pub struct Args {
     /// The recogniser trained in each fold: the paper's as written, or the default.
     #[arg(long, value_enum, default_value_t = SearchChoice::Exact)]
     pub search: SearchChoice,
+    /// The features the folds' models see (default: the recogniser's own, see `skillseg help
+    /// train`), e.g. to run one row of the feature ablation.
+    #[arg(long)]
+    pub features: Option<skillseg_recognize::FeatureSet>,
     #[command(flatten)]
     pub recognisers: RecogniserArgs,
     #[command(flatten)]
@@ -159,7 +163,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let folds = assign_folds(files.len(), grouping.groups.as_deref(), grouping.folds)?;
     let demos = read_named(&files)?;
     let choice = model_choice(args.search);
-    let params = choice.params();
+    let mut params = choice.params();
+    if let Some(features) = &args.features {
+        params.features = features.clone();
+    }
     let named: Vec<(String, &Demonstration)> = demos
         .iter()
         .map(|(name, demo)| (name.clone(), demo))
