@@ -276,19 +276,10 @@ pub fn save_model_file(path: &Path, file: &ModelFile) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// SHA-256 of `bytes`, hexadecimal: how lineage names files.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    use sha2::Digest as _;
-    sha2::Sha256::digest(bytes)
-        .iter()
-        .map(|byte| format!("{byte:02x}"))
-        .collect()
-}
-
 /// SHA-256 of a file's bytes, hexadecimal.
 pub fn file_sha256(path: &Path) -> anyhow::Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    Ok(sha256_hex(&bytes))
+    Ok(skillseg_io::sha256_hex(&bytes))
 }
 
 /// `base` with the settings of a JSON file laid over it: any subset of [`RecognizerParams`],

@@ -10,6 +10,7 @@ mod atomic;
 mod directory;
 mod error;
 mod format;
+mod hash;
 mod reader;
 mod writer;
 
@@ -17,6 +18,7 @@ pub use atomic::{read_json, write_atomic, write_atomic_private, write_json};
 pub use directory::{is_demonstration_file, list_demonstrations};
 pub use error::{FileError, JsonReadError, ReadError, ReadErrorKind};
 pub use format::{COLUMNS, HEADER, LABEL_COLUMN, QUATERNION_TOLERANCE, Shortest};
+pub use hash::sha256_hex;
 pub use reader::{DemoReader, MAX_LINE_BYTES, Record, Repair, Repairs, read_demonstration};
 pub use writer::{DemoWriter, write_csv, write_demonstration};
 

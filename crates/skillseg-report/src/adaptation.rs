@@ -9,9 +9,10 @@ use crate::tables::markdown;
 use plotters::prelude::*;
 use rayon::prelude::*;
 use skillseg_core::Demonstration;
+use skillseg_recognize::adapt::check_teaching_labels;
 use skillseg_recognize::{
-    ExampleWeights, HeldOutCheck, HeldOutSimulation, RecognizerModel, RecognizerParams,
-    WeightedTrainingSet,
+    Adaptation, AddedDemonstration, ExampleWeights, HeldOutCheck, HeldOutSimulation, ModelFile,
+    ModelReference, RecognizerModel, RecognizerParams, TrainStep, WeightedTrainingSet,
 };
 use skillseg_sim::{SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
@@ -89,6 +90,172 @@ pub fn held_out_check(
         before: combined_accuracy(base, demos, settings, "held out, before", progress)?,
         after: combined_accuracy(adapted, demos, settings, "held out, after", progress)?,
     })
+}
+
+/// A labelled demonstration to learn from and how the lineage names it.
+#[derive(Clone, Debug)]
+pub struct Teaching {
+    /// The demonstration, labelled (checked by [`adapt_model_file`]).
+    pub demonstration: Demonstration,
+    /// Its entry in the lineage.
+    pub added: AddedDemonstration,
+}
+
+/// Held-out demonstrations an adaptation is checked on, and how the lineage names them.
+#[derive(Clone, Debug)]
+pub struct HeldOutSet {
+    /// E.g. `simulated users [4, 5, 6] (seed 42, ...)`.
+    pub description: String,
+    /// The demonstrations, named.
+    pub demos: Vec<(String, Demonstration)>,
+}
+
+impl HeldOutSet {
+    /// The held-out simulation a lineage names, regenerated; `users` keeps only the first
+    /// that many of its users (a quicker, weaker check), `None` all of them.
+    pub fn simulated(
+        spec: &HeldOutSimulation,
+        users: Option<usize>,
+        progress: Progress<'_>,
+    ) -> Result<HeldOutSet, ReportError> {
+        let mut spec = spec.clone();
+        if let Some(users) = users {
+            spec.users.truncate(users.max(1));
+        }
+        let demos = simulate_held_out(&spec, progress)?;
+        Ok(HeldOutSet {
+            description: held_out_description(&spec),
+            demos: demos
+                .into_iter()
+                .map(|demo| (demo.name, demo.demonstration))
+                .collect(),
+        })
+    }
+}
+
+/// An adapted model file and what went into it.
+#[derive(Clone, Debug)]
+pub struct AdaptedFile {
+    /// The new model file: the adapted model, its training set and the lineage with this
+    /// adaptation appended.
+    pub file: ModelFile,
+    /// The examples each demonstration gave: (windows, segments).
+    pub added: Vec<(usize, usize)>,
+    /// C before and after on the held-out set, if one was given.
+    pub check: Option<HeldOutCheck>,
+}
+
+/// Adapts the model of `base_file` (named `base` in the lineage) with `teaching` and `weights`:
+/// the stored training set plus the demonstrations' examples, the base model's parameters;
+/// then checks C on `held_out` before and after, and appends the adaptation, stamped `created`
+/// (RFC 3339), to the lineage. Shared by `skillseg adapt` and the live page. Refuses
+/// demonstrations without labels or with labels outside the skill set before training.
+pub fn adapt_model_file(
+    base_file: &ModelFile,
+    base: ModelReference,
+    teaching: Vec<Teaching>,
+    weights: ExampleWeights,
+    held_out: Option<&HeldOutSet>,
+    created: String,
+    progress: Progress<'_>,
+) -> Result<AdaptedFile, ReportError> {
+    let base_set = base_file
+        .training_set()
+        .map_err(|err| ReportError::Adapt(format!("{}: {err}", base.name)))?;
+    for taught in &teaching {
+        check_teaching_labels(&taught.demonstration)
+            .map_err(|err| ReportError::Adapt(err.to_string()))?;
+    }
+    let demos: Vec<Demonstration> = teaching.iter().map(|t| t.demonstration.clone()).collect();
+    let params = &base_file.model.params;
+    let adapted = params
+        .adapt(&base_set, &demos, weights, &|step, done, total| {
+            progress(train_step_name(step), done, total)
+        })
+        .map_err(|err| ReportError::Adapt(err.to_string()))?;
+    let model = Arc::new(adapted.model);
+    let check = match held_out {
+        Some(set) => {
+            let named: Vec<(String, &Demonstration)> = set
+                .demos
+                .iter()
+                .map(|(name, demo)| (name.clone(), demo))
+                .collect();
+            let base_model = Arc::new(base_file.model.clone());
+            Some(held_out_check(
+                set.description.clone(),
+                &base_model,
+                &model,
+                &named,
+                &EvalSettings::default(),
+                progress,
+            )?)
+        }
+        None => None,
+    };
+    let mut lineage = base_file.lineage.clone();
+    lineage.adaptations.push(Adaptation {
+        base,
+        demonstrations: teaching.into_iter().map(|t| t.added).collect(),
+        weights,
+        created,
+        held_out: check.clone(),
+    });
+    let count = demos.len();
+    let trained_on = format!(
+        "{}; adapted with {count} demonstration{} (weights: {weights})",
+        base_file.trained_on,
+        if count == 1 { "" } else { "s" },
+    );
+    let model = Arc::try_unwrap(model).unwrap_or_else(|shared| (*shared).clone());
+    Ok(AdaptedFile {
+        file: ModelFile::with_training(model, trained_on, &adapted.training, lineage),
+        added: adapted.added,
+        check,
+    })
+}
+
+/// How progress names a training step.
+pub fn train_step_name(step: TrainStep) -> &'static str {
+    match step {
+        TrainStep::Features => "features",
+        TrainStep::Svms => "SVMs",
+    }
+}
+
+/// Seconds since the Unix epoch as RFC 3339 in UTC, e.g. `2026-12-17T20:05:23Z`.
+pub fn rfc3339_utc(seconds: u64) -> String {
+    let days = (seconds / 86_400) as i64;
+    let time = seconds % 86_400;
+    // Civil date of a day number (H. Hinnant's `civil_from_days`).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let day_of_era = z.rem_euclid(146_097);
+    let year_of_era =
+        (day_of_era - day_of_era / 1460 + day_of_era / 36_524 - day_of_era / 146_096) / 365;
+    let day_of_year = day_of_era - (365 * year_of_era + year_of_era / 4 - year_of_era / 100);
+    let month_index = (5 * day_of_year + 2) / 153;
+    let day = day_of_year - (153 * month_index + 2) / 5 + 1;
+    let month = if month_index < 10 {
+        month_index + 3
+    } else {
+        month_index - 9
+    };
+    let year = year_of_era + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
+        time / 3600,
+        time / 60 % 60,
+        time % 60
+    )
+}
+
+/// Now as RFC 3339 in UTC.
+pub fn now_rfc3339() -> String {
+    let seconds = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |elapsed| elapsed.as_secs());
+    rfc3339_utc(seconds)
 }
 
 /// What the k-shot curve runs.
@@ -510,6 +677,14 @@ pub(crate) fn k_shot_section(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn timestamps_are_rfc3339_utc() {
+        use super::rfc3339_utc;
+        assert_eq!(rfc3339_utc(0), "1970-01-01T00:00:00Z");
+        assert_eq!(rfc3339_utc(951_782_400), "2000-02-29T00:00:00Z");
+        assert_eq!(rfc3339_utc(1_797_537_923), "2026-12-17T20:05:23Z");
+    }
+
     use super::*;
 
     #[test]

@@ -60,4 +60,7 @@ pub enum ReportError {
     /// Reading or writing a file failed.
     #[error("{0}")]
     File(String),
+    /// A model could not be adapted (no training set, unusable labels).
+    #[error("{0}")]
+    Adapt(String),
 }

@@ -12,12 +12,16 @@
 //! - [`guard`]: who may use it: the token, the Host and Origin checks, idle request bodies;
 //! - [`tls`]: the certificate and key for HTTPS;
 //! - [`plot`]: decimation of what the page draws;
-//! - [`teach`]: a corrected session as labelled demonstrations, for `skillseg adapt`.
+//! - [`teach`]: a corrected session as labelled demonstrations, for `skillseg adapt`;
+//! - [`models`]: the base model and the adapted ones in the models directory;
+//! - [`adapt`]: the page's adapt action, in the background, and switching models.
 
 #![warn(missing_docs)]
 
+pub mod adapt;
 pub mod edit;
 pub mod guard;
+pub mod models;
 pub mod plot;
 pub mod routes;
 pub mod runner;
@@ -27,8 +31,8 @@ pub mod teach;
 pub mod tls;
 
 use axum::Router;
+use models::{LoadedModel, Models};
 use session::Hub;
-use skillseg_recognize::RecognizerModel;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -47,8 +51,10 @@ pub struct ServerConfig {
     pub tls: Option<RustlsConfig>,
     /// The directory holding one subdirectory per session.
     pub sessions: PathBuf,
-    /// The recogniser's model.
-    pub model: Arc<RecognizerModel>,
+    /// The model sessions recognise with unless they name another ([`models::BASE_MODEL`]).
+    pub model: LoadedModel,
+    /// The models directory (adapted models); `None`: [`session::default_models_directory`].
+    pub models: Option<PathBuf>,
     /// A source to start in a new session right away.
     pub start: Option<StartSource>,
 }
@@ -98,7 +104,13 @@ impl Server {
     pub async fn bind(config: ServerConfig) -> Result<Server, String> {
         std::fs::create_dir_all(&config.sessions)
             .map_err(|err| format!("{}: {err}", config.sessions.display()))?;
-        let hub = Arc::new(Hub::new(config.sessions.clone(), config.model));
+        let models = config
+            .models
+            .unwrap_or_else(|| session::default_models_directory(&config.sessions));
+        let hub = Arc::new(Hub::with_models(
+            config.sessions.clone(),
+            Models::new(models, config.model),
+        ));
         let requested = config.guard.addr();
         let listener = std::net::TcpListener::bind(requested)
             .and_then(|listener| listener.set_nonblocking(true).map(|()| listener))
@@ -125,9 +137,9 @@ impl Server {
                 }
             };
             let handle = hub
-                .create(Some(replay.source.clone()))
+                .create(Some(replay.source.clone()), None)
                 .map_err(|err| err.to_string())?;
-            sources::start_replay(&hub, &handle, replay).map_err(|err| err.to_string())?;
+            sources::start_replay(&handle, replay).map_err(|err| err.to_string())?;
             session = Some(handle.lock().id.clone());
         }
         let url = guard.url(session.as_deref());

@@ -2,7 +2,9 @@
 //! below `/api/sessions/{id}` validates the id before it touches the file system (see
 //! [`crate::session::validate_id`]).
 
+use crate::adapt::{self, AdaptRequest};
 use crate::guard::{self, Guard, IdleTimeout};
+use crate::models::ModelError;
 use crate::runner::{self, parse_wire_line};
 use crate::session::{EditRequest, Hub, SessionError, SessionHandle};
 use crate::sources::{self, SimulationRequest};
@@ -51,6 +53,8 @@ impl From<SessionError> for ApiError {
             SessionError::InvalidId => StatusCode::BAD_REQUEST,
             SessionError::NotFound => StatusCode::NOT_FOUND,
             SessionError::Busy
+            | SessionError::Adapting
+            | SessionError::CannotAdapt(_)
             | SessionError::AlreadyRecorded
             | SessionError::NotFinal(_)
             | SessionError::NothingTo(_) => StatusCode::CONFLICT,
@@ -58,6 +62,12 @@ impl From<SessionError> for ApiError {
                 StatusCode::UNPROCESSABLE_ENTITY
             }
             SessionError::Storage(_) => StatusCode::INTERNAL_SERVER_ERROR,
+            SessionError::Model(ref model) => match model {
+                ModelError::InvalidName(_) => StatusCode::BAD_REQUEST,
+                ModelError::NotFound(_) => StatusCode::NOT_FOUND,
+                ModelError::Exists(_) => StatusCode::CONFLICT,
+                ModelError::Storage(_) => StatusCode::INTERNAL_SERVER_ERROR,
+            },
         };
         ApiError(status, err.to_string())
     }
@@ -147,6 +157,7 @@ pub fn router(hub: Arc<Hub>, guard: Guard) -> Router {
             get(|| asset("text/css; charset=utf-8", APP_CSS)),
         )
         .route("/api/info", get(info))
+        .route("/api/models", get(models))
         .route("/api/sessions", get(list).post(create))
         .route("/api/sessions/{id}", get(view))
         .route("/api/sessions/{id}/events", get(events))
@@ -158,6 +169,8 @@ pub fn router(hub: Arc<Hub>, guard: Guard) -> Router {
         .route("/api/sessions/{id}/stream", post(stream))
         .route("/api/sessions/{id}/stop", post(stop))
         .route("/api/sessions/{id}/edit", post(edit))
+        .route("/api/sessions/{id}/adapt", get(adapt_status).post(adapt))
+        .route("/api/sessions/{id}/model", post(switch_model))
         .route("/api/sessions/{id}/program.json", get(export))
         .route("/api/sessions/{id}/timeline", get(timeline))
         .layer(DefaultBodyLimit::max(MAX_REQUEST_BYTES))
@@ -201,16 +214,97 @@ async fn list(State(hub): State<Arc<Hub>>) -> ApiResult<impl IntoResponse> {
 #[derive(Deserialize, Default)]
 struct CreateRequest {
     name: Option<String>,
+    /// The model to recognise with; the base model without one.
+    model: Option<String>,
 }
 
 async fn create(
     State(hub): State<Arc<Hub>>,
     body: Option<Json<CreateRequest>>,
 ) -> ApiResult<impl IntoResponse> {
-    let name = body.and_then(|Json(request)| request.name);
-    let handle = hub.create(name)?;
+    let request = body.map(|Json(request)| request).unwrap_or_default();
+    let handle = {
+        let hub = Arc::clone(&hub);
+        // The model may be read from its file first.
+        blocking(move || hub.create(request.name, request.model.as_deref())).await??
+    };
     let id = handle.lock().id.clone();
     Ok((StatusCode::CREATED, Json(serde_json::json!({"id": id}))))
+}
+
+/// The base model and the models directory's, with their lineage.
+async fn models(State(hub): State<Arc<Hub>>) -> ApiResult<impl IntoResponse> {
+    let directory = hub.models.directory().display().to_string();
+    let models = blocking(move || hub.models.list()).await?;
+    Ok(Json(
+        serde_json::json!({"directory": directory, "models": models}),
+    ))
+}
+
+/// Starts adapting the session's model from its corrections (`202`); progress comes as
+/// `adapt` events and from `GET`.
+async fn adapt(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    body: Option<Json<AdaptRequest>>,
+) -> ApiResult<impl IntoResponse> {
+    let request = body.map(|Json(request)| request).unwrap_or_default();
+    let handle = session(&hub, id).await?;
+    let started = Arc::clone(&handle);
+    // Labelling the recordings and hashing them takes a moment: off the runtime.
+    blocking(move || adapt::start(&hub, &started, request)).await??;
+    let status = handle.lock().adapt.clone();
+    Ok((
+        StatusCode::ACCEPTED,
+        Json(serde_json::json!({"adapt": status})),
+    ))
+}
+
+async fn adapt_status(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let status = handle.lock().adapt.clone();
+    Ok(Json(serde_json::json!({"adapt": status})))
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SwitchRequest {
+    model: String,
+}
+
+/// Recognises the session's takes with another model and makes it the session's; the edit
+/// log is reset (see [`crate::adapt`]).
+async fn switch_model(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    Json(request): Json<SwitchRequest>,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let switched = Arc::clone(&handle);
+    blocking(move || {
+        if switched.lock().adapting() {
+            return Err(SessionError::Adapting);
+        }
+        let model = hub.models.get(&request.model)?;
+        let edits = switched.lock().done.len();
+        let notice = if edits == 0 {
+            format!("recognised with the model {}", model.name)
+        } else {
+            format!(
+                "recognised again with the model {}; the edit log ({edits} edit{}) was reset, \
+                 as its edits named segments of the old recognition",
+                model.name,
+                if edits == 1 { "" } else { "s" }
+            )
+        };
+        adapt::switch_model(&switched, model, notice)
+    })
+    .await??;
+    let view = handle.lock().view();
+    Ok(Json(view))
 }
 
 /// Looks a session up off the async runtime: the first access loads it from disk.
@@ -260,7 +354,7 @@ async fn simulate(
     let samples = blocking(move || request.simulate())
         .await?
         .map_err(unprocessable)?;
-    sources::start_replay(&hub, &handle, samples)?;
+    sources::start_replay(&handle, samples)?;
     Ok(StatusCode::ACCEPTED)
 }
 
@@ -286,7 +380,7 @@ async fn replay(
         samples,
         speed,
     };
-    sources::start_replay(&hub, &handle, recording)?;
+    sources::start_replay(&handle, recording)?;
     Ok(StatusCode::ACCEPTED)
 }
 
@@ -299,7 +393,7 @@ async fn stream(
     NdjsonBody(body): NdjsonBody,
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
-    let feed = runner::start(&handle, &hub.model, "robot stream".to_owned())?;
+    let feed = runner::start(&handle, "robot stream".to_owned())?;
     // The end of the body counts as a line end, so a last line without one is not lost.
     let mut chunks = body
         .into_data_stream()

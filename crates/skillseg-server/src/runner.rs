@@ -5,7 +5,7 @@ use crate::session::{SessionError, SessionHandle};
 use serde::Deserialize;
 use skillseg_core::nalgebra::{Quaternion, Vector3};
 use skillseg_core::{GripperState, Sample};
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer, RecognizerModel};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -50,12 +50,9 @@ impl Feed {
 /// Starts a recording into `handle`: claims a take and spawns the thread that runs the
 /// recogniser on what the returned [`Feed`] receives. The recogniser is synchronous and gets
 /// its own thread, so it never blocks the async runtime.
-pub fn start(
-    handle: &Arc<SessionHandle>,
-    model: &Arc<RecognizerModel>,
-    source: String,
-) -> Result<Feed, SessionError> {
+pub fn start(handle: &Arc<SessionHandle>, source: String) -> Result<Feed, SessionError> {
     let (take, stop) = handle.begin(source)?;
+    let model = &handle.model().model;
     let (sender, receiver) = mpsc::sync_channel(FEED_CAPACITY);
     let recording = Recording {
         handle: Arc::clone(handle),

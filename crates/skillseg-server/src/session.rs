@@ -3,7 +3,9 @@
 //! directory and is saved atomically after every change, so a page reload or a server restart
 //! loses nothing.
 
+use crate::adapt::AdaptStatus;
 use crate::edit::{self, Edit, EditError, ProgramSegment, SegmentRef, Takes};
+use crate::models::{BASE_MODEL, LoadedModel, ModelError, Models};
 use crate::plot::{Decimator, PlotPoint};
 use serde::{Deserialize, Serialize};
 use skillseg_core::{GripperState, Sample, Skill};
@@ -55,6 +57,16 @@ pub enum SessionError {
     /// Reading or writing the session's files failed.
     #[error("{0}")]
     Storage(String),
+    /// Adapting is not possible now or from this session (no corrections, no labels, a model
+    /// without training set).
+    #[error("{0}")]
+    CannotAdapt(String),
+    /// An adaptation is running.
+    #[error("the session is being adapted; wait for it to finish")]
+    Adapting,
+    /// The model asked for cannot be had.
+    #[error(transparent)]
+    Model(#[from] ModelError),
 }
 
 /// Checks that `id` can only name a directory directly inside the sessions directory: letters,
@@ -124,6 +136,13 @@ pub struct Session {
     pub pending_replace: Option<SegmentRef>,
     /// The take being recorded.
     pub live_take: Option<usize>,
+    /// The name of the model the takes are recognised with ([`BASE_MODEL`] or a file of the
+    /// models directory).
+    pub model: String,
+    /// What the teacher should know about the last change of model (kept in `session.json`).
+    pub notice: Option<String>,
+    /// The running or last adaptation, if any since the session was loaded.
+    pub adapt: Option<AdaptStatus>,
 }
 
 impl Takes for Session {
@@ -228,6 +247,12 @@ pub struct SessionView {
     /// The state of the program and its edits.
     #[serde(flatten)]
     pub program: ProgramView,
+    /// The name of the model in use.
+    pub model: String,
+    /// What the teacher should know about the last change of model.
+    pub notice: Option<String>,
+    /// The running or last adaptation.
+    pub adapt: Option<AdaptStatus>,
 }
 
 /// The edited program with what can be done to it.
@@ -346,6 +371,9 @@ impl Session {
                 })
                 .collect(),
             program: self.program_view(),
+            model: self.model.clone(),
+            notice: self.notice.clone(),
+            adapt: self.adapt.clone(),
         }
     }
 
@@ -406,6 +434,10 @@ impl Session {
 
     /// Applies a request from the page.
     pub fn request(&mut self, request: EditRequest) -> Result<(), SessionError> {
+        // The adaptation resets the log when it ends: an edit now would be lost.
+        if self.adapting() {
+            return Err(SessionError::Adapting);
+        }
         let edited = self.edited();
         let shown = self.program_view().program.len();
         let segment_at = |position: usize| -> Result<SegmentRef, SessionError> {
@@ -467,6 +499,9 @@ impl Session {
         if self.live_take.is_some() {
             return Err(SessionError::Busy);
         }
+        if self.adapting() {
+            return Err(SessionError::Adapting);
+        }
         // A main recording that never got a sample (say, a stream of bad lines) is no
         // demonstration: record it again.
         if self.takes.len() == 1 && self.takes[0].samples.is_empty() {
@@ -480,6 +515,25 @@ impl Session {
         self.takes.push(Take::new(source));
         self.live_take = Some(take);
         Ok(take)
+    }
+
+    /// Whether an adaptation of the session is running.
+    pub fn adapting(&self) -> bool {
+        self.adapt.as_ref().is_some_and(|status| status.running)
+    }
+
+    /// Takes `tasks` (one per take, recognised by `model`) as what the takes are now and
+    /// forgets the edit log: its edits name segments of the old recognition, which need not
+    /// exist any more. `notice` tells the teacher so.
+    pub fn recognised_again(&mut self, model: &str, tasks: Vec<TaskProgram>, notice: String) {
+        for (take, task) in self.takes.iter_mut().zip(tasks) {
+            take.task = task;
+        }
+        self.done.clear();
+        self.undone.clear();
+        self.pending_replace = None;
+        self.model = model.to_owned();
+        self.notice = Some(notice);
     }
 
     /// Ends the recording of `take`; a replacement recording takes the place of the segment
@@ -545,18 +599,35 @@ impl Session {
             undone: self.undone.clone(),
             pending_replace: self.pending_replace,
             segments: Some(self.edited().len()),
+            model: self.model.clone(),
+            notice: self.notice.clone(),
         };
         write_json(directory.join(SESSION_FILE), &file).map_err(storage)
     }
 
-    /// Reads a saved session. A take whose recording was cut off by a restart is recognised
-    /// again from its saved samples, so it comes back final.
+    /// Reads a saved session and the model it uses, from `models`. A take whose recording was
+    /// cut off by a restart is recognised again from its saved samples, so it comes back
+    /// final. A session whose model file is gone opens with the base model and says so.
     pub(crate) fn load(
         directory: &Path,
-        model: &Arc<RecognizerModel>,
-    ) -> Result<Session, SessionError> {
-        let file: SessionFile = skillseg_io::read_json(directory.join(SESSION_FILE))
+        models: &Models,
+    ) -> Result<(Session, Arc<LoadedModel>), SessionError> {
+        let mut file: SessionFile = skillseg_io::read_json(directory.join(SESSION_FILE))
             .map_err(|err| SessionError::Storage(err.to_string()))?;
+        let loaded = match models.get(&file.model) {
+            Ok(loaded) => loaded,
+            Err(err) => {
+                eprintln!("warning: session {}: {err}; using the base model", file.id);
+                file.notice = Some(format!(
+                    "this session used the model {:?}, which cannot be loaded ({err}); it \
+                     opened with the base model",
+                    file.model
+                ));
+                file.model = BASE_MODEL.to_owned();
+                Arc::clone(models.base())
+            }
+        };
+        let model = &loaded.model;
         let mut takes = Vec::with_capacity(file.takes.len());
         for (index, saved) in file.takes.into_iter().enumerate() {
             // A chunk written after the last session.json (a crash in between) is not counted.
@@ -586,7 +657,7 @@ impl Session {
                 plot,
             });
         }
-        Ok(Session {
+        let session = Session {
             id: file.id,
             name: file.name,
             created: file.created,
@@ -595,12 +666,16 @@ impl Session {
             undone: file.undone,
             pending_replace: file.pending_replace,
             live_take: None,
-        })
+            model: file.model,
+            notice: file.notice,
+            adapt: None,
+        };
+        Ok((session, loaded))
     }
 }
 
 /// Runs a whole recording through the online recogniser and finishes it.
-fn recognise_all(model: &Arc<RecognizerModel>, samples: &[Sample]) -> TaskProgram {
+pub fn recognise_all(model: &Arc<RecognizerModel>, samples: &[Sample]) -> TaskProgram {
     let mut recognizer = OnlineRecognizer::new(Arc::clone(model));
     for sample in samples {
         recognizer.push(sample);
@@ -639,6 +714,16 @@ struct SessionFile {
     /// in older files.
     #[serde(default)]
     segments: Option<usize>,
+    /// The model the takes are recognised with; the base model in older files.
+    #[serde(default = "base_model_name")]
+    model: String,
+    /// What the teacher should know about the last change of model.
+    #[serde(default)]
+    notice: Option<String>,
+}
+
+fn base_model_name() -> String {
+    BASE_MODEL.to_owned()
 }
 
 /// The part of `session.json` the session list needs, so listing skips the takes and edits.
@@ -663,12 +748,15 @@ pub struct SessionHandle {
     stop: Mutex<Option<Arc<AtomicBool>>>,
     /// The recording thread, joined on shutdown so that its last save completes.
     thread: Mutex<Option<std::thread::JoinHandle<()>>>,
+    /// The model of [`Session::model`], changed only with it.
+    model: Mutex<Arc<LoadedModel>>,
 }
 
 impl SessionHandle {
-    fn new(directory: PathBuf, session: Session) -> SessionHandle {
+    fn new(directory: PathBuf, session: Session, model: Arc<LoadedModel>) -> SessionHandle {
         SessionHandle {
             directory,
+            model: Mutex::new(model),
             state: Mutex::new(session),
             events: broadcast::channel(256).0,
             stop: Mutex::new(None),
@@ -692,6 +780,24 @@ impl SessionHandle {
             Err(TryLockError::Poisoned(poisoned)) => Some(poisoned.into_inner()),
             Err(TryLockError::WouldBlock) => None,
         }
+    }
+
+    /// The model the session recognises with.
+    pub fn model(&self) -> Arc<LoadedModel> {
+        Arc::clone(&self.model.lock().unwrap_or_else(|p| p.into_inner()))
+    }
+
+    /// Switches the session to `model` (already recognised with it, see
+    /// [`Session::recognised_again`]), under the session's lock so both change together.
+    pub fn set_model(&self, session: &mut Session, model: Arc<LoadedModel>) {
+        session.model = model.name.clone();
+        *self.model.lock().unwrap_or_else(|p| p.into_inner()) = model;
+    }
+
+    /// Sends the whole session to the watching pages (after its takes were recognised again).
+    pub fn broadcast_state(&self) {
+        let view = self.lock().view();
+        self.broadcast(&serde_json::json!({"type": "state", "state": view}));
     }
 
     /// Sends a message to every watching page; nobody watching is fine.
@@ -737,6 +843,13 @@ impl SessionHandle {
     }
 }
 
+/// The models directory of a sessions directory unless `--models` names another:
+/// `SESSIONS/models`, so the sessions and the models they use move together. Session ids are
+/// generated (hexadecimal time and a counter), so no session is ever called `models`.
+pub fn default_models_directory(sessions: &Path) -> PathBuf {
+    sessions.join("models")
+}
+
 /// How many sessions [`Hub::new`] keeps in memory; busy sessions stay beyond it.
 pub const DEFAULT_RESIDENT_LIMIT: usize = 8;
 
@@ -750,8 +863,8 @@ pub const DEFAULT_RESIDENT_LIMIT: usize = 8;
 #[derive(Debug)]
 pub struct Hub {
     directory: PathBuf,
-    /// The model every recording is recognised with.
-    pub model: Arc<RecognizerModel>,
+    /// The models sessions recognise with.
+    pub models: Arc<Models>,
     residents: Mutex<Residents>,
     counter: AtomicU64,
     resident_limit: usize,
@@ -817,11 +930,22 @@ fn now_unix() -> std::time::Duration {
 
 impl Hub {
     /// A hub keeping its sessions under `directory` and at most [`DEFAULT_RESIDENT_LIMIT`] of
-    /// them in memory, busy ones aside.
+    /// them in memory, busy ones aside, recognising with `model` (which cannot be adapted:
+    /// see [`Hub::with_models`]), its models directory the default one.
     pub fn new(directory: PathBuf, model: Arc<RecognizerModel>) -> Hub {
+        let models = Models::new(
+            default_models_directory(&directory),
+            LoadedModel::untracked(model),
+        );
+        Hub::with_models(directory, models)
+    }
+
+    /// A hub keeping its sessions under `directory` and at most [`DEFAULT_RESIDENT_LIMIT`] of
+    /// them in memory, busy ones aside, with `models`.
+    pub fn with_models(directory: PathBuf, models: Models) -> Hub {
         Hub {
             directory,
-            model,
+            models: Arc::new(models),
             residents: Mutex::new(Residents::default()),
             counter: AtomicU64::new(0),
             resident_limit: DEFAULT_RESIDENT_LIMIT,
@@ -848,8 +972,14 @@ impl Hub {
         self.residents.lock().unwrap_or_else(|p| p.into_inner())
     }
 
-    /// Creates and saves a new, empty session.
-    pub fn create(&self, name: Option<String>) -> Result<Arc<SessionHandle>, SessionError> {
+    /// Creates and saves a new, empty session recognising with the model `model` (the base
+    /// model without one). Blocking: the model may be read from its file.
+    pub fn create(
+        &self,
+        name: Option<String>,
+        model: Option<&str>,
+    ) -> Result<Arc<SessionHandle>, SessionError> {
+        let model = self.models.get(model.unwrap_or(BASE_MODEL))?;
         let now = now_unix();
         let count = self.counter.fetch_add(1, Ordering::Relaxed);
         // Time first, so ids sort by creation; the counter separates ids of one nanosecond.
@@ -867,9 +997,12 @@ impl Hub {
             undone: Vec::new(),
             pending_replace: None,
             live_take: None,
+            model: model.name.clone(),
+            notice: None,
+            adapt: None,
         };
         let directory = self.directory.join(&id);
-        let handle = Arc::new(SessionHandle::new(directory, session));
+        let handle = Arc::new(SessionHandle::new(directory, session, model));
         handle.save()?;
         let handle = self.residents().insert(&id, handle);
         self.evict_idle_beyond_limit();
@@ -887,8 +1020,8 @@ impl Hub {
                 if !directory.join(SESSION_FILE).is_file() {
                     return Err(SessionError::NotFound);
                 }
-                let session = Session::load(&directory, &self.model)?;
-                let handle = Arc::new(SessionHandle::new(directory, session));
+                let (session, model) = Session::load(&directory, &self.models)?;
+                let handle = Arc::new(SessionHandle::new(directory, session, model));
                 self.residents().insert(id, handle)
             }
         };

@@ -3,7 +3,7 @@
 
 use crate::routes::MAX_SPEED;
 use crate::runner;
-use crate::session::{Hub, SessionError, SessionHandle};
+use crate::session::{SessionError, SessionHandle};
 use serde::Deserialize;
 use skillseg_core::Sample;
 use skillseg_io::DemoReader;
@@ -127,12 +127,8 @@ impl SimulationRequest {
 }
 
 /// Starts replaying `replay` into the session on the async runtime.
-pub fn start_replay(
-    hub: &Hub,
-    handle: &Arc<SessionHandle>,
-    replay: Replay,
-) -> Result<(), SessionError> {
-    let feed = runner::start(handle, &hub.model, replay.source)?;
+pub fn start_replay(handle: &Arc<SessionHandle>, replay: Replay) -> Result<(), SessionError> {
+    let feed = runner::start(handle, replay.source)?;
     tokio::spawn(runner::replay(replay.samples, replay.speed, feed));
     Ok(())
 }

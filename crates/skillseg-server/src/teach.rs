@@ -1,9 +1,11 @@
-//! A corrected session as labelled demonstrations, which `skillseg adapt` learns from: the
-//! teacher's corrections are the ground truth the model did not have.
+//! A corrected session as labelled demonstrations, which `skillseg adapt` and the page's adapt
+//! action learn from: the teacher's corrections are the ground truth the model did not have.
 
-use crate::session::{Session, SessionError};
+use crate::models::{LoadedModel, Models};
+use crate::session::{Session, SessionError, default_models_directory};
 use skillseg_core::{DemoMeta, Demonstration, Skill};
-use skillseg_recognize::RecognizerModel;
+use skillseg_recognize::{AddedDemonstration, RecognizerModel};
+use skillseg_report::adaptation::Teaching;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -65,15 +67,42 @@ impl Session {
     }
 }
 
-/// Reads the session saved in `directory` (a session directory of `skillseg serve`, holding
-/// `session.json`) and returns its corrected recordings as labelled demonstrations (see
-/// [`Session::labelled_demonstrations`]). `model` recognises a take whose recording was cut
-/// off, as loading a session always does.
-pub fn labelled_demonstrations(
+impl Session {
+    /// [`Session::labelled_demonstrations`] with their lineage entries: each is hashed as
+    /// the labelled CSV v1 it amounts to.
+    pub fn teaching(&self) -> Vec<Teaching> {
+        self.labelled_demonstrations()
+            .into_iter()
+            .filter_map(|demonstration| {
+                // Writing to memory fails only for samples CSV cannot hold; such a stretch
+                // could not be named in the lineage, so it is left out.
+                let csv = skillseg_io::write_csv(Vec::new(), &demonstration).ok()?;
+                Some(Teaching {
+                    added: AddedDemonstration {
+                        file: demonstration.meta.source.clone(),
+                        samples: demonstration.len(),
+                        sha256: skillseg_io::sha256_hex(&csv),
+                    },
+                    demonstration,
+                })
+            })
+            .collect()
+    }
+}
+
+/// The session saved in `directory` as teaching for an adaptation (see [`Session::teaching`]).
+/// A take whose recording was cut off is recognised with the session's model from the models
+/// directory beside it (the server's default), else with `model`.
+pub fn teaching(
     directory: &Path,
     model: &Arc<RecognizerModel>,
-) -> Result<Vec<Demonstration>, SessionError> {
-    Ok(Session::load(directory, model)?.labelled_demonstrations())
+) -> Result<Vec<Teaching>, SessionError> {
+    let sessions = directory.parent().unwrap_or(Path::new("."));
+    let models = Models::new(
+        default_models_directory(sessions),
+        LoadedModel::untracked(Arc::clone(model)),
+    );
+    Ok(Session::load(directory, &models)?.0.teaching())
 }
 
 /// Whether `directory` holds a saved session.
@@ -118,6 +147,9 @@ mod tests {
             undone: Vec::new(),
             pending_replace: None,
             live_take: None,
+            model: crate::models::BASE_MODEL.to_owned(),
+            notice: None,
+            adapt: None,
         };
         (session, labels)
     }

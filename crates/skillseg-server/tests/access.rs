@@ -374,7 +374,8 @@ fn server_config(directory: &std::path::Path, guard: Guard) -> ServerConfig {
         guard,
         tls: None,
         sessions: directory.join("sessions"),
-        model: model(),
+        model: base_model(),
+        models: None,
         start: None,
     }
 }

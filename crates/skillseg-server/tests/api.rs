@@ -650,7 +650,7 @@ async fn a_recording_or_watched_session_stays_in_memory_until_it_is_idle() {
 fn eviction_saves_first_and_keeps_a_session_it_cannot_save() {
     let directory = scratch("api-evict-save");
     let hub = Hub::new(directory.clone(), model()).with_resident_limit(1);
-    let handle = hub.create(None).unwrap();
+    let handle = hub.create(None, None).unwrap();
     let id = handle.lock().id.clone();
     // A change made in memory only: eviction has to save it.
     handle.lock().name = "renamed".to_owned();
@@ -662,13 +662,13 @@ fn eviction_saves_first_and_keeps_a_session_it_cannot_save() {
     let moved = directory.join("moved-away");
     std::fs::rename(&session_directory, &moved).unwrap();
     std::fs::write(&session_directory, "").unwrap();
-    hub.create(None).unwrap();
+    hub.create(None, None).unwrap();
     assert_eq!(hub.resident_sessions(), 2);
     assert_eq!(Weak::strong_count(&first), 1, "evicted unsaved");
 
     std::fs::remove_file(&session_directory).unwrap();
     std::fs::rename(&moved, &session_directory).unwrap();
-    hub.create(None).unwrap();
+    hub.create(None, None).unwrap();
     assert_eq!(hub.resident_sessions(), 1);
     assert_eq!(Weak::strong_count(&first), 0, "not evicted");
     assert_eq!(hub.get(&id).unwrap().lock().name, "renamed");

@@ -66,7 +66,8 @@ fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
             guard,
             tls: None,
             sessions: directory.join("sessions"),
-            model: model(),
+            model: base_model(),
+            models: None,
             start: None,
         }))
         .unwrap();

@@ -1,19 +1,15 @@
 //! `skillseg adapt`: a new model from a base model's training set plus the teacher's labelled
 //! (corrected) demonstrations, checked on held-out demonstrations before and after.
 
-use crate::commands::train::step_name;
 use crate::progress::StageBars;
 use crate::{data, default_model};
 use anyhow::Context;
-use skillseg_core::Demonstration;
 use skillseg_recognize::adapt::check_teaching_labels;
 use skillseg_recognize::{
-    Adaptation, AddedDemonstration, ExampleWeights, HeldOutCheck, ModelFile, ModelReference,
-    RecognizerModel,
+    AddedDemonstration, ExampleWeights, HeldOutCheck, ModelFile, ModelReference, RecognizerModel,
 };
-use skillseg_report::EvalSettings;
 use skillseg_report::adaptation::{
-    DEFAULT_WEIGHTS, held_out_check, held_out_description, simulate_held_out,
+    DEFAULT_WEIGHTS, HeldOutSet, Teaching, adapt_model_file, now_rfc3339,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -68,12 +64,6 @@ impl Args {
     }
 }
 
-/// A labelled demonstration to learn from and how the lineage names it.
-struct Teaching {
-    demonstration: Demonstration,
-    added: AddedDemonstration,
-}
-
 fn file_name(path: &Path) -> String {
     path.file_name().map_or_else(
         || path.display().to_string(),
@@ -91,25 +81,15 @@ fn teaching_demonstrations(
     let mut files = Vec::new();
     for path in paths {
         if path.is_dir() && skillseg_server::teach::is_session_directory(path) {
-            let demos = skillseg_server::teach::labelled_demonstrations(path, model)
+            let taught = skillseg_server::teach::teaching(path, model)
                 .with_context(|| format!("reading the session {}", path.display()))?;
-            if demos.is_empty() {
+            if taught.is_empty() {
                 anyhow::bail!(
                     "{}: the session has no final segments, so nothing is labelled",
                     path.display()
                 );
             }
-            for demonstration in demos {
-                let csv = skillseg_io::write_csv(Vec::new(), &demonstration)?;
-                teaching.push(Teaching {
-                    added: AddedDemonstration {
-                        file: demonstration.meta.source.clone(),
-                        samples: demonstration.len(),
-                        sha256: data::sha256_hex(&csv),
-                    },
-                    demonstration,
-                });
-            }
+            teaching.extend(taught);
         } else {
             files.extend(data::demonstration_files(std::slice::from_ref(path), None)?);
         }
@@ -127,98 +107,40 @@ fn teaching_demonstrations(
     Ok(teaching)
 }
 
-/// C before and after on the held-out demonstrations: the files given, else the base model's
-/// held-out simulation; `None` (with a warning) if there are neither.
-fn check_held_out(
+/// The held-out demonstrations: the files given, else the base model's held-out simulation;
+/// `None` (with a warning) if there are neither.
+fn held_out_set(
     args: &Args,
     base_file: &ModelFile,
-    base: &Arc<RecognizerModel>,
-    adapted: &Arc<RecognizerModel>,
-) -> anyhow::Result<Option<HeldOutCheck>> {
-    let bars = StageBars::default();
-    let progress = |stage: &str, done, total| bars.update(stage, done, total);
-    let (description, demos): (String, Vec<(String, Demonstration)>) = if !args.held_out.is_empty()
-    {
+    bars: &StageBars,
+) -> anyhow::Result<Option<HeldOutSet>> {
+    if !args.held_out.is_empty() {
         let files = data::demonstration_files(&args.held_out, None)?;
         let demos = data::read_demonstrations(&files)?;
-        (
-            format!(
+        return Ok(Some(HeldOutSet {
+            description: format!(
                 "{} files from {}",
                 files.len(),
                 data::display_paths(&args.held_out)
             ),
-            files.iter().map(|f| file_name(f)).zip(demos).collect(),
-        )
-    } else if let Some(spec) = &base_file.lineage.held_out {
-        let demos = simulate_held_out(spec, &progress)?;
-        (
-            held_out_description(spec),
-            demos
-                .into_iter()
-                .map(|demo| (demo.name, demo.demonstration))
-                .collect(),
-        )
-    } else {
+            demos: files.iter().map(|f| file_name(f)).zip(demos).collect(),
+        }));
+    }
+    let Some(spec) = &base_file.lineage.held_out else {
         eprintln!(
             "warning: no held-out demonstrations (the base model records none; give \
              --held-out FILES), so nothing checks that the adaptation does no harm"
         );
         return Ok(None);
     };
-    let named: Vec<(String, &Demonstration)> = demos
-        .iter()
-        .map(|(name, demo)| (name.clone(), demo))
-        .collect();
-    let check = held_out_check(
-        description,
-        base,
-        adapted,
-        &named,
-        &EvalSettings::default(),
-        &progress,
-    );
-    bars.finish();
-    Ok(Some(check?))
+    let progress = |stage: &str, done, total| bars.update(stage, done, total);
+    Ok(Some(HeldOutSet::simulated(spec, None, &progress)?))
 }
 
-/// Seconds since the Unix epoch as RFC 3339 in UTC, e.g. `2026-12-17T20:05:23Z`.
-pub fn rfc3339_utc(seconds: u64) -> String {
-    let days = (seconds / 86_400) as i64;
-    let time = seconds % 86_400;
-    // Civil date of a day number (H. Hinnant's `civil_from_days`).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let day_of_era = z.rem_euclid(146_097);
-    let year_of_era =
-        (day_of_era - day_of_era / 1460 + day_of_era / 36_524 - day_of_era / 146_096) / 365;
-    let day_of_year = day_of_era - (365 * year_of_era + year_of_era / 4 - year_of_era / 100);
-    let month_index = (5 * day_of_year + 2) / 153;
-    let day = day_of_year - (153 * month_index + 2) / 5 + 1;
-    let month = if month_index < 10 {
-        month_index + 3
-    } else {
-        month_index - 9
-    };
-    let year = year_of_era + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
-        time / 3600,
-        time / 60 % 60,
-        time % 60
-    )
-}
-
-fn now_rfc3339() -> String {
-    let seconds = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |elapsed| elapsed.as_secs());
-    rfc3339_utc(seconds)
-}
-
-/// Runs `skillseg adapt`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let started = Instant::now();
-    let (base_file, base_reference) = match &args.model {
+/// The model file at `path`, else the built-in default model's, with how a lineage names it
+/// (file name and SHA-256 of its bytes).
+pub fn base_model_file(path: Option<&Path>) -> anyhow::Result<(ModelFile, ModelReference)> {
+    Ok(match path {
         Some(path) => (
             data::load_model_file(path)?,
             ModelReference {
@@ -234,35 +156,48 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             };
             (file, reference)
         }
-    };
-    let base_set = base_file
+    })
+}
+
+/// Runs `skillseg adapt`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let (base_file, base_reference) = base_model_file(args.model.as_deref())?;
+    // A base model that cannot be adapted fails before anything else is read.
+    base_file
         .training_set()
         .map_err(|err| anyhow::anyhow!("{}: {err}", base_reference.name))?;
     let base = Arc::new(base_file.model.clone());
     let teaching = teaching_demonstrations(&args.data, &base)?;
-    // Refused before any training, naming the file.
+    // Refused before any training or simulation, naming the file.
     for taught in &teaching {
         check_teaching_labels(&taught.demonstration)?;
     }
-    let demos: Vec<Demonstration> = teaching.iter().map(|t| t.demonstration.clone()).collect();
-    let params = base.params.clone();
     let bars = StageBars::default();
+    let held_out = held_out_set(&args, &base_file, &bars)?;
     let weights = args.weights();
-    let adapted = params.adapt(&base_set, &demos, weights, &|step, done, total| {
-        bars.update(step_name(step), done, total)
-    });
+    let progress = |stage: &str, done, total| bars.update(stage, done, total);
+    let adapted = adapt_model_file(
+        &base_file,
+        base_reference,
+        teaching,
+        weights,
+        held_out.as_ref(),
+        now_rfc3339(),
+        &progress,
+    );
     bars.finish();
     let adapted = adapted?;
-    let trained_seconds = started.elapsed().as_secs_f64();
-    for (taught, (windows, segments)) in teaching.iter().zip(&adapted.added) {
+    let seconds = started.elapsed().as_secs_f64();
+    let lineage = &adapted.file.lineage.adaptations;
+    let demonstrations = lineage.last().map_or(&[][..], |a| &a.demonstrations[..]);
+    for (taught, (windows, segments)) in demonstrations.iter().zip(&adapted.added) {
         println!(
             "  {}: {} samples, {windows} window and {segments} segment examples",
-            taught.added.file, taught.added.samples
+            taught.file, taught.samples
         );
     }
-    let model = Arc::new(adapted.model);
-    let check = check_held_out(&args, &base_file, &base, &model)?;
-    if let Some(check) = &check {
+    if let Some(check) = &adapted.check {
         println!(
             "held-out C ({}; {} files): before {:.4}, after {:.4} ({:+.4})",
             check.held_out,
@@ -281,42 +216,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
-    let mut lineage = base_file.lineage.clone();
-    lineage.adaptations.push(Adaptation {
-        base: base_reference,
-        demonstrations: teaching.into_iter().map(|t| t.added).collect(),
-        weights,
-        created: now_rfc3339(),
-        held_out: check,
-    });
-    let added = demos.len();
-    let trained_on = format!(
-        "{}; adapted with {added} demonstration{} (weights: {})",
-        base_file.trained_on,
-        if added == 1 { "" } else { "s" },
-        weights
+    let model = &adapted.file.model;
+    let (window_sv, segment_sv) = (
+        model.window.support_vectors(),
+        model.segment.support_vectors(),
     );
-    let window_sv = model.window.support_vectors();
-    let segment_sv = model.segment.support_vectors();
-    let model = Arc::try_unwrap(model).unwrap_or_else(|shared| (*shared).clone());
-    let file = ModelFile::with_training(model, trained_on, &adapted.training, lineage);
-    data::save_model_file(&args.out, &file)?;
+    data::save_model_file(&args.out, &adapted.file)?;
     println!(
-        "adapted with {added} demonstrations (weights: {weights}) in {trained_seconds:.1} s: window SVM {window_sv} \
-         support vectors, segment SVM {segment_sv}; wrote {}",
+        "adapted with {} demonstrations (weights: {weights}) in {seconds:.1} s: window SVM \
+         {window_sv} support vectors, segment SVM {segment_sv}; wrote {}",
+        demonstrations.len(),
         args.out.display()
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::rfc3339_utc;
-
-    #[test]
-    fn timestamps_are_rfc3339_utc() {
-        assert_eq!(rfc3339_utc(0), "1970-01-01T00:00:00Z");
-        assert_eq!(rfc3339_utc(951_782_400), "2000-02-29T00:00:00Z");
-        assert_eq!(rfc3339_utc(1_797_537_923), "2026-12-17T20:05:23Z");
-    }
 }

@@ -1,13 +1,12 @@
 //! `skillseg serve`: the live task representation in the browser (crate `skillseg-server`).
 
-use crate::commands::segment;
 use skillseg_server::guard::DEFAULT_IDLE_TIMEOUT;
+use skillseg_server::models::LoadedModel;
 use skillseg_server::{
     Guard, Replay, RustlsConfig, ServerConfig, SimulatedTask, SimulationRequest, StartSource, Token,
 };
 use std::net::SocketAddr;
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::time::Duration;
 
 /// Arguments of `skillseg serve`.
@@ -29,6 +28,10 @@ pub struct Args {
     /// Directory of the saved sessions (created if missing).
     #[arg(long, default_value = "skillseg-sessions")]
     pub sessions: PathBuf,
+    /// Directory of the models adapted from the page (and of those a new session can start
+    /// from); default `SESSIONS/models`.
+    #[arg(long, value_name = "DIR")]
+    pub models: Option<PathBuf>,
     #[command(flatten)]
     pub access: AccessArgs,
 }
@@ -119,6 +122,7 @@ pub fn live_demo(user: u32, rate: f64, addr: SocketAddr) -> anyhow::Result<()> {
         replay: None,
         speed: 1.0,
         sessions: PathBuf::from("skillseg-sessions"),
+        models: None,
         access: AccessArgs {
             idle_timeout: DEFAULT_IDLE_TIMEOUT.as_secs_f64(),
             ..AccessArgs::default()
@@ -135,12 +139,13 @@ pub fn live_demo(user: u32, rate: f64, addr: SocketAddr) -> anyhow::Result<()> {
 
 fn serve(args: Args, start: Option<StartSource>) -> anyhow::Result<()> {
     let (guard, tls) = args.access.resolve(args.addr)?;
-    let model = Arc::new(segment::model_for(args.model.as_ref(), None)?);
+    let (file, reference) = crate::commands::adapt::base_model_file(args.model.as_deref())?;
     skillseg_server::serve(ServerConfig {
         guard,
         tls,
         sessions: args.sessions,
-        model,
+        model: LoadedModel::base(file, reference),
+        models: args.models,
         start,
     })
     .map_err(anyhow::Error::msg)

@@ -2,7 +2,7 @@ use crate::progress::StageBars;
 use crate::{data, progress};
 use skillseg_core::Demonstration;
 use skillseg_recognize::{
-    Lineage, ModelFile, RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet,
+    Lineage, ModelFile, RecognizerModel, RecognizerParams, SearchMode, TrainingSet,
     WeightedTrainingSet,
 };
 use skillseg_svm::GridSearch;
@@ -58,14 +58,6 @@ pub struct Args {
     pub params: Option<PathBuf>,
 }
 
-/// The progress-bar name of a training step.
-pub fn step_name(step: TrainStep) -> &'static str {
-    match step {
-        TrainStep::Features => "features",
-        TrainStep::Svms => "SVMs",
-    }
-}
-
 /// Trains a recogniser with progress bars for each step; returns the model and the training
 /// set it was fitted on, which the model file keeps so the model can be adapted.
 pub fn train_with_progress(
@@ -73,7 +65,13 @@ pub fn train_with_progress(
     demos: &[Demonstration],
 ) -> anyhow::Result<(RecognizerModel, TrainingSet)> {
     let bars = StageBars::default();
-    let progress = |step, done, total| bars.update(step_name(step), done, total);
+    let progress = |step, done, total| {
+        bars.update(
+            skillseg_report::adaptation::train_step_name(step),
+            done,
+            total,
+        )
+    };
     let set = params.training_set(demos, &progress)?;
     let model = params.fit_set(&set, &progress)?;
     bars.finish();

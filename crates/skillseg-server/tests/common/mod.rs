@@ -8,7 +8,11 @@ use axum::body::Body;
 use axum::http::{Request, StatusCode, request};
 use http_body_util::BodyExt;
 use skillseg_core::Demonstration;
-use skillseg_recognize::{RecognizerModel, RecognizerParams};
+use skillseg_recognize::{
+    HeldOutSimulation, Lineage, ModelFile, ModelReference, RecognizerModel, RecognizerParams,
+    WeightedTrainingSet,
+};
+use skillseg_server::models::{LoadedModel, Models};
 use skillseg_server::routes::router;
 use skillseg_server::session::Hub;
 use skillseg_server::{Guard, Token};
@@ -27,35 +31,77 @@ fn simulation(users: u32, kinds: Vec<TaskKind>) -> SimParams {
     }
 }
 
-/// A model trained on simulated users 1 and 2, cached in the target directory across runs
-/// (training takes a while; a cache that no longer parses is retrained).
+/// A model file trained on simulated users 1 and 2, with its training set (so it can be
+/// adapted) and a held-out check of one recording (user 3's stamping task), cached in the
+/// target directory across runs (training takes a while; a cache that no longer parses is
+/// retrained).
+pub fn model_file() -> &'static ModelFile {
+    static FILE: OnceLock<ModelFile> = OnceLock::new();
+    FILE.get_or_init(|| {
+        let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
+            "server-test-model-file-{}.json",
+            env!("CARGO_PKG_VERSION")
+        ));
+        if let Ok(file) = skillseg_io::read_json::<ModelFile>(&cache) {
+            return file;
+        }
+        let params = simulation(
+            2,
+            vec![TaskKind::Batches, TaskKind::Stamping, TaskKind::Assembly],
+        );
+        let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
+            .unwrap()
+            .into_iter()
+            .map(|demo| demo.demonstration)
+            .collect();
+        let recognizer = RecognizerParams::default();
+        let set = recognizer.training_set(&demos, &|_, _, _| {}).unwrap();
+        let model = recognizer.fit_set(&set, &|_, _, _| {}).unwrap();
+        let lineage = Lineage {
+            held_out: Some(HeldOutSimulation {
+                seed: 7,
+                rate_hz: 50.0,
+                users: vec![3],
+                kinds: vec!["stamping".to_owned()],
+            }),
+            adaptations: Vec::new(),
+        };
+        let file = ModelFile::with_training(
+            model,
+            "test model: simulated users 1 and 2, seed 7".to_owned(),
+            &WeightedTrainingSet::new(&set),
+            lineage,
+        );
+        skillseg_io::write_json(&cache, &file).unwrap();
+        file
+    })
+}
+
+/// The recogniser of [`model_file`].
 pub fn model() -> Arc<RecognizerModel> {
     static MODEL: OnceLock<Arc<RecognizerModel>> = OnceLock::new();
     MODEL
-        .get_or_init(|| {
-            let cache = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!(
-                "server-test-model-{}.json",
-                env!("CARGO_PKG_VERSION")
-            ));
-            if let Ok(model) = skillseg_io::read_json::<RecognizerModel>(&cache) {
-                return Arc::new(model);
-            }
-            let params = simulation(
-                2,
-                vec![TaskKind::Batches, TaskKind::Stamping, TaskKind::Assembly],
-            );
-            let demos: Vec<_> = skillseg_sim::simulate(&params, &|_, _| {})
-                .unwrap()
-                .into_iter()
-                .map(|demo| demo.demonstration)
-                .collect();
-            let model = RecognizerParams::default()
-                .fit(&demos, &|_, _, _| {})
-                .unwrap();
-            skillseg_io::write_json(&cache, &model).unwrap();
-            Arc::new(model)
-        })
+        .get_or_init(|| Arc::new(model_file().model.clone()))
         .clone()
+}
+
+/// [`model_file`] as a server's base model.
+pub fn base_model() -> LoadedModel {
+    LoadedModel::base(
+        model_file().clone(),
+        ModelReference {
+            name: "test-model.json".to_owned(),
+            sha256: "0".repeat(64),
+        },
+    )
+}
+
+/// A hub over `directory` whose base model can be adapted, its models in `models`.
+pub fn adaptable_hub(directory: &Path, models: &Path) -> Arc<Hub> {
+    Arc::new(Hub::with_models(
+        directory.to_owned(),
+        Models::new(models.to_owned(), base_model()),
+    ))
 }
 
 /// The stamping task of user 3, whom the model never saw (instructed strategy: pick, three
