@@ -16,6 +16,7 @@ let timelineSource = "segmentation";
 let douglasPeucker = null; // the last time-line fetched from the server: { take, accepted, at, data }
 let douglasPeuckerLoading = false;
 let drawPending = false;
+let models = []; // the base model and the models directory's, with their lineage
 
 async function api(path, options = {}) {
   const response = await fetch(path, options);
@@ -85,7 +86,8 @@ async function openSession(id) {
 }
 
 async function newSession() {
-  const created = await jsonPost("/api/sessions", {});
+  const model = $("new-model").value;
+  const created = await jsonPost("/api/sessions", model ? { model } : {});
   await openSession(created.id);
   return created.id;
 }
@@ -94,11 +96,78 @@ async function start() {
   const info = await api("/api/info");
   skills = info.skills.map((s) => s.name);
   info.skills.forEach((s) => (colors[s.name] = s.color));
+  await refreshModels();
   const wanted = location.hash.slice(1);
   const list = await refreshSessionList();
   if (wanted && list.some((s) => s.id === wanted)) await openSession(wanted);
   else if (list.length) await openSession(list[0].id);
   else await newSession();
+}
+
+// ---- models ------------------------------------------------------------------------------
+
+async function refreshModels() {
+  models = (await api("/api/models")).models;
+  for (const id of ["new-model", "model-choice"]) {
+    const select = $(id);
+    const kept = select.value;
+    select.replaceChildren(
+      ...models.map((m) => {
+        const option = document.createElement("option");
+        option.value = m.name;
+        option.textContent = m.base ? `base (${m.trained_on.split(";")[0]})` : m.name;
+        return option;
+      }),
+    );
+    if (models.some((m) => m.name === kept)) select.value = kept;
+  }
+  scheduleDraw();
+}
+
+/// One line of a model's history: what it was adapted from, with what, and the held-out check.
+function lineageText(model) {
+  const adaptations = model.lineage.adaptations || [];
+  if (!adaptations.length) return model.base ? `(${model.trained_on})` : "";
+  const steps = adaptations.map((a) => {
+    const demos = a.demonstrations.map((d) => `${d.file} (${d.samples} samples)`).join(", ");
+    const check = a.held_out ? `, held-out C ${a.held_out.before.toFixed(4)} → ${a.held_out.after.toFixed(4)}` : "";
+    return `from ${a.base.name} with ${demos} on ${a.created}${check}`;
+  });
+  return `(adapted ${steps.join("; then ")})`;
+}
+
+function drawModel() {
+  const name = session ? session.model : null;
+  $("model-name").textContent = name || "–";
+  const model = models.find((m) => m.name === name);
+  $("model-lineage").textContent = model ? lineageText(model) : "";
+  const adapt = session && session.adapt;
+  const running = Boolean(adapt && adapt.running);
+  $("adapt").disabled = !session || running || session.live_take != null;
+  $("switch-model").disabled = !session || running || session.live_take != null;
+  const status = $("adapt-status");
+  status.classList.toggle("harmful", Boolean(adapt && adapt.harmful));
+  status.textContent = adapt ? adaptText(adapt) : "";
+  const notice = $("notice");
+  notice.hidden = !(session && session.notice);
+  notice.textContent = (session && session.notice) || "";
+}
+
+function adaptText(adapt) {
+  if (adapt.running) {
+    const steps = adapt.total ? ` ${adapt.done}/${adapt.total}` : "";
+    return `adapting ${adapt.base} from ${adapt.corrections} corrections (${adapt.demonstrations} labelled stretches): ${adapt.stage}${steps}…`;
+  }
+  if (adapt.error) return `adapting failed: ${adapt.error}`;
+  let text = `adapted ${adapt.base} into ${adapt.model}`;
+  if (adapt.check) {
+    const c = adapt.check;
+    text += `; held-out C (${c.held_out}, ${c.files} recordings): before ${c.before.toFixed(4)}, after ${c.after.toFixed(4)}`;
+    if (adapt.harmful) text += ` — warning: C dropped by more than 0.01, the adaptation may break what worked; check the corrections or switch back`;
+  } else if (adapt.unchecked) {
+    text += `; not checked on held-out data: ${adapt.unchecked}`;
+  }
+  return text;
 }
 
 // ---- pushes ------------------------------------------------------------------------------
@@ -126,6 +195,10 @@ function receive(message) {
     if (ended) refreshSessionList(session.id).catch(showError);
   } else if (message.type === "program") {
     Object.assign(session, message.state);
+  } else if (message.type === "adapt") {
+    const finished = session.adapt && session.adapt.running && !message.adapt.running;
+    session.adapt = message.adapt;
+    if (finished) refreshModels().catch(showError);
   }
   scheduleDraw();
 }
@@ -175,6 +248,7 @@ function draw() {
   drawTimeline(shown, range);
   drawPlots(shown, range);
   drawProgram();
+  drawModel();
 }
 
 function drawStatus() {
@@ -552,6 +626,19 @@ $("replay").onclick = () =>
     });
   });
 $("stop").onclick = () => action(() => jsonPost(`/api/sessions/${session.id}/stop`));
+$("adapt").onclick = () =>
+  action(async () => {
+    const answer = await jsonPost(`/api/sessions/${session.id}/adapt`, { held_out: $("held-out").value });
+    session.adapt = answer.adapt;
+    scheduleDraw();
+  });
+$("switch-model").onclick = () =>
+  action(async () => {
+    const model = $("model-choice").value;
+    if (session.can_undo && !confirm(`Recognising the takes with ${model} resets the edit log. Switch?`)) return;
+    Object.assign(session, await jsonPost(`/api/sessions/${session.id}/model`, { model }));
+    scheduleDraw();
+  });
 $("undo").onclick = () => edit({ op: "undo" });
 $("redo").onclick = () => edit({ op: "redo" });
 for (const radio of document.querySelectorAll("input[name=representation]")) {

@@ -5,11 +5,12 @@
 //   SKILLSEG_CSV        a stamping demonstration to replay through the page's upload
 //   SKILLSEG_EXPECTED   its skill sequence, comma-separated
 //   SKILLSEG_ARTIFACTS  where the screenshots go
+// Last it relabels every press of a new session as contour, adapts the model and checks the
+// re-recognised take; it prints `ADAPTED <session> <model>` for after_restart.mjs.
 import assert from "node:assert/strict";
 import fs from "node:fs";
-import os from "node:os";
 import path from "node:path";
-import { chromium } from "playwright-core";
+import { launch } from "./browser.mjs";
 
 const env = (name) => {
   const value = process.env[name];
@@ -25,22 +26,7 @@ const artifacts = env("SKILLSEG_ARTIFACTS");
 fs.mkdirSync(artifacts, { recursive: true });
 const GRIPPER = new Set(["pick", "place", "open_gripper", "close_gripper"]);
 
-const userDataDir = fs.mkdtempSync(path.join(os.tmpdir(), "skillseg-chromium-"));
-const context = await chromium.launchPersistentContext(userDataDir, {
-  executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
-  headless: true,
-  viewport: { width: 1200, height: 900 },
-  args: [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-  ],
-});
+const { context, userDataDir } = await launch();
 const step = (text) => console.log(`e2e: ${text}`);
 try {
   const page = context.pages()[0] || (await context.newPage());
@@ -207,6 +193,47 @@ try {
   assert.deepEqual(after, unchanged, "the other origin changed something");
   const untouched = await authorized(`/api/sessions/${empty}`);
   assert.deepEqual(untouched.body.takes, [], "recorded into the empty session");
+
+  step("correct a new session, adapt the model, see the take recognised with it");
+  await page.selectOption("#new-model", "base");
+  await page.click("#new-session");
+  await page.waitForFunction(() => document.getElementById("status").textContent.includes("no recording"));
+  await page.selectOption("#speed", "20");
+  await page.setInputFiles("#replay-file", csv);
+  await page.click("#replay");
+  await page.waitForFunction(
+    (n) => document.getElementById("status").textContent.includes("finished") &&
+      [...document.querySelectorAll("tr.segment")].filter((r) => r.dataset.stage === "final").length === n,
+    expected.length,
+    { timeout: 60_000 },
+  );
+  assert.equal(await page.textContent("#model-name"), "base");
+  const corrected = expected.map((label) => (label === "press" ? "contour" : label));
+  for (const [i, label] of expected.entries()) {
+    if (label !== "press") continue;
+    await page.selectOption(`tr.segment[data-position="${i}"] select.relabel`, "contour");
+    await page.waitForFunction((i) => document.querySelector(`tr.segment[data-position="${i}"]`).dataset.label === "contour", i);
+  }
+  const adaptedSession = await page.evaluate(() => location.hash.slice(1));
+  await page.selectOption("#held-out", "quick");
+  await page.click("#adapt");
+  await page.waitForFunction(() => document.getElementById("adapt-status").textContent.startsWith("adapting"));
+  await page.waitForFunction(() => document.getElementById("adapt-status").textContent.startsWith("adapted"), null, { timeout: 120_000 });
+  const status = await page.textContent("#adapt-status");
+  step(status);
+  assert.match(status, /held-out C .*before \d\.\d{4}, after \d\.\d{4}/);
+  const model = `${adaptedSession}-1`;
+  await page.waitForFunction((model) => document.getElementById("model-name").textContent === model, model);
+  await page.waitForFunction(
+    (corrected) => JSON.stringify([...document.querySelectorAll("tr.segment")].map((r) => r.dataset.label)) === JSON.stringify(corrected),
+    corrected,
+  );
+  assert.match(await page.textContent("#notice"), /edit log starts afresh/);
+  assert.ok(await page.isDisabled("#undo"), "the edit log was reset");
+  assert.match(await page.textContent("#model-lineage"), new RegExp(`from test-model.json with ${adaptedSession}/take-0`));
+  assert.ok((await page.$$eval("#new-model option", (all) => all.map((o) => o.value))).includes(model));
+  await page.screenshot({ path: path.join(artifacts, "adapted.png"), fullPage: true });
+  console.log(`ADAPTED ${adaptedSession} ${model}`);
 
   assert.deepEqual(errors, [], "errors in the page");
   step(`ok; screenshots in ${artifacts}`);

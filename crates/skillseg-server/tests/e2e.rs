@@ -56,24 +56,7 @@ fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
     let artifacts = Path::new(env!("CARGO_TARGET_TMPDIR")).join("e2e-artifacts");
 
     let runtime = tokio::runtime::Runtime::new().unwrap();
-    let guard = Guard::new(
-        "127.0.0.1:0".parse().unwrap(),
-        Some(Token::generate().unwrap()),
-    )
-    .unwrap();
-    let server = runtime
-        .block_on(Server::bind(ServerConfig {
-            guard,
-            tls: None,
-            sessions: directory.join("sessions"),
-            model: base_model(),
-            models: None,
-            start: None,
-        }))
-        .unwrap();
-    // What `skillseg serve` prints after "skillseg live UI: ".
-    let url = server.url().to_owned();
-    runtime.spawn(server.run(std::future::pending()));
+    let (url, stop, served) = start_server(&runtime, &directory);
 
     // The other origin: same host, another port, so the browser even sends it the cookie
     // (same site); only the server's checks stand in the way.
@@ -108,4 +91,65 @@ fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
         String::from_utf8_lossy(&output.stderr)
     );
     assert!(artifacts.join("final.png").is_file());
+
+    // A restart keeps the adapted model of the session and its lineage.
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    let adapted = stdout
+        .lines()
+        .find_map(|line| line.strip_prefix("ADAPTED "))
+        .expect("live_ui.mjs names the adapted session and model");
+    let (session, model) = adapted.split_once(' ').unwrap();
+    stop.send(()).unwrap();
+    runtime.block_on(served).unwrap().unwrap();
+    let (url, _stop, _served) = start_server(&runtime, &directory);
+    let output = Command::new("node")
+        .arg("after_restart.mjs")
+        .current_dir(&e2e)
+        .env("SKILLSEG_URL", &url)
+        .env("SKILLSEG_SESSION", session)
+        .env("SKILLSEG_MODEL", model)
+        .env("SKILLSEG_ARTIFACTS", &artifacts)
+        .output()
+        .unwrap();
+    println!("{}", String::from_utf8_lossy(&output.stdout));
+    assert!(
+        output.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+}
+
+/// Binds a server over the sessions (and the default models directory) of `directory` with a
+/// new token and serves it on `runtime` until the sender is used; returns the URL it prints.
+fn start_server(
+    runtime: &tokio::runtime::Runtime,
+    directory: &Path,
+) -> (
+    String,
+    tokio::sync::oneshot::Sender<()>,
+    tokio::task::JoinHandle<Result<(), String>>,
+) {
+    let guard = Guard::new(
+        "127.0.0.1:0".parse().unwrap(),
+        Some(Token::generate().unwrap()),
+    )
+    .unwrap();
+    let server = runtime
+        .block_on(Server::bind(ServerConfig {
+            guard,
+            tls: None,
+            sessions: directory.join("sessions"),
+            model: base_model(),
+            models: None,
+            start: None,
+        }))
+        .unwrap();
+    // What `skillseg serve` prints after "skillseg live UI: ".
+    let url = server.url().to_owned();
+    let (stop, stopped) = tokio::sync::oneshot::channel();
+    let served = runtime.spawn(server.run(async {
+        let _ = stopped.await;
+    }));
+    (url, stop, served)
 }
