@@ -84,6 +84,10 @@ pub fn start(
 ) -> Result<(), SessionError> {
     if let Some(name) = &request.name {
         crate::models::validate_name(name)?;
+        // Checked again when the file is written; refused here so the page hears it at once.
+        if hub.models.taken(name) {
+            return Err(ModelError::Exists(name.clone()).into());
+        }
     }
     let base = handle.model();
     if base.file.training.is_none() {

@@ -211,6 +211,11 @@ impl Models {
             .collect()
     }
 
+    /// Whether `name` is the base model's or a file's in the models directory.
+    pub fn taken(&self, name: &str) -> bool {
+        name == BASE_MODEL || self.path(name).exists()
+    }
+
     /// Writes `file` atomically as a new model: `name` if given (refused if it exists), else
     /// the first free `PREFIX-N`. Never overwrites. Returns it loaded.
     pub fn add(
@@ -220,7 +225,7 @@ impl Models {
         file: ModelFile,
     ) -> Result<Arc<LoadedModel>, ModelError> {
         let _writing = self.writing.lock().unwrap_or_else(|p| p.into_inner());
-        let taken = |name: &str| name == BASE_MODEL || self.path(name).exists();
+        let taken = |name: &str| self.taken(name);
         let name = match name {
             Some(name) => {
                 validate_name(name)?;
