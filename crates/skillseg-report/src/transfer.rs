@@ -176,7 +176,7 @@ pub fn transfer_section(
         header.extend(recall_headers.iter().map(String::as_str));
         let _ = writeln!(
             md,
-            "### Leave one {} out (combined recogniser)\n\n{}\nOn the held-out {0}s, \
+            "### Leave one {} out (combined recogniser)\n\n{}\nOn the held-out data, \
              combined: {}.\n",
             inputs.group_name,
             markdown(&header, &rows),
