@@ -64,6 +64,8 @@ pub fn model_file() -> &'static ModelFile {
                 rate_hz: 50.0,
                 users: vec![3],
                 kinds: vec!["stamping".to_owned()],
+                // The bench, as `simulation` simulates it.
+                families: vec!["bench".to_owned()],
             }),
             adaptations: Vec::new(),
         };
