@@ -12,7 +12,8 @@ use skillseg_core::nalgebra::{Quaternion, UnitQuaternion, Vector3};
 pub struct DerivedSample {
     /// Time of the sample, seconds.
     pub time: f64,
-    /// Sensor frame origin in the base frame, metres.
+    /// Sensor frame origin in the base frame, metres, made continuous: a step between two
+    /// input samples faster than [`MAX_TEACHING_SPEED`] is removed (see [`KinematicsTracker`]).
     pub position: Vector3<f64>,
     /// Linear velocity `v` in the base frame, m/s (backward difference).
     pub velocity: Vector3<f64>,
@@ -51,6 +52,14 @@ pub struct DerivedSample {
 ///   gives no spike and every step takes the shortest way round (steps below π).
 /// - `f_base = R_k f`, `τ_base = R_k τ` with `R_k` the sensor orientation of sample `k`.
 ///
+/// # Position discontinuities
+/// A step between two consecutive input samples (on the grid or not) that would take more than
+/// [`MAX_TEACHING_SPEED`] is not motion but a discontinuity of the recorded position: a frame
+/// or offset change in the recorder, or a converter joining two logs. The step is replaced by
+/// the motion of the step before it, and every later position is shifted by the difference,
+/// so velocities, distances and depths stay those of the arm. Without this, one 5 cm jump in
+/// 5 ms reads as an 11 m/s spike and a 5 cm insertion that never happened.
+///
 /// Odd but valid input: the first sample (or the first after [`KinematicsTracker::reset`]) has
 /// `v = ω = 0`. A step `Δt ≤ 0` (repeated timestamp) or a non-finite step keeps the previous
 /// velocities instead of dividing by zero. An orientation of zero or non-finite norm keeps the
@@ -72,6 +81,8 @@ pub struct DerivedSample {
 #[derive(Clone, Debug, Default)]
 pub struct KinematicsTracker {
     previous: Option<Previous>,
+    /// The positions as recorded, made continuous.
+    continuity: PositionContinuity,
     grid: Option<Grid>,
     /// Time of the latest sample pushed, on the grid or not.
     last_time: Option<f64>,
@@ -117,6 +128,40 @@ impl SamplePeriod {
                 None
             }
         }
+    }
+}
+
+/// Speed no arm reaches under a teacher's hand, m/s: people guide arms at well under 1.5 m/s
+/// and collaborative arms cap Cartesian speed near 2 m/s (Franka: 1.7 m/s). Faster steps
+/// between samples are discontinuities of the position signal (see [`KinematicsTracker`]).
+pub const MAX_TEACHING_SPEED: f64 = 3.0;
+
+/// Removes position steps faster than [`MAX_TEACHING_SPEED`] from a stream of positions.
+#[derive(Clone, Copy, Debug, Default)]
+struct PositionContinuity {
+    /// The latest position as recorded.
+    last_recorded: Option<Vector3<f64>>,
+    /// What is subtracted from recorded positions: the sum of the removed steps.
+    offset: Vector3<f64>,
+    /// Velocity of the latest plausible step, which stands in for a removed one.
+    velocity: Vector3<f64>,
+}
+
+impl PositionContinuity {
+    /// The continuous position of a sample recorded at `recorded`, `step` seconds after the
+    /// one before.
+    fn push(&mut self, recorded: Vector3<f64>, step: f64) -> Vector3<f64> {
+        if let Some(last) = self.last_recorded.replace(recorded) {
+            let moved = recorded - last;
+            if step > 0.0 && step.is_finite() && moved.iter().all(|x| x.is_finite()) {
+                if moved.norm() > MAX_TEACHING_SPEED * step {
+                    self.offset += moved - self.velocity * step;
+                } else {
+                    self.velocity = moved / step;
+                }
+            }
+        }
+        recorded - self.offset
     }
 }
 
@@ -205,6 +250,7 @@ impl KinematicsTracker {
     /// sample.
     pub fn reset(&mut self) {
         self.previous = None;
+        self.continuity = PositionContinuity::default();
         self.last_time = None;
         self.held = None;
         if let Some(grid) = &mut self.grid {
@@ -224,6 +270,7 @@ impl KinematicsTracker {
             .last_time
             .replace(sample.time)
             .map_or(0.0, |t| sample.time - t);
+        let position = self.continuity.push(sample.position, step);
         let on_grid = match &mut self.grid {
             None => true,
             Some(grid) => grid.admits(sample.time, step),
@@ -246,7 +293,7 @@ impl KinematicsTracker {
                 let dt = sample.time - previous.time;
                 if dt > 0.0 && dt.is_finite() {
                     (
-                        (sample.position - previous.position) / dt,
+                        (position - previous.position) / dt,
                         rotation_vector(rotation * previous.rotation.inverse()) / dt,
                     )
                 } else {
@@ -257,7 +304,7 @@ impl KinematicsTracker {
 
         self.previous = Some(Previous {
             time: sample.time,
-            position: sample.position,
+            position,
             rotation,
             velocity,
             angular_velocity,
@@ -267,7 +314,7 @@ impl KinematicsTracker {
         let torque_base = rotation * sample.torque;
         let derived = DerivedSample {
             time: sample.time,
-            position: sample.position,
+            position,
             velocity,
             angular_velocity,
             force_base,
@@ -353,6 +400,54 @@ mod tests {
             assert!((d.speed - velocity.norm()).abs() < 1e-9);
             assert_eq!(d.angular_speed, 0.0);
         }
+    }
+
+    /// A recorder that shifts its position frame mid-stream (HIRO's converted trials jump
+    /// 5.6 cm in 5 ms at contact) must not read as motion, at any rate and on the grid.
+    #[test]
+    fn a_position_jump_is_removed_and_real_fast_motion_kept() {
+        let velocity = Vector3::new(0.08, 0.0, -0.02);
+        let jump = Vector3::new(-0.007, -0.002, 0.055);
+        for (rate_hz, tracker) in [
+            (200.0, KinematicsTracker::new()),
+            (1000.0, KinematicsTracker::on_grid(50.0)),
+        ] {
+            let samples: Vec<Sample> = (0..400)
+                .map(|k| {
+                    let t = k as f64 / rate_hz;
+                    let shift = if k >= 150 { jump } else { Vector3::zeros() };
+                    sample(t, velocity * t + shift, Quaternion::identity())
+                })
+                .collect();
+            let derived = tracker.derive(&samples);
+            let on_grid = derived
+                .iter()
+                .zip(&samples)
+                .skip(1)
+                .filter(|(d, _)| d.on_grid);
+            for (d, s) in on_grid {
+                assert!((d.velocity - velocity).norm() < 1e-9, "{rate_hz} Hz: {d:?}");
+                let continuous = velocity * s.time;
+                assert!(
+                    (d.position - continuous).norm() < 1e-9,
+                    "{rate_hz} Hz: {d:?}"
+                );
+            }
+        }
+        // 2.5 m/s is fast for a hand-guided arm, but possible: it stays motion.
+        let fast = Vector3::new(2.5, 0.0, 0.0);
+        let samples: Vec<Sample> = (0..50)
+            .map(|k| {
+                sample(
+                    k as f64 * 0.02,
+                    fast * (k as f64 * 0.02),
+                    Quaternion::identity(),
+                )
+            })
+            .collect();
+        let derived = KinematicsTracker::new().derive(&samples);
+        assert!((derived[49].position - samples[49].position).norm() < 1e-12);
+        assert!((derived[49].velocity - fast).norm() < 1e-9);
     }
 
     #[test]

@@ -130,6 +130,6 @@ pub use feature_set::{FeatureGroup, FeatureSet};
 pub use features::{
     DESIGN_RATE_HZ, FEATURE_COUNT, FEATURE_NAMES, PAPER_FEATURE_COUNT, segment_features,
 };
-pub use kinematics::{DerivedSample, KinematicsTracker, SamplePeriod};
+pub use kinematics::{DerivedSample, KinematicsTracker, MAX_TEACHING_SPEED, SamplePeriod};
 pub use scaler::{Scaler, ScalerError, StandardScaler};
 pub use window::{SlidingWindow, WindowConfig, WindowConfigError};

@@ -59,15 +59,26 @@ pub struct ClassifierScorer<'a> {
 
 impl SegmentScorer for ClassifierScorer<'_> {
     fn class_scores(&mut self, range: Range<usize>, out: &mut [f64; CLASSES]) {
+        let features = self.features(range);
+        self.scores_of(&features, out);
+    }
+}
+
+impl ClassifierScorer<'_> {
+    fn features(&self, range: Range<usize>) -> [f64; FEATURE_COUNT] {
         let mut features = [0.0; FEATURE_COUNT];
         segment_features(self.stretch.slice(range), &mut features);
+        features
+    }
+
+    fn scores_of(&mut self, features: &[f64; FEATURE_COUNT], out: &mut [f64; CLASSES]) {
         let floor = match self.kind {
             ScoreKind::Decision => -1.0,
             ScoreKind::Probability => 0.0,
         };
         if self
             .classifier
-            .scores(self.workspace, &features, self.kind, out)
+            .scores(self.workspace, features, self.kind, out)
             .is_err()
         {
             out.fill(floor);
@@ -77,34 +88,24 @@ impl SegmentScorer for ClassifierScorer<'_> {
             *score = floor;
         }
     }
-}
 
-impl ClassifierScorer<'_> {
-    /// How far the range's features lie from the training data (see
-    /// [`SkillClassifier::novelty`]); `None` if the classifier has no novelty measure.
-    pub fn novelty(&mut self, range: Range<usize>) -> Option<f64> {
-        let mut features = [0.0; FEATURE_COUNT];
-        segment_features(self.stretch.slice(range), &mut features);
-        self.classifier.novelty(self.workspace, &features)
+    /// The best `count` labels of a range with their scores, best first, and how far its
+    /// features lie from the training data (see [`SkillClassifier::novelty`]; `None` if the
+    /// classifier has no novelty measure), from one computation of the features.
+    pub fn assess(&mut self, range: Range<usize>, count: usize) -> (Vec<LabelScore>, Option<f64>) {
+        let features = self.features(range);
+        let mut scores = [0.0; CLASSES];
+        self.scores_of(&features, &mut scores);
+        let mut ranked: Vec<LabelScore> = Skill::CLASSIFIED
+            .iter()
+            .zip(scores)
+            .map(|(&label, score)| LabelScore { label, score })
+            .collect();
+        ranked.sort_by(|a, b| b.score.total_cmp(&a.score));
+        ranked.truncate(count);
+        let novelty = self.classifier.novelty(self.workspace, &features);
+        (ranked, novelty)
     }
-}
-
-/// The best few labels of a range with their scores, best first.
-pub fn top_scores(
-    scorer: &mut ClassifierScorer<'_>,
-    range: Range<usize>,
-    count: usize,
-) -> Vec<LabelScore> {
-    let mut scores = [0.0; CLASSES];
-    scorer.class_scores(range, &mut scores);
-    let mut ranked: Vec<LabelScore> = Skill::CLASSIFIED
-        .iter()
-        .zip(scores)
-        .map(|(&label, score)| LabelScore { label, score })
-        .collect();
-    ranked.sort_by(|a, b| b.score.total_cmp(&a.score));
-    ranked.truncate(count);
-    ranked
 }
 
 /// Seconds of symbolic contact, and of quiet free motion, in any range of a region, from
@@ -115,6 +116,8 @@ struct SymbolicEvidence {
     start: usize,
     /// Cumulative `[contact, quiet free]` seconds.
     cumulative: Vec<[f64; 2]>,
+    /// Whether each sample of the region is in symbolic contact.
+    in_contact: Vec<bool>,
 }
 
 impl SymbolicEvidence {
@@ -135,7 +138,7 @@ impl SymbolicEvidence {
         let mut cumulative = Vec::with_capacity(region.len() + 1);
         let mut total = [0.0; 2];
         cumulative.push(total);
-        for (offset, contact) in in_contact.into_iter().enumerate() {
+        for (offset, &contact) in in_contact.iter().enumerate() {
             let index = region.start + offset;
             let step = stretch.time(index + 1) - stretch.time(index);
             if contact {
@@ -149,7 +152,21 @@ impl SymbolicEvidence {
         SymbolicEvidence {
             start: region.start,
             cumulative,
+            in_contact,
         }
+    }
+
+    /// How many ends of `range` fall inside one unbroken symbolic contact (the samples on both
+    /// sides of the boundary in contact); the region's own ends never do.
+    fn ends_inside_contact(&self, range: Range<usize>) -> usize {
+        let inside = |boundary: usize| {
+            let offset = boundary - self.start;
+            offset > 0
+                && offset < self.in_contact.len()
+                && self.in_contact[offset - 1]
+                && self.in_contact[offset]
+        };
+        usize::from(inside(range.start)) + usize::from(inside(range.end))
     }
 
     /// Seconds of `[contact, quiet free motion]` in `range`.
@@ -192,24 +209,25 @@ pub fn combine_region(
         symbolic,
         model.params.symbolic.onset_level,
     );
-    let disagreement = match mode {
+    let (disagreement, contact_change) = match mode {
         SearchMode::Exact {
             symbolic_disagreement,
+            contact_change_penalty,
             ..
-        } => symbolic_disagreement,
-        SearchMode::Paper => 0.0,
+        } => (symbolic_disagreement, contact_change_penalty),
+        SearchMode::Paper => (0.0, 0.0),
     };
     // Free motion counts against a contact skill as far as the wrench sat at its baseline: a
     // wrench between the onset band and the threshold may be a light contact.
     let log_prior = |range: Range<usize>| {
-        let [contact, quiet_free] = evidence.seconds(range);
+        let [contact, quiet_free] = evidence.seconds(range.clone());
+        let change = 0.5 * contact_change * evidence.ends_inside_contact(range) as f64;
         std::array::from_fn(|k| {
-            let against = if Skill::CLASSIFIED[k] == Skill::Move {
-                contact
+            if Skill::CLASSIFIED[k] == Skill::Move {
+                -disagreement * contact
             } else {
-                quiet_free
-            };
-            -disagreement * against
+                -disagreement * quiet_free - change
+            }
         })
     };
     let scored = score_candidates(&pool, &mut scorer, &value, &duration, &log_prior);
@@ -274,5 +292,27 @@ mod tests {
         assert!(close(evidence.seconds(104..106), [0.0, 0.0]));
         assert!(close(evidence.seconds(106..110), [0.4, 0.0]));
         assert!(close(evidence.seconds(100..110), [0.4, 0.3]));
+    }
+
+    #[test]
+    fn only_boundaries_within_one_unbroken_contact_count_as_a_change_inside_it() {
+        let derived: Vec<DerivedSample> = (0..12).map(|k| derived_at(k as f64 * 0.1)).collect();
+        let levels = [0.0; 12];
+        let stretch = Stretch {
+            base: 100,
+            derived: &derived,
+            contact_levels: &levels,
+            end_time: 1.2,
+        };
+        let symbolic = runs(&[(Skill::Move, 100, 103), (Skill::Contact, 103, 112)]);
+        let evidence = SymbolicEvidence::new(stretch, 100..112, &symbolic, 0.2);
+        // At the onset, at the region's end and in free motion: no change inside a contact.
+        assert_eq!(evidence.ends_inside_contact(103..112), 0);
+        assert_eq!(evidence.ends_inside_contact(100..103), 0);
+        assert_eq!(evidence.ends_inside_contact(101..102), 0);
+        // A split of the contact at 107: each side has one end inside it.
+        assert_eq!(evidence.ends_inside_contact(103..107), 1);
+        assert_eq!(evidence.ends_inside_contact(107..112), 1);
+        assert_eq!(evidence.ends_inside_contact(105..108), 2);
     }
 }

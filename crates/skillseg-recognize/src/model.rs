@@ -36,6 +36,15 @@ pub enum SearchMode {
         symbolic_disagreement: f64,
         /// Longest run of same-source segments joined into one pool candidate.
         max_concatenated: usize,
+        /// Cost, in nats, of changing from one contact skill to another inside one unbroken
+        /// symbolic contact. Each contact-skill segment pays half of it for every end it has
+        /// inside such a contact. Taught skills are separated by a release of contact (no
+        /// simulated teacher, nor the real recordings, moves from one contact skill to the
+        /// next without one), while a long contact that changes character half-way (an
+        /// insertion that first slides along the part) otherwise splits into two skills on
+        /// duration-weighted evidence. Model files written before it existed load with 0.
+        #[serde(default)]
+        contact_change_penalty: f64,
     },
 }
 
@@ -45,6 +54,7 @@ impl SearchMode {
         segment_penalty: 0.5,
         symbolic_disagreement: 2.0,
         max_concatenated: 4,
+        contact_change_penalty: 50.0,
     };
 
     /// The pool construction this mode uses.
@@ -292,8 +302,12 @@ impl RecognizerParams {
             segment_penalty,
             symbolic_disagreement,
             max_concatenated,
+            contact_change_penalty,
         } = self.mode
         {
+            if !(contact_change_penalty >= 0.0 && contact_change_penalty.is_finite()) {
+                return bad(format!("contact_change_penalty = {contact_change_penalty}"));
+            }
             if !(segment_penalty >= 0.0 && segment_penalty.is_finite()) {
                 return bad(format!("segment_penalty = {segment_penalty}"));
             }

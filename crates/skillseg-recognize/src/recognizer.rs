@@ -7,7 +7,7 @@
 //! recogniser, so the two cannot disagree.
 
 use crate::classifier::ClassifierWorkspace;
-use crate::combine::{ClassifierScorer, Stretch, combine_region, top_scores};
+use crate::combine::{ClassifierScorer, Stretch, combine_region};
 use crate::model::RecognizerModel;
 use crate::pool::free_regions;
 use crate::task::{Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, skill_parameters};
@@ -191,10 +191,10 @@ fn task_segments(
         .map(|run| {
             let local = run.range.start - stretch.base..run.range.end - stretch.base;
             let end = stretch.time(run.range.end);
-            let novelty = if run.label.is_gripper() {
-                None
+            let (scores, novelty) = if run.label.is_gripper() {
+                (Vec::new(), None)
             } else {
-                scorer.novelty(run.range.clone())
+                scorer.assess(run.range.clone(), TOP_SCORES)
             };
             TaskSegment {
                 label: run.label,
@@ -203,11 +203,7 @@ fn task_segments(
                 start_index: run.range.start,
                 end_index: run.range.end,
                 stage,
-                scores: if run.label.is_gripper() {
-                    Vec::new()
-                } else {
-                    top_scores(&mut scorer, run.range.clone(), TOP_SCORES)
-                },
+                scores,
                 novelty,
                 uncertain: novelty.is_some_and(|n| n > 1.0),
                 parameters: skill_parameters(&samples[local], end),

@@ -21,8 +21,8 @@ use skillseg_eval::{
 };
 use skillseg_plot::{BandRow, FigureOptions, demonstration_figure};
 use skillseg_recognize::{
-    FeatureSet, RecognizerModel, RecognizerParams, SearchMode, TrainStep, TrainingSet,
-    WeightedTrainingSet,
+    FeatureSet, MAX_TEACHING_SPEED, RecognizerModel, RecognizerParams, SearchMode, TrainStep,
+    TrainingSet, WeightedTrainingSet,
 };
 use skillseg_sim::{SetupFamily, SimParams, SimulatedDemo, TaskKind};
 use std::fmt::Write as _;
@@ -269,14 +269,16 @@ pub(crate) fn simulate_some_users(
         .collect()
 }
 
-/// Trains a model; also returns its training set, which the k-shot curve adapts.
-fn train(
-    choice: ModelChoice,
+/// Trains a model with `params`, reporting progress under `name`; also returns its training
+/// set, which the k-shot curve adapts.
+pub(crate) fn train(
+    name: &str,
+    params: &RecognizerParams,
     demos: &[Demonstration],
     progress: Progress<'_>,
 ) -> Result<(Arc<RecognizerModel>, TrainingSet), ReportError> {
-    let stage_features = format!("{} features", choice.name());
-    let stage_svms = format!("{} SVMs", choice.name());
+    let stage_features = format!("{name} features");
+    let stage_svms = format!("{name} SVMs");
     let report = |step, done, total| {
         let stage = match step {
             TrainStep::Features => &stage_features,
@@ -284,7 +286,6 @@ fn train(
         };
         progress(stage, done, total);
     };
-    let params = choice.params();
     let set = params.training_set(demos, &report)?;
     let model = params.fit_set(&set, &report)?;
     Ok((Arc::new(model), set))
@@ -393,7 +394,7 @@ pub fn write_report(
     let models = ModelChoice::ALL
         .iter()
         .map(|&choice| {
-            let (model, set) = train(choice, &training_demos, progress)?;
+            let (model, set) = train(choice.name(), &choice.params(), &training_demos, progress)?;
             if choice == ModelChoice::Exact {
                 exact_training = set;
             }
@@ -905,13 +906,14 @@ pub fn write_report(
             // A step no arm can make points at the data, not the recogniser.
             for (name, demo) in &real_demos {
                 if let Some((time, step, speed)) = largest_position_step(demo)
-                    && step > IMPLAUSIBLE_STEP_M
+                    && speed > MAX_TEACHING_SPEED
                 {
                     let _ = writeln!(
                         section,
                         "- `{name}`: the position jumps {step:.3} m between two samples at \
                          {time:.3} s ({speed:.0} m/s), which no arm does: a data artefact (a \
-                         frame change?) that velocity features see as a spike."
+                         frame change?). The features see the arm's motion without it (steps \
+                         above {MAX_TEACHING_SPEED} m/s are removed)."
                     );
                 }
             }
@@ -1376,10 +1378,6 @@ fn other_contact_labels(file: &FileEvaluation) -> String {
         .collect::<Vec<_>>()
         .join(", ")
 }
-
-/// A position change between two consecutive samples larger than this, metres, is reported as
-/// implausible for a robot arm at work (1 cm per sample is 2 m/s at 200 Hz).
-const IMPLAUSIBLE_STEP_M: f64 = 0.01;
 
 /// The largest position change between consecutive samples: when it happens, its size in
 /// metres and the speed it implies in m/s.

@@ -6,13 +6,12 @@
 
 use crate::cv::{assign_folds, cross_validate};
 use crate::evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals, UncertaintyCounts};
+use crate::report::{Progress, evaluate_all, train};
 use crate::tables::markdown;
 use crate::{ModelChoice, ReportError};
-use rayon::prelude::*;
 use skillseg_core::{Demonstration, Skill};
-use skillseg_recognize::{FeatureGroup, FeatureSet, RecognizerModel, RecognizerParams};
+use skillseg_recognize::{FeatureGroup, FeatureSet, RecognizerParams};
 use std::fmt::Write as _;
-use std::sync::Arc;
 
 /// A labelled recording with the group it belongs to (its setup family, teacher, ...).
 pub struct GroupedDemo<'a> {
@@ -42,26 +41,6 @@ pub struct TransferInputs<'a> {
     pub eval: &'a EvalSettings,
     /// Feature sets of the ablation (the first is the reference).
     pub ablation: Vec<FeatureSet>,
-}
-
-type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
-
-fn fit(
-    params: &RecognizerParams,
-    demos: &[Demonstration],
-) -> Result<Arc<RecognizerModel>, ReportError> {
-    Ok(Arc::new(params.fit(demos, &|_, _, _| {})?))
-}
-
-fn evaluate(
-    model: &Arc<RecognizerModel>,
-    demos: &[(String, &Demonstration)],
-    settings: &EvalSettings,
-) -> Result<Vec<FileEvaluation>, ReportError> {
-    demos
-        .par_iter()
-        .map(|(name, demo)| FileEvaluation::compute(model, name, demo, settings))
-        .collect()
 }
 
 fn recall_cell(totals: &Totals, skill: Skill) -> String {
@@ -207,9 +186,10 @@ pub fn transfer_section(
             features: features.clone(),
             ..params.clone()
         };
-        let model = fit(&set_params, inputs.training)?;
-        let in_domain = evaluate(&model, inputs.test, inputs.eval)?;
-        let shifted = evaluate(&model, inputs.real, inputs.eval)?;
+        let name = format!("transfer: ablation {features}");
+        let (model, _) = train(&name, &set_params, inputs.training, progress)?;
+        let in_domain = evaluate_all(&model, inputs.test, inputs.eval, &name, progress)?;
+        let shifted = evaluate_all(&model, inputs.real, inputs.eval, &name, progress)?;
         let mut row = vec![features.to_string(), features.columns().len().to_string()];
         row.extend(headline(&in_domain));
         row.extend(headline(&shifted));
@@ -250,8 +230,9 @@ pub fn transfer_section(
                     ModelChoice::Exact => params.clone(),
                     ModelChoice::Paper => choice.params(),
                 };
-                let model = fit(&choice_params, demos)?;
-                let files = evaluate(&model, inputs.real, inputs.eval)?;
+                let name = format!("transfer: seed {seed} {}", choice.name());
+                let (model, _) = train(&name, &choice_params, demos, progress)?;
+                let files = evaluate_all(&model, inputs.real, inputs.eval, &name, progress)?;
                 let totals = Totals::of(&files, Recogniser::Combined);
                 let contact: Vec<(&[Skill], &[Skill])> = files
                     .iter()

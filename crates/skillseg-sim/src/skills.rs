@@ -473,6 +473,10 @@ pub(crate) enum Search {
     Spiral,
     /// Tilt the peg, land its leading edge inside the rim, then rotate it upright.
     Tilt,
+    /// Land on the part's face beside the mouth and slide along it under load, rotating into
+    /// alignment, until the peg drops in: how a part is guided along its mating face (and how
+    /// position-controlled arms search, e.g. the HIRO snap assemblies), slow and straight.
+    Slide,
 }
 
 /// A hole to insert a held peg into.
@@ -610,6 +614,40 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
                     (start + (goal - start) * s, tilted.slerp(&upright, s))
                 },
                 |s| inside(s) && s.time() > 0.0,
+            );
+        }
+        Search::Slide => {
+            // On the block, off the mouth by one to three centimetres.
+            let offset = sim.rng.random_range(0.012..0.03);
+            let tilt = sim.rng.random_range(0.0..0.2);
+            let axis = Vector3::z().cross(&u).normalize();
+            let tilted = UnitQuaternion::from_scaled_axis(axis * tilt) * upright;
+            let land = belief + u * offset;
+            move_to(sim, tcp_for(land + Vector3::z() * 0.03, &tilted), tilted);
+            sim.begin(Skill::PegInHole, hole.mu);
+            let surface = Surface {
+                point: land,
+                normal: Vector3::z(),
+                mu: hole.mu,
+            };
+            let speed = sim.rng.random_range(0.005..0.015);
+            let rise = ramp_time(sim, 0.2, 0.5);
+            make_contact(sim, &surface, force, rise, speed);
+            let slide_speed = sim.rng.random_range(0.002..0.008);
+            let slide_time = offset / slide_speed;
+            steer_tip(
+                sim,
+                slide_time + 3.0,
+                ext,
+                |t| {
+                    let s = (t / slide_time).min(1.0);
+                    let p = land + (belief - land) * s;
+                    (
+                        p - Vector3::z() * depth,
+                        tilted.slerp(&upright, min_jerk(s)),
+                    )
+                },
+                inside,
             );
         }
     }

@@ -323,6 +323,10 @@ fn contour_anywhere(sim: &mut Sim, outlines: &[Outline]) {
 }
 
 /// A block with a hole, and the peg that fits it with sub-millimetre clearance.
+/// Share of the insertions that do not tilt which slide along the part's face into the hole
+/// rather than spiral around the mouth.
+const SLIDE_SEARCH_SHARE: f64 = 0.35;
+
 fn add_hole_and_peg(sim: &mut Sim, peg_xy: Vector2<f64>) -> (Hole, usize) {
     let tuning = sim.tuning();
     let peg_radius = sim
@@ -464,6 +468,8 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
             for _ in 0..10 {
                 let search = if sim.rng.random_bool(tilt_share) {
                     Search::Tilt
+                } else if sim.rng.random_bool(SLIDE_SEARCH_SHARE) {
+                    Search::Slide
                 } else {
                     Search::Spiral
                 };
@@ -918,7 +924,12 @@ pub(crate) fn random(sim: &mut Sim) {
         match holding {
             Some(object) if object == peg => {
                 if roll < 0.5 {
-                    skills::peg_in_hole(sim, &hole, Search::Spiral, false);
+                    let search = if sim.rng.random_bool(SLIDE_SEARCH_SHARE) {
+                        Search::Slide
+                    } else {
+                        Search::Spiral
+                    };
+                    skills::peg_in_hole(sim, &hole, search, false);
                 } else if roll < 0.65 {
                     skills::peg_in_hole(sim, &hole, Search::Tilt, true);
                     peg_available = false;
