@@ -156,17 +156,14 @@ impl SymbolicEvidence {
         }
     }
 
-    /// How many ends of `range` fall inside one unbroken symbolic contact (the samples on both
-    /// sides of the boundary in contact); the region's own ends never do.
-    fn ends_inside_contact(&self, range: Range<usize>) -> usize {
-        let inside = |boundary: usize| {
-            let offset = boundary - self.start;
-            offset > 0
-                && offset < self.in_contact.len()
-                && self.in_contact[offset - 1]
-                && self.in_contact[offset]
-        };
-        usize::from(inside(range.start)) + usize::from(inside(range.end))
+    /// Whether the samples on both sides of `boundary` are in one unbroken symbolic contact;
+    /// the region's own ends never are.
+    fn inside_contact(&self, boundary: usize) -> bool {
+        let offset = boundary - self.start;
+        offset > 0
+            && offset < self.in_contact.len()
+            && self.in_contact[offset - 1]
+            && self.in_contact[offset]
     }
 
     /// Seconds of `[contact, quiet free motion]` in `range`.
@@ -220,20 +217,31 @@ pub fn combine_region(
     // Free motion counts against a contact skill as far as the wrench sat at its baseline: a
     // wrench between the onset band and the threshold may be a light contact.
     let log_prior = |range: Range<usize>| {
-        let [contact, quiet_free] = evidence.seconds(range.clone());
-        let change = 0.5 * contact_change * evidence.ends_inside_contact(range) as f64;
+        let [contact, quiet_free] = evidence.seconds(range);
         std::array::from_fn(|k| {
-            if Skill::CLASSIFIED[k] == Skill::Move {
-                -disagreement * contact
+            let against = if Skill::CLASSIFIED[k] == Skill::Move {
+                contact
             } else {
-                -disagreement * quiet_free - change
-            }
+                quiet_free
+            };
+            -disagreement * against
         })
+    };
+    // One contact skill turning into another without a release of contact.
+    let transition = |from: Skill, to: Skill, boundary: usize| {
+        let both_contact = from != Skill::Move && to != Skill::Move;
+        if both_contact && from != to && evidence.inside_contact(boundary) {
+            contact_change
+        } else {
+            0.0
+        }
     };
     let scored = score_candidates(&pool, &mut scorer, &value, &duration, &log_prior);
     let chosen = match mode {
         SearchMode::Paper => GreedySearch.select(region.clone(), &scored),
-        SearchMode::Exact { .. } => ExactSearch.select(region.clone(), &scored),
+        SearchMode::Exact { .. } => {
+            ExactSearch.select_with_transitions(region.clone(), &scored, &transition)
+        }
     };
     let mut runs: Vec<LabelRun> = chosen
         .into_iter()
@@ -295,7 +303,7 @@ mod tests {
     }
 
     #[test]
-    fn only_boundaries_within_one_unbroken_contact_count_as_a_change_inside_it() {
+    fn only_boundaries_within_one_unbroken_contact_are_inside_it() {
         let derived: Vec<DerivedSample> = (0..12).map(|k| derived_at(k as f64 * 0.1)).collect();
         let levels = [0.0; 12];
         let stretch = Stretch {
@@ -306,13 +314,12 @@ mod tests {
         };
         let symbolic = runs(&[(Skill::Move, 100, 103), (Skill::Contact, 103, 112)]);
         let evidence = SymbolicEvidence::new(stretch, 100..112, &symbolic, 0.2);
-        // At the onset, at the region's end and in free motion: no change inside a contact.
-        assert_eq!(evidence.ends_inside_contact(103..112), 0);
-        assert_eq!(evidence.ends_inside_contact(100..103), 0);
-        assert_eq!(evidence.ends_inside_contact(101..102), 0);
-        // A split of the contact at 107: each side has one end inside it.
-        assert_eq!(evidence.ends_inside_contact(103..107), 1);
-        assert_eq!(evidence.ends_inside_contact(107..112), 1);
-        assert_eq!(evidence.ends_inside_contact(105..108), 2);
+        // In free motion, at the onset and at the region's ends: not inside.
+        assert!(!evidence.inside_contact(100));
+        assert!(!evidence.inside_contact(102));
+        assert!(!evidence.inside_contact(103));
+        assert!(!evidence.inside_contact(112));
+        assert!(evidence.inside_contact(104));
+        assert!(evidence.inside_contact(111));
     }
 }

@@ -37,8 +37,7 @@ pub enum SearchMode {
         /// Longest run of same-source segments joined into one pool candidate.
         max_concatenated: usize,
         /// Cost, in nats, of changing from one contact skill to another inside one unbroken
-        /// symbolic contact. Each contact-skill segment pays half of it for every end it has
-        /// inside such a contact. Taught skills are separated by a release of contact (no
+        /// symbolic contact (the exact search weighs which labels meet where). Taught skills are separated by a release of contact (no
         /// simulated teacher, nor the real recordings, moves from one contact skill to the
         /// next without one), while a long contact that changes character half-way (an
         /// insertion that first slides along the part) otherwise splits into two skills on

@@ -79,6 +79,31 @@ impl Search for GreedySearch {
 
 impl Search for ExactSearch {
     fn select(&self, region: Range<usize>, candidates: &[ScoredCandidate]) -> Vec<usize> {
+        self.select_with_transitions(region, candidates, &|_, _, _| 0.0)
+    }
+}
+
+/// One way of tiling `region.start..position` whose last candidate has a given label.
+#[derive(Clone, Copy)]
+struct Tiling {
+    /// Label of the last candidate; `None` for the empty tiling at the region's start.
+    last: Option<Skill>,
+    total: f64,
+    /// The last candidate and the label of the one before it.
+    step: Option<(usize, Option<Skill>)>,
+}
+
+impl ExactSearch {
+    /// The tiling whose summed value, less `transition(from, to, boundary)` for each pair of
+    /// neighbours (labels `from` then `to`, meeting at sample `boundary`), is largest. With a
+    /// cost of 0 this is [`Search::select`]; a cost makes the best tiling depend on which
+    /// labels meet where (dynamic programming over boundary and last label).
+    pub fn select_with_transitions(
+        &self,
+        region: Range<usize>,
+        candidates: &[ScoredCandidate],
+        transition: &dyn Fn(Skill, Skill, usize) -> f64,
+    ) -> Vec<usize> {
         let mut order: Vec<usize> = (0..candidates.len())
             .filter(|&i| {
                 let r = &candidates[i].range;
@@ -86,33 +111,69 @@ impl Search for ExactSearch {
             })
             .collect();
         order.sort_by_key(|&i| (candidates[i].range.end, candidates[i].range.start));
-        // best[p]: the largest total value of a tiling of region.start..p, with the index of
-        // its last candidate. Keyed by boundary position.
-        let mut best: std::collections::HashMap<usize, (f64, Option<usize>)> = Default::default();
-        best.insert(region.start, (0.0, None));
+        // best[p]: per label of the last candidate, the best tiling of region.start..p.
+        let mut best: std::collections::HashMap<usize, Vec<Tiling>> = Default::default();
+        best.insert(
+            region.start,
+            vec![Tiling {
+                last: None,
+                total: 0.0,
+                step: None,
+            }],
+        );
         for &index in &order {
             let candidate = &candidates[index];
-            let Some(&(before, _)) = best.get(&candidate.range.start) else {
+            let Some(before) = best.get(&candidate.range.start) else {
                 continue;
             };
-            let total = before + candidate.value;
-            let entry = best
-                .entry(candidate.range.end)
-                .or_insert((f64::NEG_INFINITY, None));
-            if total > entry.0 {
-                *entry = (total, Some(index));
+            let Some((total, previous)) = before
+                .iter()
+                .map(|tiling| {
+                    let cost = tiling.last.map_or(0.0, |from| {
+                        transition(from, candidate.label, candidate.range.start)
+                    });
+                    (tiling.total + candidate.value - cost, tiling.last)
+                })
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+            else {
+                continue;
+            };
+            let at_end = best.entry(candidate.range.end).or_default();
+            let step = Some((index, previous));
+            match at_end.iter_mut().find(|t| t.last == Some(candidate.label)) {
+                Some(tiling) if total > tiling.total => {
+                    tiling.total = total;
+                    tiling.step = step;
+                }
+                Some(_) => {}
+                None => at_end.push(Tiling {
+                    last: Some(candidate.label),
+                    total,
+                    step,
+                }),
             }
         }
         let mut selected = Vec::new();
         let mut position = region.end;
+        let mut label = best.get(&position).and_then(|tilings| {
+            tilings
+                .iter()
+                .max_by(|a, b| a.total.total_cmp(&b.total))
+                .and_then(|t| t.last)
+        });
         while position > region.start {
-            let Some(&(_, Some(index))) = best.get(&position) else {
+            let Some((index, previous)) = best
+                .get(&position)
+                .and_then(|tilings| tilings.iter().find(|t| t.last == label))
+                .and_then(|t| t.step)
+            else {
                 // No tiling reaches here: the pool broke its contract. Return what we have
                 // rather than loop; the caller's coverage check reports it.
                 break;
             };
             selected.push(index);
             position = candidates[index].range.start;
+            label = previous;
         }
         selected.reverse();
         selected
@@ -175,6 +236,32 @@ mod tests {
             chosen(&ExactSearch, 0..10, &pool),
             vec![(0, 4, Slide), (4, 10, Press)]
         );
+    }
+
+    #[test]
+    fn a_transition_cost_keeps_one_label_unless_the_evidence_pays_for_the_change() {
+        let pool = [
+            candidate(0, 10, PegInHole, -4.0),
+            candidate(0, 4, Slide, -0.2),
+            candidate(4, 10, PegInHole, -0.5),
+            candidate(0, 4, Move, -1.0),
+        ];
+        let free = ExactSearch.select_with_transitions(0..10, &pool, &|_, _, _| 0.0);
+        assert_eq!(free, vec![1, 2], "without a cost: slide then peg_in_hole");
+        // Slide to peg_in_hole at sample 4 costs 5: the single peg_in_hole (-4) beats the
+        // split (-0.7 - 5), and the move then peg_in_hole (-1.5, free) beats both.
+        let contact_change = |from: Skill, to: Skill, _| {
+            if from != Move && to != Move && from != to {
+                5.0
+            } else {
+                0.0
+            }
+        };
+        let costly = ExactSearch.select_with_transitions(0..10, &pool, &contact_change);
+        assert_eq!(costly, vec![3, 2]);
+        let without_move = &pool[..3];
+        let costly = ExactSearch.select_with_transitions(0..10, without_move, &contact_change);
+        assert_eq!(costly, vec![0]);
     }
 
     #[test]
