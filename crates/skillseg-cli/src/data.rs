@@ -23,6 +23,12 @@ pub fn set_topic_map(argument: &str) -> anyhow::Result<()> {
         .map_err(|_| anyhow::anyhow!("the topic map is already set"))
 }
 
+/// The topic map: `--topics`, else the default map.
+#[cfg(feature = "ros2")]
+pub fn topic_map() -> &'static skillseg_ros2::TopicMap {
+    TOPIC_MAP.get_or_init(skillseg_ros2::TopicMap::default)
+}
+
 /// Whether `path` is a rosbag2 recording (directory, `.mcap`, `.db3`) rather than a CSV file.
 pub fn is_bag(path: &Path) -> bool {
     #[cfg(feature = "ros2")]
@@ -37,8 +43,7 @@ pub fn is_bag(path: &Path) -> bool {
 /// Reads a bag with the topic map and prints the warnings of its report.
 #[cfg(feature = "ros2")]
 pub fn read_bag(path: &Path) -> anyhow::Result<skillseg_ros2::BagDemonstration> {
-    let map = TOPIC_MAP.get_or_init(skillseg_ros2::TopicMap::default);
-    let bag = skillseg_ros2::read_bag(path, map)?;
+    let bag = skillseg_ros2::read_bag(path, topic_map())?;
     for warning in &bag.report.warnings {
         eprintln!("warning: {}: {warning}", path.display());
     }

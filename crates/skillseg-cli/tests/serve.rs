@@ -348,3 +348,247 @@ fn demo_live_streams_the_simulated_demonstration_into_a_saved_session() {
             .is_file()
     );
 }
+
+/// Runs the test `name` of this binary again inside a network namespace of its own with only
+/// a loopback interface that carries multicast, as DDS discovery needs (the sandbox's `lo`
+/// has no MULTICAST flag, and discovery must not go out on any other interface). Returns
+/// false where such a namespace cannot be made (not root, no `unshare` or `ip`): the caller
+/// skips, except under `CI=true` or `SKILLSEG_ROS2_LIVE=require`.
+#[cfg(feature = "ros2-live")]
+fn in_loopback_namespace(name: &str) -> bool {
+    let script = "ip link set lo up && ip link set lo multicast on && \
+                  ip route add 224.0.0.0/4 dev lo && exec \"$0\" \"$@\"";
+    let output = Command::new("unshare")
+        .args(["--net", "sh", "-c", script])
+        .arg(std::env::current_exe().unwrap())
+        .args(["--exact", name, "--nocapture", "--test-threads=1"])
+        .env("SKILLSEG_IN_NETNS", "1")
+        .output();
+    let required = std::env::var("CI").is_ok_and(|v| v == "true")
+        || std::env::var("SKILLSEG_ROS2_LIVE").is_ok_and(|v| v == "require");
+    match output {
+        Ok(output) if output.status.success() => {
+            let stdout = text(&output.stdout);
+            // The inner run must have run the test, not filtered it away.
+            assert!(stdout.contains("1 passed"), "{stdout}");
+            println!("{stdout}");
+            true
+        }
+        Ok(output) if text(&output.stdout).contains("running 1 test") => panic!(
+            "the test failed in its network namespace:\n{}\n{}",
+            text(&output.stdout),
+            text(&output.stderr)
+        ),
+        failed => {
+            let why = match failed {
+                Ok(output) => text(&output.stderr),
+                Err(err) => err.to_string(),
+            };
+            assert!(!required, "cannot make a network namespace: {why}");
+            eprintln!("skipped: cannot make a network namespace for DDS over loopback: {why}");
+            false
+        }
+    }
+}
+
+/// A simulated demonstration published on the default topics over loopback DDS, as a robot
+/// would (the pose at 100 Hz and the joints at 30 Hz on their own clocks, 4 times real time):
+/// `serve --ros2` records it into a session whose program is the CSV's task, and publishes the
+/// same task on /skillseg/task.
+#[cfg(feature = "ros2-live")]
+#[test]
+fn serve_ros2_records_live_topics_and_publishes_the_task() {
+    use skillseg_ros2::live::{self, LiveOptions, wire};
+    use skillseg_ros2::messages;
+
+    const NAME: &str = "serve_ros2_records_live_topics_and_publishes_the_task";
+    if std::env::var("SKILLSEG_IN_NETNS").is_err() {
+        in_loopback_namespace(NAME);
+        return;
+    }
+    let out = scratch("serve-ros2");
+    let (data, model, _) = simulate_and_train(&out, &["--users", "1", "--kinds", "stamping"], "1");
+    let csv = data.join("user1-stamping.csv");
+    let demo = skillseg_io::read_demonstration(&csv).unwrap();
+    let printed = common::run_ok(&["segment", path(&csv), "--model", path(&model), "--json"]);
+    let labels = |task: &serde_json::Value| -> Vec<String> {
+        let segments = task["segments"].as_array().or(task.as_array()).unwrap();
+        segments
+            .iter()
+            .map(|s| s["label"].as_str().unwrap().to_owned())
+            .collect()
+    };
+    let expected = labels(&serde_json::from_str(&printed).unwrap());
+
+    let server = serve(&[
+        "--model",
+        path(&model),
+        "--sessions",
+        path(&out.join("sessions")),
+        "--ros2",
+        "--ros2-idle",
+        "1",
+        "--publish-task",
+    ]);
+
+    let options = LiveOptions {
+        node_name: "simulated_robot".into(),
+        ..LiveOptions::default()
+    };
+    let (_context, mut node) = live::node(&options).unwrap();
+    let wrench =
+        live::publisher::<wire::WrenchStamped>(&mut node, "/wrench", messages::WRENCH_STAMPED)
+            .unwrap();
+    let pose = live::publisher::<wire::PoseStamped>(&mut node, "/ee_pose", messages::POSE_STAMPED)
+        .unwrap();
+    let joints = live::publisher::<wire::JointState>(
+        &mut node,
+        "/gripper/joint_states",
+        messages::JOINT_STATE,
+    )
+    .unwrap();
+    let state = live::publisher::<wire::Int8>(&mut node, "/gripper/state", messages::INT8).unwrap();
+    let (_, tasks) =
+        live::subscription::<wire::RosString>(&mut node, live::TASK_TOPIC, messages::STRING)
+            .unwrap();
+    // Discovery: every topic matched with the server's subscriptions.
+    let started = Instant::now();
+    while wrench.get_subscription_count(&node) == 0
+        || pose.get_subscription_count(&node) == 0
+        || joints.get_subscription_count(&node) == 0
+        || state.get_subscription_count(&node) == 0
+    {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "no DDS discovery"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+
+    const ORIGIN_NS: i64 = 1_700_000_000_000_000_000;
+    const SPEED: f64 = 4.0;
+    let samples = demo.samples();
+    let stamp = |time: f64| ORIGIN_NS + ((time - samples[0].time) * 1e9).round() as i64;
+    let (mut next_pose, mut next_joints) = (samples[0].time + 0.003, samples[0].time + 0.003);
+    let clock = Instant::now();
+    for (index, sample) in samples.iter().enumerate() {
+        let due = Duration::from_secs_f64((sample.time - samples[0].time) / SPEED);
+        if let Some(wait) = due.checked_sub(clock.elapsed()) {
+            std::thread::sleep(wait);
+        }
+        // The pose and the joints on their own clocks, from the samples around their stamps.
+        let previous = &samples[index.saturating_sub(1)];
+        let between = |time: f64| {
+            let span = sample.time - previous.time;
+            let fraction = if span > 0.0 {
+                ((time - previous.time) / span).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            (
+                previous.position.lerp(&sample.position, fraction),
+                previous.rotation().slerp(&sample.rotation(), fraction),
+                previous.gripper_width + (sample.gripper_width - previous.gripper_width) * fraction,
+            )
+        };
+        while next_pose <= sample.time {
+            let (position, rotation, _) = between(next_pose);
+            let q = rotation.into_inner();
+            pose.publish(wire::PoseStamped {
+                header: wire::Header::new(stamp(next_pose), "base"),
+                pose: wire::Pose {
+                    position: [position.x, position.y, position.z].into(),
+                    orientation: wire::Quaternion {
+                        x: q.i,
+                        y: q.j,
+                        z: q.k,
+                        w: q.w,
+                    },
+                },
+            })
+            .unwrap();
+            next_pose += 0.01;
+        }
+        while next_joints <= sample.time {
+            let (_, _, width) = between(next_joints);
+            joints
+                .publish(wire::JointState {
+                    header: wire::Header::new(stamp(next_joints), ""),
+                    name: vec!["left".into(), "right".into()],
+                    position: vec![width / 2.0, width / 2.0],
+                    ..wire::JointState::default()
+                })
+                .unwrap();
+            next_joints += 1.0 / 30.0;
+        }
+        if index == 0 || previous.gripper_state != sample.gripper_state {
+            state
+                .publish(wire::Int8 {
+                    data: sample.gripper_state.code(),
+                })
+                .unwrap();
+        }
+        wrench
+            .publish(wire::WrenchStamped {
+                header: wire::Header::new(stamp(sample.time), "ft_sensor"),
+                wrench: wire::Wrench {
+                    force: <[f64; 3]>::from(sample.force).into(),
+                    torque: <[f64; 3]>::from(sample.torque).into(),
+                },
+            })
+            .unwrap();
+    }
+
+    // The recording ends a second after the last wrench.
+    let started = Instant::now();
+    let view = loop {
+        let list = get(&server, "/api/sessions");
+        let recorded = list
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["name"] == "ROS 2 /wrench #1");
+        if let Some(summary) = recorded {
+            let id = summary["id"].as_str().unwrap();
+            let view = get(&server, &format!("/api/sessions/{id}"));
+            if view["live_take"].is_null() && view["takes"][0]["finished"] == true {
+                break view;
+            }
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no recording: {list}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    let accepted = view["takes"][0]["accepted"].as_u64().unwrap_or_default();
+    let program: Vec<String> = view["program"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["label"].as_str().unwrap().to_owned())
+        .collect();
+    assert_eq!(program, expected, "{accepted} of {} samples", demo.len());
+
+    // The last task published is the session's.
+    let mut last = None;
+    let started = Instant::now();
+    while started.elapsed() < Duration::from_secs(5) {
+        while let Ok(Some((message, _))) = tasks.take() {
+            last = Some(message.data);
+        }
+        if last
+            .as_deref()
+            .is_some_and(|json| labels(&serde_json::from_str(json).unwrap()) == expected)
+        {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let last = last.expect("a task on /skillseg/task");
+    assert_eq!(
+        labels(&serde_json::from_str(&last).unwrap()),
+        expected,
+        "{last}"
+    );
+}

@@ -85,7 +85,7 @@ pub struct BagReport {
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Role {
+pub(crate) enum Role {
     Wrench,
     Pose,
     Tf,
@@ -96,7 +96,7 @@ enum Role {
 }
 
 impl Role {
-    fn type_name(self) -> &'static str {
+    pub(crate) fn type_name(self) -> &'static str {
         match self {
             Role::Wrench => WRENCH_STAMPED,
             Role::Pose => POSE_STAMPED,
@@ -107,7 +107,7 @@ impl Role {
         }
     }
 
-    fn name(self) -> &'static str {
+    pub(crate) fn name(self) -> &'static str {
         match self {
             Role::Wrench => "wrench",
             Role::Pose => "pose",
@@ -124,33 +124,31 @@ impl Role {
     }
 }
 
-struct WrenchMessage {
-    stamp: i64,
-    receive_delay: i64,
-    force: [f64; 3],
-    torque: [f64; 3],
+pub(crate) struct WrenchMessage {
+    pub(crate) stamp: i64,
+    pub(crate) receive_delay: i64,
+    pub(crate) force: [f64; 3],
+    pub(crate) torque: [f64; 3],
 }
 
 /// Everything decoded from the bag, before alignment.
 #[derive(Default)]
-struct Collected {
+pub(crate) struct Collected {
     /// Messages seen per role (in `roles` order).
-    counts: Vec<u64>,
-    wrench: Vec<WrenchMessage>,
-    pose: Vec<(i64, Vector3<f64>, UnitQuaternion<f64>)>,
-    tf: TfTree,
-    joints: Vec<(i64, f64)>,
+    pub(crate) counts: Vec<u64>,
+    pub(crate) wrench: Vec<WrenchMessage>,
+    pub(crate) pose: Vec<(i64, Vector3<f64>, UnitQuaternion<f64>)>,
+    pub(crate) tf: TfTree,
+    pub(crate) joints: Vec<(i64, f64)>,
     /// Joint-state messages without the named joints (another publisher on the topic).
-    joints_skipped: u64,
-    joint_names_seen: Vec<String>,
-    state: Vec<(i64, GripperState)>,
-    label: Vec<(i64, Skill)>,
+    pub(crate) joints_skipped: u64,
+    pub(crate) joint_names_seen: Vec<String>,
+    pub(crate) state: Vec<(i64, GripperState)>,
+    pub(crate) label: Vec<(i64, Skill)>,
 }
 
-/// Reads a bag (directory, `.mcap` or `.db3`) with a topic map into a demonstration.
-pub fn read_bag(path: &Path, map: &TopicMap) -> Result<BagDemonstration, BagError> {
-    map.check()
-        .map_err(|problem| BagError::file(path, format!("topic map: {problem}")))?;
+/// The topics of a map with their roles.
+pub(crate) fn roles(map: &TopicMap) -> Vec<(&str, Role)> {
     let mut roles: Vec<(&str, Role)> = vec![(map.wrench.as_str(), Role::Wrench)];
     if let Some(pose) = &map.pose {
         roles.push((pose, Role::Pose));
@@ -166,6 +164,14 @@ pub fn read_bag(path: &Path, map: &TopicMap) -> Result<BagDemonstration, BagErro
     if let Some(label) = &map.label {
         roles.push((label, Role::Label));
     }
+    roles
+}
+
+/// Reads a bag (directory, `.mcap` or `.db3`) with a topic map into a demonstration.
+pub fn read_bag(path: &Path, map: &TopicMap) -> Result<BagDemonstration, BagError> {
+    map.check()
+        .map_err(|problem| BagError::file(path, format!("topic map: {problem}")))?;
+    let roles = roles(map);
     let mut collected = Collected {
         counts: vec![0; roles.len()],
         ..Collected::default()
@@ -205,96 +211,125 @@ fn collect(
             ),
         ));
     }
-    let decode =
-        |err: crate::cdr::CdrError| fail(format!("cannot decode {}: {err}", role.type_name()));
-    match role {
-        Role::Wrench => {
-            let wrench = messages::wrench_stamped(message.data).map_err(decode)?;
-            collected.wrench.push(WrenchMessage {
+    let decoded = Decoded::read(role, message.data)
+        .map_err(|err| fail(format!("cannot decode {}: {err}", role.type_name())))?;
+    collected
+        .add(map, role, decoded, message.log_time_ns)
+        .map_err(fail)
+}
+
+/// A message decoded for its role: from CDR bytes in a bag, or from a live subscription.
+#[derive(Clone, Debug)]
+pub(crate) enum Decoded {
+    Wrench(messages::WrenchStamped),
+    Pose(messages::PoseStamped),
+    Tf(Vec<messages::TransformStamped>),
+    Joints(messages::JointState),
+    State(i8),
+    Label(String),
+}
+
+impl Decoded {
+    pub(crate) fn read(role: Role, data: &[u8]) -> Result<Decoded, crate::cdr::CdrError> {
+        Ok(match role {
+            Role::Wrench => Decoded::Wrench(messages::wrench_stamped(data)?),
+            Role::Pose => Decoded::Pose(messages::pose_stamped(data)?),
+            Role::Tf | Role::TfStatic => Decoded::Tf(messages::tf_message(data)?),
+            Role::Joints => Decoded::Joints(messages::joint_state(data)?),
+            Role::State => Decoded::State(messages::int8(data)?),
+            Role::Label => Decoded::Label(messages::string(data)?),
+        })
+    }
+}
+
+impl Collected {
+    /// Checks a decoded message of `role`, received at `log_time_ns`, and adds it to its
+    /// series; the error says what is wrong with it.
+    pub(crate) fn add(
+        &mut self,
+        map: &TopicMap,
+        role: Role,
+        decoded: Decoded,
+        log_time_ns: i64,
+    ) -> Result<(), String> {
+        match decoded {
+            Decoded::Wrench(wrench) => self.wrench.push(WrenchMessage {
                 stamp: wrench.header.stamp_ns,
-                receive_delay: message.log_time_ns.saturating_sub(wrench.header.stamp_ns),
+                receive_delay: log_time_ns.saturating_sub(wrench.header.stamp_ns),
                 force: wrench.force,
                 torque: wrench.torque,
-            });
-        }
-        Role::Pose => {
-            let pose = messages::pose_stamped(message.data).map_err(decode)?;
-            let rotation =
-                tf::rotation(pose.orientation_xyzw, QUATERNION_TOLERANCE).map_err(fail)?;
-            collected
-                .pose
-                .push((pose.header.stamp_ns, Vector3::from(pose.position), rotation));
-        }
-        Role::Tf | Role::TfStatic => {
-            for transform in messages::tf_message(message.data).map_err(decode)? {
-                collected
-                    .tf
-                    .add(&transform, role == Role::TfStatic, QUATERNION_TOLERANCE)
-                    .map_err(|problem| {
-                        fail(format!(
-                            "transform of frame {}: {problem}",
-                            transform.child_frame_id
-                        ))
-                    })?;
+            }),
+            Decoded::Pose(pose) => {
+                let rotation = tf::rotation(pose.orientation_xyzw, QUATERNION_TOLERANCE)?;
+                self.pose
+                    .push((pose.header.stamp_ns, Vector3::from(pose.position), rotation));
+            }
+            Decoded::Tf(transforms) => {
+                for transform in transforms {
+                    self.tf
+                        .add(&transform, role == Role::TfStatic, QUATERNION_TOLERANCE)
+                        .map_err(|problem| {
+                            format!("transform of frame {}: {problem}", transform.child_frame_id)
+                        })?;
+                }
+            }
+            Decoded::Joints(joints) => self.add_joints(map, joints),
+            Decoded::State(code) => {
+                let state = GripperState::from_code(i64::from(code)).map_err(|_| {
+                    format!("{code} is not a gripper state (-1 no object, 0 moving, 1 holding)")
+                })?;
+                self.state.push((log_time_ns, state));
+            }
+            Decoded::Label(text) => {
+                let skill = match text.trim().parse::<Skill>() {
+                    Ok(Skill::Contact) | Err(_) => {
+                        return Err(format!(
+                            "unknown label `{text}` (valid labels: move, press, slide, contour, \
+                             peg_in_hole, user, pick, place, open_gripper, close_gripper)"
+                        ));
+                    }
+                    Ok(skill) => skill,
+                };
+                self.label.push((log_time_ns, skill));
             }
         }
-        Role::Joints => {
-            let joints = messages::joint_state(message.data).map_err(decode)?;
-            let gripper = &map.gripper;
-            let sum = if gripper.joints.is_empty() {
-                Some(joints.position.iter().sum::<f64>())
-            } else {
-                gripper
-                    .joints
-                    .iter()
-                    .map(|wanted| {
-                        joints
-                            .name
-                            .iter()
-                            .position(|name| name == wanted)
-                            .map(|at| joints.position[at])
-                    })
-                    .sum::<Option<f64>>()
-            };
-            match sum {
-                Some(sum) => collected.joints.push((
-                    joints.header.stamp_ns,
-                    gripper.width_offset + gripper.width_scale * sum,
-                )),
-                None => {
-                    collected.joints_skipped += 1;
-                    for name in joints.name {
-                        if !collected.joint_names_seen.contains(&name) {
-                            collected.joint_names_seen.push(name);
-                        }
+        Ok(())
+    }
+
+    /// The gripper width of a joint-state message: the sum of the map's finger joints; a
+    /// message without them is counted and its names remembered.
+    fn add_joints(&mut self, map: &TopicMap, joints: messages::JointState) {
+        let gripper = &map.gripper;
+        let sum = if gripper.joints.is_empty() {
+            Some(joints.position.iter().sum::<f64>())
+        } else {
+            gripper
+                .joints
+                .iter()
+                .map(|wanted| {
+                    joints
+                        .name
+                        .iter()
+                        .position(|name| name == wanted)
+                        .and_then(|at| joints.position.get(at).copied())
+                })
+                .sum::<Option<f64>>()
+        };
+        match sum {
+            Some(sum) => self.joints.push((
+                joints.header.stamp_ns,
+                gripper.width_offset + gripper.width_scale * sum,
+            )),
+            None => {
+                self.joints_skipped += 1;
+                for name in joints.name {
+                    if !self.joint_names_seen.contains(&name) {
+                        self.joint_names_seen.push(name);
                     }
                 }
             }
         }
-        Role::State => {
-            let code = messages::int8(message.data).map_err(decode)?;
-            let state = GripperState::from_code(i64::from(code)).map_err(|_| {
-                fail(format!(
-                    "{code} is not a gripper state (-1 no object, 0 moving, 1 holding)"
-                ))
-            })?;
-            collected.state.push((message.log_time_ns, state));
-        }
-        Role::Label => {
-            let text = messages::string(message.data).map_err(decode)?;
-            let skill = match text.trim().parse::<Skill>() {
-                Ok(Skill::Contact) | Err(_) => {
-                    return Err(fail(format!(
-                        "unknown label `{text}` (valid labels: move, press, slide, contour, \
-                         peg_in_hole, user, pick, place, open_gripper, close_gripper)"
-                    )));
-                }
-                Ok(skill) => skill,
-            };
-            collected.label.push((message.log_time_ns, skill));
-        }
     }
-    Ok(())
 }
 
 /// A required topic the bag lacks is an error listing what it has.

@@ -38,7 +38,8 @@ use std::sync::Arc;
 
 pub use axum_server::tls_rustls::RustlsConfig;
 pub use guard::{Guard, Token};
-pub use sources::{Replay, SimulatedTask, SimulationRequest};
+pub use runner::TaskObserver;
+pub use sources::{LiveSource, Replay, SimulatedTask, SimulationRequest};
 
 /// The address `skillseg serve` binds to by default: loopback only.
 pub const DEFAULT_ADDR: &str = "127.0.0.1:8080";
@@ -65,6 +66,8 @@ pub enum StartSource {
     Replay(Replay),
     /// The built-in simulated live demonstration.
     Simulation(SimulationRequest),
+    /// Recordings as they happen elsewhere (live ROS 2 topics), each into a new session.
+    Live(LiveSource),
 }
 
 /// Binds, prints the page's address (with the token and the started session, if any) and
@@ -129,18 +132,24 @@ impl Server {
         let mut session = None;
         if let Some(start) = config.start {
             let replay = match start {
-                StartSource::Replay(replay) => replay,
-                StartSource::Simulation(request) => {
+                StartSource::Replay(replay) => Some(replay),
+                StartSource::Simulation(request) => Some(
                     tokio::task::spawn_blocking(move || request.simulate())
                         .await
-                        .map_err(|err| err.to_string())??
+                        .map_err(|err| err.to_string())??,
+                ),
+                StartSource::Live(live) => {
+                    tokio::spawn(sources::run_live(Arc::clone(&hub), live));
+                    None
                 }
             };
-            let handle = hub
-                .create(Some(replay.source.clone()), None)
-                .map_err(|err| err.to_string())?;
-            sources::start_replay(&handle, replay).map_err(|err| err.to_string())?;
-            session = Some(handle.lock().id.clone());
+            if let Some(replay) = replay {
+                let handle = hub
+                    .create(Some(replay.source.clone()), None)
+                    .map_err(|err| err.to_string())?;
+                sources::start_replay(&handle, replay).map_err(|err| err.to_string())?;
+                session = Some(handle.lock().id.clone());
+            }
         }
         let url = guard.url(session.as_deref());
         let idle_timeout = guard.idle_timeout();

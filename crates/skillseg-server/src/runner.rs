@@ -5,7 +5,7 @@ use crate::session::{SessionError, SessionHandle};
 use serde::Deserialize;
 use skillseg_core::nalgebra::{Quaternion, Vector3};
 use skillseg_core::{GripperState, Sample};
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer};
+use skillseg_recognize::{OnlineEvent, OnlineRecognizer, TaskProgram};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc;
@@ -51,6 +51,19 @@ impl Feed {
 /// recogniser on what the returned [`Feed`] receives. The recogniser is synchronous and gets
 /// its own thread, so it never blocks the async runtime.
 pub fn start(handle: &Arc<SessionHandle>, source: String) -> Result<Feed, SessionError> {
+    start_observed(handle, source, None)
+}
+
+/// Called with the task whenever the recording changed it (about ten times a second while
+/// samples come, and at the end), on the recording thread: e.g. to publish it elsewhere.
+pub type TaskObserver = Arc<dyn Fn(&TaskProgram) + Send + Sync>;
+
+/// [`start`], with `on_task` told of every new task.
+pub fn start_observed(
+    handle: &Arc<SessionHandle>,
+    source: String,
+    on_task: Option<TaskObserver>,
+) -> Result<Feed, SessionError> {
     let (take, stop) = handle.begin(source)?;
     let model = &handle.model().model;
     let (sender, receiver) = mpsc::sync_channel(FEED_CAPACITY);
@@ -65,6 +78,7 @@ pub fn start(handle: &Arc<SessionHandle>, source: String) -> Result<Feed, Sessio
         last_checkpoint: Instant::now(),
         stop: Arc::clone(&stop),
         changed: false,
+        on_task,
     };
     let spawned = std::thread::Builder::new()
         .name(format!("recognizer-{take}"))
@@ -100,6 +114,7 @@ struct Recording {
     stop: Arc<AtomicBool>,
     /// Whether anything arrived since the last publish.
     changed: bool,
+    on_task: Option<TaskObserver>,
 }
 
 impl Recording {
@@ -155,6 +170,7 @@ impl Recording {
             return;
         }
         self.changed = false;
+        let mut task = None;
         let message = {
             let mut session = self.handle.lock();
             let Some(take) = session.takes.get_mut(self.take) else {
@@ -165,6 +181,9 @@ impl Recording {
             }
             take.samples.append(&mut self.batch);
             take.task = self.recognizer.task();
+            if self.on_task.is_some() {
+                task = Some(take.task.clone());
+            }
             take.rejected = self.rejected;
             take.last_rejection.clone_from(&self.last_rejection);
             if finished {
@@ -188,6 +207,10 @@ impl Recording {
             })
         };
         self.handle.broadcast(&message);
+        // Outside the session's lock: the observer may take a while.
+        if let (Some(on_task), Some(task)) = (&self.on_task, &task) {
+            on_task(task);
+        }
         if finished || self.last_checkpoint.elapsed() >= CHECKPOINT_EVERY {
             self.last_checkpoint = Instant::now();
             if let Err(err) = self.handle.save() {

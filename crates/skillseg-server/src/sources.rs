@@ -1,9 +1,10 @@
-//! Where samples come from besides a robot driver: recorded files and the built-in simulated
-//! live demonstration.
+//! Where samples come from besides a robot driver: recorded files, the built-in simulated
+//! live demonstration, and recordings from elsewhere as they happen (live ROS 2 topics).
 
 use crate::routes::MAX_SPEED;
 use crate::runner;
-use crate::session::{SessionError, SessionHandle};
+use crate::runner::TaskObserver;
+use crate::session::{Hub, SessionError, SessionHandle};
 use serde::Deserialize;
 use skillseg_core::Sample;
 use skillseg_io::DemoReader;
@@ -132,4 +133,46 @@ pub fn start_replay(handle: &Arc<SessionHandle>, replay: Replay) -> Result<(), S
     let feed = runner::start(handle, replay.source)?;
     tokio::spawn(runner::replay(replay.samples, replay.speed, feed));
     Ok(())
+}
+
+/// Recordings that come from elsewhere as they happen, e.g. live ROS 2 topics: each one a
+/// channel of samples (its recording ends when the sender is dropped), each recorded into a
+/// new session, as a robot driver's stream would be.
+pub struct LiveSource {
+    /// Shown in the page, e.g. `ROS 2 /wrench`; sessions are named after it.
+    pub source: String,
+    /// One receiver per recording, in order.
+    pub recordings: tokio::sync::mpsc::Receiver<tokio::sync::mpsc::Receiver<Sample>>,
+    /// Told of every new task of a recording.
+    pub on_task: Option<TaskObserver>,
+}
+
+/// Records every recording of `live` into a session of its own, until its sender is dropped.
+pub async fn run_live(hub: Arc<Hub>, mut live: LiveSource) {
+    let mut count = 0;
+    while let Some(mut samples) = live.recordings.recv().await {
+        count += 1;
+        let name = format!("{} #{count}", live.source);
+        let hub = Arc::clone(&hub);
+        let created = tokio::task::spawn_blocking(move || hub.create(Some(name), None)).await;
+        let feed = match created {
+            Ok(Ok(handle)) => {
+                runner::start_observed(&handle, live.source.clone(), live.on_task.clone())
+            }
+            Ok(Err(err)) => Err(err),
+            Err(err) => Err(SessionError::Storage(err.to_string())),
+        };
+        let feed = match feed {
+            Ok(feed) => feed,
+            Err(err) => {
+                eprintln!("warning: {}: cannot record: {err}", live.source);
+                continue;
+            }
+        };
+        while let Some(sample) = samples.recv().await {
+            if feed.stopped() || !feed.send(sample).await {
+                break;
+            }
+        }
+    }
 }

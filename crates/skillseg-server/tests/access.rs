@@ -7,7 +7,7 @@ use axum::body::Body;
 use axum::http::{Request, StatusCode, header};
 use common::*;
 use skillseg_server::routes::router;
-use skillseg_server::{Guard, Server, ServerConfig, Token};
+use skillseg_server::{Guard, Server, Token};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
@@ -367,17 +367,6 @@ async fn exchange(
     // A TLS peer may close without close_notify after `Connection: close`: keep what came.
     let _ = stream.read_to_end(&mut answer).await;
     String::from_utf8_lossy(&answer).into_owned()
-}
-
-fn server_config(directory: &std::path::Path, guard: Guard) -> ServerConfig {
-    ServerConfig {
-        guard,
-        tls: None,
-        sessions: directory.join("sessions"),
-        model: base_model(),
-        models: None,
-        start: None,
-    }
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -13,7 +13,7 @@ use axum::response::Html;
 use axum::routing::get;
 use common::*;
 use skillseg_eval::skill_sequence;
-use skillseg_server::{Guard, Server, ServerConfig, Token};
+use skillseg_server::{Guard, Server, Token};
 use std::path::Path;
 use std::process::Command;
 
@@ -73,27 +73,20 @@ fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
     let attacker_url = format!("http://{}/", attacker_listener.local_addr().unwrap());
     runtime.spawn(async move { axum::serve(attacker_listener, attacker).await });
 
-    let output = Command::new("node")
-        .arg("live_ui.mjs")
-        .current_dir(&e2e)
-        .env("SKILLSEG_URL", &url)
-        .env("SKILLSEG_OTHER_ORIGIN", &attacker_url)
-        .env("SKILLSEG_CSV", &csv)
-        .env("SKILLSEG_EXPECTED", expected.join(","))
-        .env("SKILLSEG_ARTIFACTS", &artifacts)
-        .output()
-        .unwrap();
-    println!("{}", String::from_utf8_lossy(&output.stdout));
-    assert!(
-        output.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
+    let stdout = run_node(
+        &e2e,
+        "live_ui.mjs",
+        &[
+            ("SKILLSEG_URL", url.as_str()),
+            ("SKILLSEG_OTHER_ORIGIN", &attacker_url),
+            ("SKILLSEG_CSV", path_text(&csv)),
+            ("SKILLSEG_EXPECTED", &expected.join(",")),
+            ("SKILLSEG_ARTIFACTS", path_text(&artifacts)),
+        ],
     );
     assert!(artifacts.join("final.png").is_file());
 
     // A restart keeps the adapted model of the session and its lineage.
-    let stdout = String::from_utf8_lossy(&output.stdout);
     let adapted = stdout
         .lines()
         .find_map(|line| line.strip_prefix("ADAPTED "))
@@ -102,21 +95,15 @@ fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
     stop.send(()).unwrap();
     runtime.block_on(served).unwrap().unwrap();
     let (url, _stop, _served) = start_server(&runtime, &directory);
-    let output = Command::new("node")
-        .arg("after_restart.mjs")
-        .current_dir(&e2e)
-        .env("SKILLSEG_URL", &url)
-        .env("SKILLSEG_SESSION", session)
-        .env("SKILLSEG_MODEL", model)
-        .env("SKILLSEG_ARTIFACTS", &artifacts)
-        .output()
-        .unwrap();
-    println!("{}", String::from_utf8_lossy(&output.stdout));
-    assert!(
-        output.status.success(),
-        "{}\n{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
+    run_node(
+        &e2e,
+        "after_restart.mjs",
+        &[
+            ("SKILLSEG_URL", url.as_str()),
+            ("SKILLSEG_SESSION", session),
+            ("SKILLSEG_MODEL", model),
+            ("SKILLSEG_ARTIFACTS", path_text(&artifacts)),
+        ],
     );
 }
 
@@ -136,14 +123,7 @@ fn start_server(
     )
     .unwrap();
     let server = runtime
-        .block_on(Server::bind(ServerConfig {
-            guard,
-            tls: None,
-            sessions: directory.join("sessions"),
-            model: base_model(),
-            models: None,
-            start: None,
-        }))
+        .block_on(Server::bind(server_config(directory, guard)))
         .unwrap();
     // What `skillseg serve` prints after "skillseg live UI: ".
     let url = server.url().to_owned();

@@ -34,6 +34,24 @@ pub struct Args {
     pub models: Option<PathBuf>,
     #[command(flatten)]
     pub access: AccessArgs,
+    #[command(flatten)]
+    pub ros2: Ros2Args,
+}
+
+/// Live ROS 2 topics.
+#[derive(clap::Args, Default)]
+pub struct Ros2Args {
+    /// Record live ROS 2 topics (those of --topics, on ROS_DOMAIN_ID): each recording, from
+    /// the first wrench message until none came for --ros2-idle seconds, into a new session.
+    #[arg(long, conflicts_with = "replay")]
+    pub ros2: bool,
+    /// Seconds without a wrench message that end a ROS 2 recording.
+    #[arg(long, value_name = "SECONDS", default_value_t = 2.0, requires = "ros2")]
+    pub ros2_idle: f64,
+    /// Publish the recognised task as std_msgs/msg/String JSON (the engine's schema) on
+    /// /skillseg/task while recording.
+    #[arg(long, requires = "ros2")]
+    pub publish_task: bool,
 }
 
 /// Who may use the server: the token, further host names, HTTPS, the idle timeout.
@@ -108,9 +126,91 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Some(path) => Some(StartSource::Replay(
             Replay::from_file(path, args.speed).map_err(anyhow::Error::msg)?,
         )),
+        None if args.ros2.ros2 => Some(ros2_source(&args.ros2)?),
         None => None,
     };
     serve(args, start)
+}
+
+/// Subscribes to the topic map's topics and hands each recording to the server.
+#[cfg(feature = "ros2-live")]
+fn ros2_source(args: &Ros2Args) -> anyhow::Result<StartSource> {
+    use skillseg_ros2::live::{Live, LiveEvent, LiveOptions};
+    use std::sync::Arc;
+    use tokio::sync::mpsc;
+
+    let idle = Duration::try_from_secs_f64(args.ros2_idle)
+        .ok()
+        .filter(|idle| !idle.is_zero())
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "--ros2-idle {} is not a positive number of seconds",
+                args.ros2_idle
+            )
+        })?;
+    let map = crate::data::topic_map();
+    let options = LiveOptions {
+        idle,
+        ..LiveOptions::default()
+    };
+    let mut live = Live::open(map, &options).map_err(anyhow::Error::msg)?;
+    let on_task = match args.publish_task {
+        true => {
+            let publisher = live.task_publisher().map_err(anyhow::Error::msg)?;
+            let observer: skillseg_server::TaskObserver = Arc::new(move |task| {
+                let published = serde_json::to_string(task)
+                    .map_err(|err| err.to_string())
+                    .and_then(|json| publisher.publish(json));
+                if let Err(err) = published {
+                    eprintln!("warning: ROS 2: {err}");
+                }
+            });
+            Some(observer)
+        }
+        false => None,
+    };
+    eprintln!(
+        "ROS 2: domain {}, recording from {} (pose {}, joints {}, gripper state {})",
+        options.domain_id,
+        map.wrench,
+        map.pose.as_deref().unwrap_or_default(),
+        map.gripper.joint_states,
+        map.gripper.state.as_deref().unwrap_or_default()
+    );
+    let (recordings, received) = mpsc::channel(4);
+    std::thread::Builder::new()
+        .name("ros2".into())
+        .spawn(move || {
+            // Runs as long as the process: the server stops by ending the process.
+            let stop = std::sync::atomic::AtomicBool::new(false);
+            let mut current: Option<mpsc::Sender<skillseg_core::Sample>> = None;
+            live.run(&stop, &mut |event| match event {
+                LiveEvent::Started => {
+                    let (samples, receiver) = mpsc::channel(8192);
+                    current = recordings
+                        .blocking_send(receiver)
+                        .is_ok()
+                        .then_some(samples);
+                }
+                LiveEvent::Sample(sample) => {
+                    if let Some(samples) = &current {
+                        let _ = samples.blocking_send(sample);
+                    }
+                }
+                LiveEvent::Ended => current = None,
+                LiveEvent::Warning(warning) => eprintln!("warning: ROS 2: {warning}"),
+            });
+        })?;
+    Ok(StartSource::Live(skillseg_server::LiveSource {
+        source: format!("ROS 2 {}", map.wrench),
+        recordings: received,
+        on_task,
+    }))
+}
+
+#[cfg(not(feature = "ros2-live"))]
+fn ros2_source(_: &Ros2Args) -> anyhow::Result<StartSource> {
+    anyhow::bail!("this skillseg was built without live ROS 2 topics (cargo feature ros2-live)")
 }
 
 /// Starts the server with the built-in simulated live demonstration (`skillseg demo --live`),
@@ -127,6 +227,7 @@ pub fn live_demo(user: u32, rate: f64, addr: SocketAddr) -> anyhow::Result<()> {
             idle_timeout: DEFAULT_IDLE_TIMEOUT.as_secs_f64(),
             ..AccessArgs::default()
         },
+        ros2: Ros2Args::default(),
     };
     let simulation = SimulationRequest {
         task: SimulatedTask::Stamping,

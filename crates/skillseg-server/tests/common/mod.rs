@@ -15,9 +15,10 @@ use skillseg_recognize::{
 use skillseg_server::models::{LoadedModel, Models};
 use skillseg_server::routes::router;
 use skillseg_server::session::Hub;
-use skillseg_server::{Guard, Token};
+use skillseg_server::{Guard, ServerConfig, Token};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
 use std::path::{Path, PathBuf};
+use std::process::Command;
 use std::sync::{Arc, OnceLock};
 use std::time::{Duration, Instant};
 use tower::ServiceExt;
@@ -244,4 +245,41 @@ pub fn wire_line(time: f64) -> String {
         "gripper_state": -1
     })
     .to_string()
+}
+
+/// A server over the sessions of `directory` (and its default models directory) with the
+/// test model, plain HTTP, no source started.
+pub fn server_config(directory: &Path, guard: Guard) -> ServerConfig {
+    ServerConfig {
+        guard,
+        tls: None,
+        sessions: directory.join("sessions"),
+        model: base_model(),
+        models: None,
+        start: None,
+    }
+}
+
+/// A path as an environment value (test paths are UTF-8).
+pub fn path_text(path: &Path) -> &str {
+    path.to_str().expect("test paths are UTF-8")
+}
+
+/// Runs the browser script `script` of `e2e` with `env` and returns its standard output,
+/// which it also prints; a failing script fails the test with both of its outputs.
+pub fn run_node(e2e: &Path, script: &str, env: &[(&str, &str)]) -> String {
+    let output = Command::new("node")
+        .arg(script)
+        .current_dir(e2e)
+        .envs(env.iter().copied())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&output.stdout).into_owned();
+    println!("{stdout}");
+    assert!(
+        output.status.success(),
+        "{script}: {stdout}\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    stdout
 }
