@@ -12,7 +12,7 @@
 
 mod common;
 
-use common::{path, run_ok, scratch};
+use common::{path, run_ok, scratch, simulate_and_train};
 use skillseg_core::{Demonstration, Sample};
 use skillseg_ros2::{TopicMap, read_bag};
 use std::path::{Path, PathBuf};
@@ -66,19 +66,7 @@ fn demonstration(rate: u32) -> (PathBuf, &'static Path) {
     static MODEL: OnceLock<PathBuf> = OnceLock::new();
     let model = MODEL.get_or_init(|| {
         let directory = scratch("rosbags-model");
-        let data = directory.join("data");
-        run_ok(&[
-            "simulate",
-            "--out",
-            path(&data),
-            "--users",
-            "1",
-            "--kinds",
-            "stamping",
-        ]);
-        let model = directory.join("model.json");
-        run_ok(&["train", "--data", path(&data), "-o", path(&model)]);
-        model
+        simulate_and_train(&directory, &["--users", "1", "--kinds", "stamping"], "1").1
     });
     let data = scratch(&format!("rosbags-{rate}hz"));
     run_ok(&[
@@ -96,14 +84,14 @@ fn demonstration(rate: u32) -> (PathBuf, &'static Path) {
 }
 
 /// How far a topic resampled at `period` may be from the CSV at sample `index`: linear
-/// interpolation between two values taken within one period of the sample stays within the
-/// range the signal spans there.
+/// interpolation between two values taken within one period of the sample (each itself
+/// between the CSV samples around its stamp) stays within the range the signal spans there.
 fn spread(samples: &[Sample], index: usize, period: f64, value: impl Fn(&Sample) -> f64) -> f64 {
     let time = samples[index].time;
-    let near = samples
-        .iter()
-        .filter(|s| (s.time - time).abs() <= period)
-        .map(value);
+    let from = samples.partition_point(|s| s.time < time - period);
+    let to = samples.partition_point(|s| s.time <= time + period);
+    let (from, to) = (from.saturating_sub(1), (to + 1).min(samples.len()));
+    let near = samples[from..to].iter().map(value);
     let (low, high) = near.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
     });

@@ -419,6 +419,8 @@ fn serve_ros2_records_live_topics_and_publishes_the_task() {
             .collect()
     };
     let expected = labels(&serde_json::from_str(&printed).unwrap());
+    assert!(expected.len() > 5, "{expected:?}");
+    println!("the CSV's task: {}", expected.join(" "));
 
     let server = serve(&[
         "--model",
