@@ -3,7 +3,6 @@
 
 mod commands;
 mod data;
-mod default_model;
 mod progress;
 
 use clap::{Parser, Subcommand};

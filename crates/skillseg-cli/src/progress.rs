@@ -48,3 +48,25 @@ impl StageBars {
         }
     }
 }
+
+impl skillseg_frontend::Progress for StageBars {
+    fn note(&self, message: &str) {
+        let current = self.current.lock().unwrap_or_else(|p| p.into_inner());
+        match current.as_ref() {
+            Some((_, bar)) => bar.suspend(|| eprintln!("{message}")),
+            None => eprintln!("{message}"),
+        }
+    }
+
+    fn update(&self, stage: &str, done: usize, total: usize) {
+        StageBars::update(self, stage, done, total);
+    }
+}
+
+/// Runs long work with a progress bar per stage, cleared at the end.
+pub fn with_bars<T>(work: impl FnOnce(&StageBars) -> T) -> T {
+    let bars = StageBars::default();
+    let result = work(&bars);
+    bars.finish();
+    result
+}

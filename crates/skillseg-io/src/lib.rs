@@ -19,7 +19,9 @@ pub use directory::{is_demonstration_file, list_demonstrations};
 pub use error::{FileError, JsonReadError, ReadError, ReadErrorKind};
 pub use format::{COLUMNS, HEADER, LABEL_COLUMN, QUATERNION_TOLERANCE, Shortest};
 pub use hash::sha256_hex;
-pub use reader::{DemoReader, MAX_LINE_BYTES, Record, Repair, Repairs, read_demonstration};
+pub use reader::{
+    DemoReader, MAX_LINE_BYTES, Record, Repair, Repairs, check_columns, read_demonstration,
+};
 pub use writer::{DemoWriter, write_csv, write_demonstration};
 
 use std::path::Path;

@@ -381,6 +381,13 @@ pub fn read_demonstration(path: impl AsRef<Path>) -> Result<Demonstration, ReadE
 /// Checks a header line (without BOM); returns whether it has the `label` column.
 fn check_header(text: &str) -> Result<bool, LineError> {
     let names: Vec<&str> = text.split(',').map(str::trim).collect();
+    check_columns(&names)
+}
+
+/// Checks column names as the header of a file is checked (the same rules and messages, for
+/// tables that are not files, such as a data frame); returns whether the `label` column is
+/// there. An error names the column concerned, where there is one, and the problem.
+pub fn check_columns(names: &[&str]) -> Result<bool, (Option<&'static str>, ReadErrorKind)> {
     let known = |name: &str| COLUMNS.contains(&name) || name == LABEL_COLUMN;
     let has_label_column = names.contains(&LABEL_COLUMN);
     if names.len() == COLUMNS.len() + usize::from(has_label_column)

@@ -2,8 +2,9 @@
 //! (corrected) demonstrations, checked on held-out demonstrations before and after.
 
 use crate::progress::StageBars;
-use crate::{data, default_model};
+use crate::{data, progress};
 use anyhow::Context;
+use skillseg_frontend::default_model;
 use skillseg_recognize::adapt::check_teaching_labels;
 use skillseg_recognize::{
     AddedDemonstration, ExampleWeights, HeldOutCheck, ModelFile, ModelReference, RecognizerModel,
@@ -149,7 +150,8 @@ pub fn base_model_file(path: Option<&Path>) -> anyhow::Result<(ModelFile, ModelR
             },
         ),
         None => {
-            let (file, path) = default_model::default_model_file(true)?;
+            let (file, path) =
+                progress::with_bars(|bars| default_model::default_model_file(true, bars))?;
             let reference = ModelReference {
                 name: default_model::NAME.to_owned(),
                 sha256: data::file_sha256(&path)?,

@@ -1,6 +1,7 @@
-use crate::default_model;
+use crate::progress;
 use skillseg_core::{Skill, label_runs};
 use skillseg_eval::{FileMetrics, skill_sequence};
+use skillseg_frontend::default_model;
 use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition, TaskSegment, expand};
 use skillseg_sim::{SetupFamily, SimParams, SimulatedDemo, TaskKind};
 use std::net::SocketAddr;
@@ -120,7 +121,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return crate::commands::serve::live_demo(args.user, args.rate, args.addr);
     }
     let started = Instant::now();
-    let model = Arc::new(default_model::default_model(!args.retrain)?);
+    let model = Arc::new(progress::with_bars(|bars| {
+        default_model::default_model(!args.retrain, bars)
+    })?);
     let params = SimParams {
         users: args.user.max(6),
         rate_hz: args.rate,

@@ -1,9 +1,8 @@
 use crate::commands::inspect::{open_reader, warn_repairs};
 use crate::commands::train::SearchChoice;
 use crate::data::DemoInput;
-use crate::{data, default_model};
-use skillseg_core::LabelRun;
-use skillseg_recognize::task::task_segments;
+use crate::{data, progress};
+use skillseg_frontend::{default_model, plain_program};
 use skillseg_recognize::{
     OnlineEvent, OnlineRecognizer, RecognizerModel, Stage, TaskProgram, task::TASK_SCHEMA_VERSION,
 };
@@ -54,7 +53,7 @@ pub fn model_for(
 ) -> anyhow::Result<skillseg_recognize::RecognizerModel> {
     let model = match path {
         Some(path) => data::load_model(path)?,
-        None => default_model::default_model(true)?,
+        None => progress::with_bars(|bars| default_model::default_model(true, bars))?,
     };
     Ok(match search {
         Some(choice) => model.with_mode(choice.mode())?,
@@ -178,11 +177,4 @@ fn warn_dropout(path: &Path, line: u64, gap_s: f64) {
          features restart after the gap",
         path.display()
     );
-}
-
-fn plain_program(runs: &[LabelRun], demo: &skillseg_core::Demonstration) -> TaskProgram {
-    TaskProgram {
-        schema_version: TASK_SCHEMA_VERSION,
-        segments: task_segments(runs, demo.samples(), demo.end_time(), Stage::Final),
-    }
 }

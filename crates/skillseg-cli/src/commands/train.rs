@@ -58,40 +58,11 @@ pub struct Args {
     pub params: Option<PathBuf>,
 }
 
-/// Trains a recogniser with progress bars for each step; returns the model and the training
-/// set it was fitted on, which the model file keeps so the model can be adapted.
-pub fn train_with_progress(
-    params: &RecognizerParams,
-    demos: &[Demonstration],
-) -> anyhow::Result<(RecognizerModel, TrainingSet)> {
-    let bars = StageBars::default();
-    let progress = |step, done, total| {
-        bars.update(
-            skillseg_report::adaptation::train_step_name(step),
-            done,
-            total,
-        )
-    };
-    let set = params.training_set(demos, &progress)?;
-    let model = params.fit_set(&set, &progress)?;
-    bars.finish();
-    Ok((model, set))
-}
-
 /// Runs `skillseg train`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let started = Instant::now();
-    let mut params = RecognizerParams {
-        mode: args.search.mode(),
-        // The paper's recogniser trains its segment SVM on whole skills only.
-        augment_segments: args.search == SearchChoice::Exact,
-        centre_window_labels: args.search == SearchChoice::Exact,
-        features: args.features.clone().unwrap_or(match args.search {
-            SearchChoice::Paper => skillseg_recognize::FeatureSet::Paper,
-            SearchChoice::Exact => skillseg_recognize::FeatureSet::Transfer,
-        }),
-        ..RecognizerParams::default()
-    };
+    let mut params =
+        skillseg_frontend::params_for_search(args.search.mode(), args.features.clone());
     // Settings are checked before the data are read.
     if let Some(path) = &args.params {
         params = data::params_with_overrides(&params, path)?;
@@ -130,7 +101,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         params.window_svm.c = result.best.c;
         params.window_svm.gamma = result.best.gamma;
     }
-    let (model, set) = train_with_progress(&params, &demos)?;
+    let (model, set) = progress::with_bars(|bars| skillseg_frontend::train(&params, &demos, bars))?;
     let trained_on = format!(
         "{} files from {}",
         files.len(),

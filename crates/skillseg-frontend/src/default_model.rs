@@ -1,8 +1,8 @@
 //! The built-in default model: trained on simulated demonstrations of users 1-3 and cached, so
-//! that `skillseg demo` and `skillseg segment` work on a fresh machine without downloads.
+//! that `skillseg demo`, `skillseg segment` and `skillseg.Model.default()` work on a fresh
+//! machine without downloads, and share one cache.
 
-use crate::commands::{simulate, train};
-use crate::data;
+use crate::{Progress, load_model_file, save_model_file, simulate, train};
 use skillseg_recognize::{
     HeldOutSimulation, Lineage, ModelFile, RecognizerModel, RecognizerParams, WeightedTrainingSet,
 };
@@ -87,33 +87,40 @@ pub fn held_out_simulation() -> HeldOutSimulation {
 }
 
 /// The default model: loaded from the cache, or simulated, trained and cached.
-pub fn default_model(use_cache: bool) -> anyhow::Result<RecognizerModel> {
-    Ok(default_model_file(use_cache)?.0.model)
+pub fn default_model(use_cache: bool, progress: &dyn Progress) -> anyhow::Result<RecognizerModel> {
+    Ok(default_model_file(use_cache, progress)?.0.model)
 }
 
 /// The default model's whole file (with its training set and lineage) and where it is cached.
-pub fn default_model_file(use_cache: bool) -> anyhow::Result<(ModelFile, PathBuf)> {
+/// Which model is used and where it is cached go to `progress` as notes.
+pub fn default_model_file(
+    use_cache: bool,
+    progress: &dyn Progress,
+) -> anyhow::Result<(ModelFile, PathBuf)> {
     let params = RecognizerParams::default();
     let path = cache_path(&params);
     if use_cache && path.exists() {
-        match data::load_model_file(&path) {
+        match load_model_file(&path) {
             Ok(file) => {
-                eprintln!("using the cached default model {}", path.display());
+                progress.note(&format!(
+                    "using the cached default model {}",
+                    path.display()
+                ));
                 return Ok((file, path));
             }
-            Err(err) => eprintln!("warning: {err:#}; training a new default model"),
+            Err(err) => progress.note(&format!("warning: {err:#}; training a new default model")),
         }
     }
-    eprintln!(
+    progress.note(&format!(
         "training the default model on simulated users {TRAINING_USERS:?} (once; cached in {})",
         path.display()
-    );
+    ));
     let simulation = training_simulation();
-    let demos: Vec<_> = simulate::simulate_with_progress(&simulation)?
+    let demos: Vec<_> = simulate(&simulation, progress)?
         .into_iter()
         .map(|demo| demo.demonstration)
         .collect();
-    let (model, set) = train::train_with_progress(&params, &demos)?;
+    let (model, set) = train(&params, &demos, progress)?;
     let trained_on = format!(
         "{NAME}: {} simulated demonstrations of users {TRAINING_USERS:?}, seed {}",
         demos.len(),
@@ -125,8 +132,10 @@ pub fn default_model_file(use_cache: bool) -> anyhow::Result<(ModelFile, PathBuf
     };
     let file =
         ModelFile::with_training(model, trained_on, &WeightedTrainingSet::new(&set), lineage);
-    if let Err(err) = data::save_model_file(&path, &file) {
-        eprintln!("warning: could not cache the default model: {err:#}");
+    if let Err(err) = save_model_file(&path, &file) {
+        progress.note(&format!(
+            "warning: could not cache the default model: {err:#}"
+        ));
     }
     Ok((file, path))
 }
