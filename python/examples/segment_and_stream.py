@@ -33,23 +33,13 @@ def main():
     print(program.to_dataframe()[["label", "start", "end", "peak_force", "novelty"]])
 
     # Online: as a robot driver would, one sample per control cycle.
-    arrays = demo.to_arrays()
     recognizer = model.online()
     online = []
-    for i in range(len(demo)):
-        events = recognizer.push(
-            arrays["time"][i],
-            arrays["position"][i],
-            arrays["orientation"][i],
-            arrays["force"][i],
-            arrays["torque"][i],
-            arrays["gripper_width"][i],
-            int(arrays["gripper_state"][i]),
-        )
-        for event in events:
+    for sample in demo.samples():
+        for event in recognizer.push(*sample):
             if isinstance(event, skillseg.Event.Finalized):
                 for segment in event.segments:
-                    print(f"  final at {arrays['time'][i]:7.2f} s: {segment}")
+                    print(f"  final at {sample[0]:7.2f} s: {segment}")
                 online.extend(event.segments)
     for event in recognizer.finish():
         if isinstance(event, skillseg.Event.Finalized):

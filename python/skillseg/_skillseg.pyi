@@ -37,6 +37,10 @@ class Demonstration:
         ``gripper_state`` as NumPy arrays and ``labels`` (list of str or None)."""
     def to_dataframe(self) -> Any:
         """A pandas DataFrame with the CSV v1 columns."""
+    def samples(
+        self,
+    ) -> List[Tuple[float, List[float], List[float], List[float], List[float], float, int]]:
+        """The samples as the arguments of ``OnlineRecognizer.push``."""
     def write(self, path: _Path) -> None:
         """Writes CSV v1 (gzip for ``.gz``), atomically."""
     @property

@@ -351,34 +351,13 @@ impl Demonstration {
         labels: Option<&Bound<'_, PyAny>>,
         source: String,
     ) -> PyResult<Demonstration> {
-        let arrays = [
-            time,
-            position,
-            orientation,
-            force,
-            torque,
-            gripper_width,
-            gripper_state,
-        ]
-        .map(float_array);
-        let [
-            time,
-            position,
-            orientation,
-            force,
-            torque,
-            gripper_width,
-            gripper_state,
-        ] = arrays;
-        let (time, position, orientation, force, torque, gripper_width, gripper_state) = (
-            time?,
-            position?,
-            orientation?,
-            force?,
-            torque?,
-            gripper_width?,
-            gripper_state?,
-        );
+        let time = float_array(time)?;
+        let position = float_array(position)?;
+        let orientation = float_array(orientation)?;
+        let force = float_array(force)?;
+        let torque = float_array(torque)?;
+        let gripper_width = float_array(gripper_width)?;
+        let gripper_state = float_array(gripper_state)?;
         let count = time.shape().first().copied().unwrap_or(0);
         let time = vector(&source, "time", count, &time)?;
         let position = matrix(&source, "position", count, 3, &position)?;
@@ -568,6 +547,28 @@ impl Demonstration {
             columns.set_item(LABEL_COLUMN, labels)?;
         }
         py.import("pandas")?.call_method1("DataFrame", (columns,))
+    }
+
+    /// The samples as tuples `(time, position, orientation, force, torque, gripper_width,
+    /// gripper_state)`, the arguments of `OnlineRecognizer.push`: `rec.push(*sample)`.
+    #[allow(clippy::type_complexity)]
+    fn samples(&self) -> Vec<(f64, [f64; 3], [f64; 4], [f64; 3], [f64; 3], f64, i8)> {
+        self.inner
+            .samples()
+            .iter()
+            .map(|s| {
+                let q = s.orientation;
+                (
+                    s.time,
+                    s.position.into(),
+                    [q.w, q.i, q.j, q.k],
+                    s.force.into(),
+                    s.torque.into(),
+                    s.gripper_width,
+                    s.gripper_state.code(),
+                )
+            })
+            .collect()
     }
 
     /// Writes the demonstration as CSV v1 (gzip-compressed when the name ends in `.gz`),

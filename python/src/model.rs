@@ -257,6 +257,7 @@ pub fn train_model(
 /// as JSON.
 #[pyfunction]
 #[pyo3(signature = (out_dir, users, kinds, families, rate, seed, gzip))]
+#[allow(clippy::too_many_arguments)]
 pub fn simulate_json(
     py: Python<'_>,
     out_dir: PathBuf,

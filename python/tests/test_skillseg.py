@@ -12,20 +12,9 @@ import skillseg
 
 def push_all(recognizer, demo):
     """Pushes every sample of `demo`; returns the events of every push and of finish()."""
-    arrays = demo.to_arrays()
     events = []
-    for i in range(len(demo)):
-        events.extend(
-            recognizer.push(
-                arrays["time"][i],
-                arrays["position"][i],
-                arrays["orientation"][i],
-                arrays["force"][i],
-                arrays["torque"][i],
-                arrays["gripper_width"][i],
-                int(arrays["gripper_state"][i]),
-            )
-        )
+    for sample in demo.samples():
+        events.extend(recognizer.push(*sample))
     events.extend(recognizer.finish())
     return events
 
