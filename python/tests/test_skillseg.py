@@ -33,8 +33,8 @@ def test_online_pushes_from_python_give_the_offline_program(model, held_out):
     assert finalized == offline.segments
     assert not any(isinstance(e, skillseg.Event.Rejected) for e in events)
     # The stream went through every stage of Fig. 4 on the way.
-    kinds = {type(e).__name__ for e in events}
-    assert {"Preliminary", "Finalized"} <= kinds, kinds
+    assert any(isinstance(e, skillseg.Event.Preliminary) for e in events)
+    assert any(isinstance(e, skillseg.Event.GripperMoving) for e in events)
     assert all(s.stage == "final" for s in finalized)
 
 
@@ -78,12 +78,12 @@ def test_data_frame_round_trip_keeps_every_value(held_out, model):
         else:
             np.testing.assert_array_equal(again.to_arrays()[name], values)
     # pandas reading the CSV file gives the same demonstration as skillseg's reader.
-    from_pandas = skillseg.Demonstration.from_dataframe(pd.read_csv(held_out, float_precision="round_trip"))
+    from_pandas = skillseg.Demonstration.from_dataframe(pd.read_csv(held_out))
     read = skillseg.read(held_out)
     for name, values in read.to_arrays().items():
         if name != "labels":
             np.testing.assert_array_equal(from_pandas.to_arrays()[name], values)
-    assert model.recognize(pd.read_csv(held_out, float_precision="round_trip")) == model.recognize(read)
+    assert model.recognize(pd.read_csv(held_out)) == model.recognize(read)
 
 
 def test_arrays_are_read_in_place_whatever_their_strides(held_out):
@@ -186,7 +186,7 @@ def test_bad_calls_raise_clear_errors(model, data_dir, held_out):
     rec = model.online()
     rec.push(0.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], 0.0, -1)
     events = rec.push(0.0, [0, 0, 0], [1, 0, 0, 0], [0, 0, 0], [0, 0, 0], 0.0, -1)
-    assert [type(e).__name__ for e in events] == ["Rejected"]
+    assert len(events) == 1 and isinstance(events[0], skillseg.Event.Rejected)
     assert events[0].index == 1 and "time" in events[0].reason
     assert rec.accepted == 1
 
