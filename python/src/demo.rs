@@ -234,7 +234,7 @@ fn float_array<'py>(value: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'p
     }
     let numpy = value.py().import("numpy")?;
     let converted = numpy.call_method1("asarray", (value, "float64"))?;
-    Ok(converted.extract::<PyReadonlyArrayDyn<'py, f64>>()?)
+    converted.extract::<PyReadonlyArrayDyn<'py, f64>>()
 }
 
 /// The shape of an array for a message, as NumPy writes it.
@@ -436,7 +436,7 @@ impl Demonstration {
                 .to_vec()
                 .try_into()
                 .expect("one view per numeric column"),
-            gripper_state: gripper_state.clone(),
+            gripper_state: *gripper_state,
             labels,
         };
         Ok(Demonstration {
