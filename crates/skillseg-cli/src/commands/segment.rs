@@ -4,7 +4,7 @@ use crate::data::DemoInput;
 use crate::{data, progress};
 use skillseg_frontend::{default_model, plain_program};
 use skillseg_recognize::{
-    OnlineEvent, OnlineRecognizer, RecognizerModel, Stage, TaskProgram, task::TASK_SCHEMA_VERSION,
+    OnlineEvent, OnlineRecognizer, RecognizerModel, TaskProgram, task::TASK_SCHEMA_VERSION,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

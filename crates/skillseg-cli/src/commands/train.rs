@@ -1,10 +1,5 @@
-use crate::progress::StageBars;
 use crate::{data, progress};
-use skillseg_core::Demonstration;
-use skillseg_recognize::{
-    Lineage, ModelFile, RecognizerModel, RecognizerParams, SearchMode, TrainingSet,
-    WeightedTrainingSet,
-};
+use skillseg_recognize::{Lineage, ModelFile, SearchMode, WeightedTrainingSet};
 use skillseg_svm::GridSearch;
 use std::path::PathBuf;
 use std::time::Instant;
