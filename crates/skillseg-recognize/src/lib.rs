@@ -10,6 +10,7 @@
 
 pub mod adapt;
 pub mod classifier;
+pub mod combination;
 pub mod combine;
 pub mod model;
 pub mod novelty;
@@ -28,6 +29,7 @@ pub use adapt::{
     HeldOutSimulation, Lineage, ModelReference, StoredTrainingSet, WeightedTrainingSet,
 };
 pub use classifier::{ScoreKind, SkillClassifier};
+pub use combination::Combination;
 pub use model::{
     ModelFile, ModelHeader, RecognizerModel, RecognizerParams, SearchMode, TrainError, TrainStep,
     TrainingSet,

@@ -7,6 +7,7 @@
 //! recogniser, so the two cannot disagree.
 
 use crate::classifier::ClassifierWorkspace;
+use crate::combination::{Combination, RegionBuffers};
 use crate::combine::{ClassifierScorer, Stretch, combine_region, top_scores};
 use crate::model::RecognizerModel;
 use crate::pool::free_regions;
@@ -171,8 +172,13 @@ fn extend_runs(runs: &mut Vec<LabelRun>, start: usize, until: usize, label: Skil
     }
 }
 
+/// Makes room in the empty `spare` for as many elements as `current` has room for.
+fn reserve_like<T>(spare: &mut Vec<T>, current: &Vec<T>) {
+    spare.reserve(current.capacity());
+}
+
 /// Task segments for runs over a stretch, with scores for the classified ones.
-fn task_segments(
+pub(crate) fn task_segments(
     model: &RecognizerModel,
     workspace: &mut ClassifierWorkspace,
     stretch: Stretch<'_>,
@@ -253,7 +259,7 @@ pub fn expand(runs: &[LabelRun]) -> Vec<Skill> {
 
 /// Combines the regions of `range` (absolute indices) given the symbolic runs over it: the
 /// gripper runs are kept, every region between them is combined.
-fn combine_all(
+pub(crate) fn combine_all(
     model: &RecognizerModel,
     workspace: &mut ClassifierWorkspace,
     stretch: Stretch<'_>,
@@ -428,6 +434,17 @@ pub enum OnlineEvent {
 ///   than the onset reach apart) for longer than that keeps growing the buffer.
 /// * Final segments accumulate in [`OnlineRecognizer::finalized`] until a caller that has
 ///   consumed them takes them out with [`OnlineRecognizer::take_finalized`].
+///
+/// # Real-time use
+///
+/// Combining a region takes time in proportion to it (milliseconds for 20 s at 1 kHz), and
+/// the recogniser made with [`OnlineRecognizer::new`] does it inside the `push` (or `finish`)
+/// that makes the region final. One made with [`OnlineRecognizer::deferred`] never does: the
+/// region's buffers move into a [`Combination`] that the caller takes with
+/// [`OnlineRecognizer::take_combination`], runs where it likes ([`Combination::run`], e.g. on
+/// a worker thread) and hands back with [`OnlineRecognizer::complete`]; the next `push` (or
+/// [`OnlineRecognizer::poll`]) reports its [`OnlineEvent::Finalized`]. Until then the region's
+/// segments stay preliminary. The final segments are the same either way.
 pub struct OnlineRecognizer {
     model: Arc<RecognizerModel>,
     front: FrontEnd,
@@ -449,7 +466,28 @@ pub struct OnlineRecognizer {
     finalized: Vec<TaskSegment>,
     events: Vec<OnlineEvent>,
     history: Option<History>,
+    /// Whether cut regions wait for the caller to combine them (see the type's docs).
+    deferred: bool,
+    /// Cut regions not yet taken by the caller, oldest first.
+    outbox: VecDeque<Combination>,
+    /// Run combinations handed back ahead of an earlier one, in sequence order.
+    ready: VecDeque<Combination>,
+    /// Buffers of applied combinations, for the next cut.
+    spares: Vec<RegionBuffers>,
+    /// The demonstration (counts resets): a combination of an earlier one is stale.
+    epoch: u64,
+    /// Sequence number of the next region cut, and of the next combination to apply.
+    next_cut: u64,
+    next_apply: u64,
 }
+
+/// Spare buffers [`OnlineRecognizer::reserve`] makes for a deferred recogniser: one region
+/// being combined while the next is cut.
+const SPARE_BUFFERS: usize = 2;
+
+/// Combinations a deferred recogniser keeps room for without allocating: regions cut but not
+/// yet taken, or handed back out of order.
+const QUEUED_COMBINATIONS: usize = 8;
 
 impl OnlineRecognizer {
     /// A recogniser for a new demonstration.
@@ -475,7 +513,27 @@ impl OnlineRecognizer {
             finalized: Vec::new(),
             events: Vec::with_capacity(8),
             history: None,
+            deferred: false,
+            outbox: VecDeque::new(),
+            ready: VecDeque::new(),
+            spares: Vec::new(),
+            epoch: 0,
+            next_cut: 0,
+            next_apply: 0,
         }
+    }
+
+    /// A recogniser whose `push` and `finish` never combine a region: each region made final
+    /// waits as a [`Combination`] for the caller to run and [`OnlineRecognizer::complete`] (see
+    /// the type's docs, "Real-time use"). Every push then does work bounded by the front end's,
+    /// independent of how long the regions are.
+    pub fn deferred(model: Arc<RecognizerModel>) -> OnlineRecognizer {
+        let mut recognizer = OnlineRecognizer::new(model);
+        recognizer.deferred = true;
+        recognizer.outbox.reserve(QUEUED_COMBINATIONS);
+        recognizer.ready.reserve(QUEUED_COMBINATIONS);
+        recognizer.spares.reserve(QUEUED_COMBINATIONS);
+        recognizer
     }
 
     /// Starts a new demonstration with the same model, keeping the buffers' capacity, so a
@@ -498,6 +556,14 @@ impl OnlineRecognizer {
         self.events.clear();
         if let Some(history) = &mut self.history {
             *history = History::default();
+        }
+        // Combinations of the old demonstration still out are recognised as stale on return.
+        self.epoch += 1;
+        self.next_cut = 0;
+        self.next_apply = 0;
+        for mut combination in self.outbox.drain(..).chain(self.ready.drain(..)) {
+            combination.buffers.clear();
+            self.spares.push(combination.buffers);
         }
     }
 
@@ -532,9 +598,111 @@ impl OnlineRecognizer {
         &self.preliminary
     }
 
+    /// Makes room for regions of up to `samples` samples in the buffers, and in spare buffers
+    /// for the combinations of a [`OnlineRecognizer::deferred`] recogniser that are usually
+    /// out at once, so that the first regions of a session do not grow them inside a push.
+    /// Without it the buffers grow as regions come, until the longest has been seen.
+    pub fn reserve(&mut self, samples: usize) {
+        if self.deferred {
+            while self.spares.len() < SPARE_BUFFERS {
+                self.spares.push(RegionBuffers::default());
+            }
+        }
+        let buffers = std::iter::once((
+            &mut self.samples,
+            &mut self.derived,
+            &mut self.contact_levels,
+        ))
+        .chain(self.spares.iter_mut().map(|spare| {
+            (
+                &mut spare.samples,
+                &mut spare.derived,
+                &mut spare.contact_levels,
+            )
+        }));
+        for (samples_buffer, derived, contact_levels) in buffers {
+            samples_buffer.reserve(samples.saturating_sub(samples_buffer.len()));
+            derived.reserve(samples.saturating_sub(derived.len()));
+            contact_levels.reserve(samples.saturating_sub(contact_levels.len()));
+        }
+    }
+
+    /// What the last `push`, `finish` or `poll` reported.
+    pub fn events(&self) -> &[OnlineEvent] {
+        &self.events
+    }
+
+    /// Regions made final whose combination has not been applied yet: queued for
+    /// [`OnlineRecognizer::take_combination`], out with the caller, or handed back but not yet
+    /// reported. Always 0 for a recogniser made with [`OnlineRecognizer::new`].
+    pub fn combining(&self) -> usize {
+        (self.next_cut - self.next_apply) as usize
+    }
+
+    /// The oldest region a [`OnlineRecognizer::deferred`] recogniser has made final and not
+    /// yet handed out, to be run and given back with [`OnlineRecognizer::complete`].
+    pub fn take_combination(&mut self) -> Option<Combination> {
+        self.outbox.pop_front()
+    }
+
+    /// Hands back a combination taken with [`OnlineRecognizer::take_combination`] (running it
+    /// first if the caller has not). Its segments become final, and its
+    /// [`OnlineEvent::Finalized`] is reported, at the next `push`, `finish` or `poll`, once
+    /// every combination before it is back too. One from before a `reset` is dropped.
+    pub fn complete(&mut self, mut combination: Combination) {
+        if combination.epoch != self.epoch {
+            combination.buffers.clear();
+            self.spares.push(combination.buffers);
+            return;
+        }
+        combination.run();
+        let at = self
+            .ready
+            .partition_point(|other| other.sequence < combination.sequence);
+        self.ready.insert(at, combination);
+    }
+
+    /// Reports the final segments of combinations handed back since the last `push`, without
+    /// a sample (e.g. after [`OnlineRecognizer::finish`] of a deferred recogniser).
+    pub fn poll(&mut self) -> &[OnlineEvent] {
+        self.events.clear();
+        self.apply_ready();
+        &self.events
+    }
+
+    /// Applies the handed-back combinations that are next in order.
+    fn apply_ready(&mut self) {
+        while self
+            .ready
+            .front()
+            .is_some_and(|combination| combination.sequence == self.next_apply)
+        {
+            let combination = self.ready.pop_front().expect("checked above");
+            self.apply(combination);
+        }
+    }
+
+    /// Makes a run combination's segments final, in place of the preliminary ones of its
+    /// region, and keeps its buffers for the next cut.
+    fn apply(&mut self, mut combination: Combination) {
+        let mut segments = combination.segments.take().unwrap_or_default();
+        let first = self.finalized.len();
+        let count = segments.len();
+        self.finalized.append(&mut segments);
+        let replaced = self
+            .preliminary
+            .partition_point(|segment| segment.end_index <= combination.range.end);
+        self.preliminary.drain(..replaced);
+        self.events.push(OnlineEvent::Finalized { first, count });
+        self.next_apply += 1;
+        combination.buffers.clear();
+        self.spares.push(combination.buffers);
+    }
+
     /// Feeds one sample and returns what it changed.
     pub fn push(&mut self, sample: &Sample) -> &[OnlineEvent] {
         self.events.clear();
+        self.apply_ready();
         let input_index = self.pushed;
         self.pushed += 1;
         let step = match self.front.push(&self.model, sample, self.accepted) {
@@ -581,9 +749,13 @@ impl OnlineRecognizer {
         &self.events
     }
 
-    /// Ends the demonstration: everything not yet final is combined and becomes final.
+    /// Ends the demonstration: everything not yet final is combined and becomes final. A
+    /// [`OnlineRecognizer::deferred`] recogniser queues it as the last [`Combination`]
+    /// instead; its segments become final once it and any still out are
+    /// [`complete`](OnlineRecognizer::complete)d and [`poll`](OnlineRecognizer::poll)ed.
     pub fn finish(&mut self) -> &[OnlineEvent] {
         self.events.clear();
+        self.apply_ready();
         // The window labels lag behind by up to half a window: the last one covers the rest.
         if let Some(last) = self.window.last().map(|run| run.label) {
             extend_runs(&mut self.window, self.base, self.accepted, last);
@@ -752,44 +924,50 @@ impl OnlineRecognizer {
         self.preliminary.append(&mut segments);
     }
 
-    /// Combines everything buffered before `end` (absolute), makes it final, and drops it
-    /// from the buffers. `end_time` is the time just after sample `end - 1`.
+    /// Makes everything buffered before `end` (absolute) final: cuts it out of the buffers as
+    /// a [`Combination`], which a deferred recogniser queues for the caller and any other runs
+    /// and applies at once. `end_time` is the time just after sample `end - 1`.
     fn finalize_until(&mut self, end: usize, end_time: f64) {
-        let model = Arc::clone(&self.model);
-        let range = self.base..end;
-        let symbolic: Vec<LabelRun> = self
-            .symbolic
-            .iter()
-            .filter(|run| run.range.end <= end)
-            .cloned()
-            .collect();
-        let stretch = Stretch {
-            base: self.base,
-            derived: &self.derived,
-            contact_levels: &self.contact_levels,
+        let mut buffers = self.spares.pop().unwrap_or_default();
+        // Every buffer in circulation grows to the longest region once, so that which one a
+        // region lands in never makes a later push allocate.
+        reserve_like(&mut buffers.samples, &self.samples);
+        reserve_like(&mut buffers.derived, &self.derived);
+        reserve_like(&mut buffers.contact_levels, &self.contact_levels);
+        // The combination takes the buffers whole (a swap, not a copy of the region); the
+        // samples after `end` stay, copied into the spare buffers that take their place.
+        let drop = end - self.base;
+        buffers.samples.extend_from_slice(&self.samples[drop..]);
+        buffers.derived.extend_from_slice(&self.derived[drop..]);
+        buffers
+            .contact_levels
+            .extend_from_slice(&self.contact_levels[drop..]);
+        std::mem::swap(&mut buffers.samples, &mut self.samples);
+        std::mem::swap(&mut buffers.derived, &mut self.derived);
+        std::mem::swap(&mut buffers.contact_levels, &mut self.contact_levels);
+        buffers.symbolic.extend(
+            self.symbolic
+                .iter()
+                .filter(|run| run.range.end <= end)
+                .cloned(),
+        );
+        buffers.window.extend_from_slice(&self.window);
+        let mut combination = Combination {
+            model: Arc::clone(&self.model),
+            epoch: self.epoch,
+            sequence: self.next_cut,
+            range: self.base..end,
             end_time,
+            buffers,
+            segments: None,
         };
-        let combined = combine_all(
-            &model,
-            &mut self.segment_workspace,
-            stretch,
-            range,
-            &symbolic,
-            &self.window,
-        );
-        let mut segments = task_segments(
-            &model,
-            &mut self.segment_workspace,
-            stretch,
-            &self.samples,
-            &combined,
-            Stage::Final,
-        );
-        let first = self.finalized.len();
-        let count = segments.len();
-        self.finalized.append(&mut segments);
-        self.preliminary.clear();
-        self.events.push(OnlineEvent::Finalized { first, count });
+        self.next_cut += 1;
+        if self.deferred {
+            self.outbox.push_back(combination);
+        } else {
+            combination.run();
+            self.apply(combination);
+        }
 
         if let Some(history) = &mut self.history {
             for run in self.window.iter().filter(|run| run.range.start < end) {
@@ -800,10 +978,6 @@ impl OnlineRecognizer {
             let last = history.window.last().map_or(Skill::Move, |run| run.label);
             extend_runs(&mut history.window, 0, end, last);
         }
-        let drop = end - self.base;
-        self.samples.drain(..drop);
-        self.derived.drain(..drop);
-        self.contact_levels.drain(..drop);
         self.base = end;
         self.symbolic.retain(|run| run.range.start >= end);
         self.window.retain_mut(|run| {

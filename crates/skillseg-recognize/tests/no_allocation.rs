@@ -1,21 +1,35 @@
 //! The online recogniser's hot path does not allocate: once a recogniser has seen a
 //! demonstration, pushing it again after `reset` allocates only on the pushes that report
-//! events (preliminary and final segments carry their parameters and scores).
+//! events (preliminary and final segments carry their parameters and scores). A deferred
+//! recogniser's pushes do not allocate either, its combinations run between them.
 
 mod common;
 
+use skillseg_core::Sample;
 use skillseg_recognize::OnlineRecognizer;
 use skillseg_sim::{SimParams, TaskKind};
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 struct CountingAllocator;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread, so that tests running beside each other do not
+    /// count each other's.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+fn count_one() {
+    ALLOCATIONS.with(|count| count.set(count.get() + 1));
+}
 
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         unsafe { System.alloc(layout) }
     }
 
@@ -24,7 +38,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        count_one();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -32,9 +46,8 @@ unsafe impl GlobalAlloc for CountingAllocator {
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-#[test]
-fn pushes_without_events_do_not_allocate() {
-    let model = common::model();
+/// The samples of a simulated stamping demonstration at 50 Hz.
+fn stamping() -> Vec<Sample> {
     let params = SimParams {
         users: 1,
         seed: 11,
@@ -43,24 +56,38 @@ fn pushes_without_events_do_not_allocate() {
         ..SimParams::default()
     };
     let stamping = skillseg_sim::simulate_stamping(&params, 1, None).unwrap();
-    let samples = stamping.demonstration.samples();
+    stamping.demonstration.samples().to_vec()
+}
 
-    let mut recognizer = OnlineRecognizer::new(model);
+/// Pushes `samples` twice (the second time after `reset`), running every combination the
+/// recogniser hands out outside the push, and checks that the second time pushes without
+/// events allocate nothing.
+fn assert_quiet_pushes_do_not_allocate(mut recognizer: OnlineRecognizer, samples: &[Sample]) {
+    let combine = |recognizer: &mut OnlineRecognizer| {
+        while let Some(mut combination) = recognizer.take_combination() {
+            combination.run();
+            recognizer.complete(combination);
+        }
+    };
     for sample in samples {
         recognizer.push(sample);
+        combine(&mut recognizer);
     }
     recognizer.finish();
+    combine(&mut recognizer);
+    recognizer.poll();
     recognizer.reset();
 
     let (mut quiet_pushes, mut quiet_allocations) = (0, 0);
     for sample in samples {
-        let before = ALLOCATIONS.load(Ordering::Relaxed);
+        let before = allocations();
         let reported = !recognizer.push(sample).is_empty();
-        let allocated = ALLOCATIONS.load(Ordering::Relaxed) - before;
+        let allocated = allocations() - before;
         if !reported {
             quiet_pushes += 1;
             quiet_allocations += allocated;
         }
+        combine(&mut recognizer);
     }
     assert!(
         quiet_pushes > samples.len() / 2,
@@ -70,4 +97,16 @@ fn pushes_without_events_do_not_allocate() {
         quiet_allocations, 0,
         "allocations over {quiet_pushes} pushes without events"
     );
+}
+
+#[test]
+fn pushes_without_events_do_not_allocate() {
+    let recognizer = OnlineRecognizer::new(common::model());
+    assert_quiet_pushes_do_not_allocate(recognizer, &stamping());
+}
+
+#[test]
+fn deferred_pushes_without_events_do_not_allocate() {
+    let recognizer = OnlineRecognizer::deferred(common::model());
+    assert_quiet_pushes_do_not_allocate(recognizer, &stamping());
 }

@@ -1,6 +1,6 @@
 //! Properties of every segmentation, checked with proptest on simulated demonstrations:
-//! tiling, determinism, online == offline (with bad samples and dropouts mixed in), and
-//! invariance of the recognised sequence to a rigid transform of the base frame, to quaternion
+//! tiling, determinism, online == offline (with bad samples and dropouts mixed in, and with
+//! the region combinations deferred, handed back late and out of order), and invariance of the recognised sequence to a rigid transform of the base frame, to quaternion
 //! sign flips and to the sample rate.
 
 mod common;
@@ -10,9 +10,10 @@ use common::{model, runs_of, time_agreement};
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use skillseg_core::nalgebra::{Unit, UnitQuaternion, Vector3};
-use skillseg_core::{Demonstration, LabelRun, Sample, Skill};
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer, Recognition};
+use skillseg_core::{Demonstration, GripperState, LabelRun, Sample, Skill};
+use skillseg_recognize::{Combination, OnlineEvent, OnlineRecognizer, Recognition, TaskSegment};
 use skillseg_sim::{SimParams, StampingStrategy, TaskKind};
+use std::collections::VecDeque;
 use std::sync::Arc;
 
 fn sim(rate_hz: f64, seed: u64) -> SimParams {
@@ -85,6 +86,102 @@ fn both_rates(seed: u64, user: u32, strategy: usize) -> (Vec<Sample>, Vec<Sample
     )
 }
 
+/// The final segments of a [`OnlineRecognizer::deferred`] recogniser whose caller runs each
+/// combination `delay` pushes after it was cut, handing back the ones due at a push in
+/// reverse order if `reverse`; the stream ends (`finish`) after `end` samples with whatever is
+/// still out, which comes back afterwards. Checks on the way that a region's segments become
+/// final only once its combination is back, and that every region is reported once.
+fn deferred_finals(samples: &[Sample], delay: usize, reverse: bool) -> Vec<TaskSegment> {
+    let mut online = OnlineRecognizer::deferred(model());
+    let mut out: VecDeque<(usize, Combination)> = VecDeque::new();
+    let (mut cut, mut reported) = (0, 0);
+    let mut count_finals = |events: &[OnlineEvent], finalized: usize| {
+        for event in events {
+            if let OnlineEvent::Finalized { first, count } = *event {
+                assert!(first + count <= finalized, "{event:?} beyond {finalized}");
+                reported += 1;
+            }
+        }
+    };
+    for (i, sample) in samples.iter().enumerate() {
+        let finalized = online.finalized().len();
+        let events = online.push(sample).to_vec();
+        count_finals(&events, online.finalized().len());
+        if !events
+            .iter()
+            .any(|e| matches!(e, OnlineEvent::Finalized { .. }))
+        {
+            assert_eq!(
+                online.finalized().len(),
+                finalized,
+                "final without Finalized"
+            );
+        }
+        while let Some(combination) = online.take_combination() {
+            assert!(!combination.is_done());
+            cut += 1;
+            out.push_back((i + delay, combination));
+        }
+        // Those out with the caller, and any handed back ahead of one still out.
+        assert!(online.combining() >= out.len());
+        let due = out.iter().take_while(|(at, _)| *at <= i).count();
+        let mut due: Vec<Combination> = out.drain(..due).map(|(_, c)| c).collect();
+        if reverse {
+            due.reverse();
+        }
+        for mut combination in due {
+            combination.run();
+            online.complete(combination);
+        }
+    }
+    let events = online.finish().to_vec();
+    count_finals(&events, online.finalized().len());
+    while let Some(combination) = online.take_combination() {
+        cut += 1;
+        out.push_back((0, combination));
+    }
+    let mut rest: Vec<Combination> = out.into_iter().map(|(_, c)| c).collect();
+    if reverse {
+        rest.reverse();
+    }
+    for combination in rest {
+        // Not run by the caller: `complete` runs it.
+        online.complete(combination);
+    }
+    let events = online.poll().to_vec();
+    count_finals(&events, online.finalized().len());
+    assert_eq!(online.combining(), 0);
+    assert_eq!(reported, cut, "one Finalized per region");
+    online.take_finalized()
+}
+
+/// A stamping demonstration at 50 Hz whose first seconds of free motion (before its first
+/// gripper skill) are full of gripper skills close together: the gripper closes and opens
+/// again every 0.32 s, each time moving for three samples, so regions of five samples lie
+/// between them.
+fn busy_gripper(seed: u64, user: u32) -> Vec<Sample> {
+    let mut samples = stamping(50.0, seed, user, 0);
+    let first_moving = samples
+        .iter()
+        .position(|s| s.gripper_state != GripperState::NoObject)
+        .unwrap_or(samples.len());
+    let (open, closed) = (0.085, 0.0);
+    for (k, sample) in samples[10..first_moving.saturating_sub(10).max(10)]
+        .iter_mut()
+        .enumerate()
+    {
+        let phase = k % 16;
+        let along = (phase % 8) as f64 / 3.0;
+        (sample.gripper_state, sample.gripper_width) = match phase {
+            0..3 => (GripperState::Moving, open + (closed - open) * along),
+            3..8 => (GripperState::NoObject, closed),
+            8..11 => (GripperState::Moving, closed + (open - closed) * along),
+            _ => (GripperState::NoObject, open),
+        };
+    }
+    samples
+}
+
 fn config() -> ProptestConfig {
     // Each case simulates and recognises whole demonstrations: few cases, no shrinking runs
     // long enough to matter.
@@ -145,6 +242,36 @@ proptest! {
         finals.extend(online.take_finalized());
         prop_assert_eq!(runs_of(&finals), offline.combined);
         prop_assert_eq!(finals, offline.task.segments);
+    }
+
+    /// Combinations run late (up to a minute of samples, so that several regions are out at
+    /// once and the stream ends with some still out) and handed back out of order give the
+    /// offline result.
+    #[test]
+    fn deferred_combinations_give_the_offline_result(
+        seed in 0u64..1000, user in 3u32..=6, delay in 0usize..3000, reverse in any::<bool>(),
+    ) {
+        let samples = stamping(50.0, seed, user, 0);
+        let offline = recognize(&samples);
+        prop_assert_eq!(deferred_finals(&samples, delay, reverse), offline.task.segments);
+    }
+
+    /// Gripper skills a few samples apart cut a region at nearly every other push; deferred or
+    /// not, and with the stream ending anywhere in them, the result is the offline one.
+    #[test]
+    fn gripper_skills_close_together_give_the_offline_result(
+        seed in 0u64..1000, user in 3u32..=6, delay in 0usize..40, end in 30usize..400,
+    ) {
+        let samples = busy_gripper(seed, user);
+        let offline = recognize(&samples);
+        let grippers = offline.combined.iter().filter(|run| run.label.is_gripper()).count();
+        prop_assert!(grippers >= 10, "only {} gripper skills", grippers);
+        prop_assert_eq!(deferred_finals(&samples, delay, true), offline.task.segments);
+        let cut_short = &samples[..end.min(samples.len())];
+        prop_assert_eq!(
+            deferred_finals(cut_short, delay, false),
+            recognize(cut_short).task.segments
+        );
     }
 
     #[test]

@@ -1,0 +1,124 @@
+//! A region's combination as a value of its own: cut out of the online recogniser's buffers
+//! when the region becomes final, run wherever the caller likes, and handed back.
+//!
+//! Combining a region (pool, scores, search, task segments) costs time in proportion to the
+//! region, milliseconds at 1 kHz; a control loop that pushes a sample every millisecond cannot
+//! wait for it. An [`OnlineRecognizer::deferred`](crate::OnlineRecognizer::deferred) recogniser
+//! therefore never combines inside `push`: it moves the region's buffers into a
+//! [`Combination`] (swapping vectors, not copying the region) and goes on; the caller runs it
+//! (on a worker thread, say) and returns it with
+//! [`OnlineRecognizer::complete`](crate::OnlineRecognizer::complete). The ordinary recogniser
+//! runs the same value at once, so both give the same segments.
+
+use crate::classifier::ClassifierWorkspace;
+use crate::combine::Stretch;
+use crate::model::RecognizerModel;
+use crate::recognizer::{combine_all, task_segments};
+use crate::task::{Stage, TaskSegment};
+use skillseg_core::{LabelRun, Sample};
+use skillseg_features::DerivedSample;
+use std::ops::Range;
+use std::sync::Arc;
+
+/// The buffers a region is combined from. They travel with the [`Combination`] and come back
+/// with it, so that a long session reuses their capacity instead of allocating.
+#[derive(Default)]
+pub(crate) struct RegionBuffers {
+    /// Buffered samples from the region's start: the region, then the few samples after it
+    /// that were buffered when it was cut (the region's end time reads the first of them).
+    pub samples: Vec<Sample>,
+    pub derived: Vec<DerivedSample>,
+    pub contact_levels: Vec<f32>,
+    /// Symbolic runs ending inside the region.
+    pub symbolic: Vec<LabelRun>,
+    /// Window runs from the region's start on (clipped to the region where they are used).
+    pub window: Vec<LabelRun>,
+    /// Scratch memory of the segment classifier, made on first use.
+    pub workspace: Option<ClassifierWorkspace>,
+}
+
+impl RegionBuffers {
+    /// Empties every buffer, keeping its capacity.
+    pub fn clear(&mut self) {
+        self.samples.clear();
+        self.derived.clear();
+        self.contact_levels.clear();
+        self.symbolic.clear();
+        self.window.clear();
+    }
+}
+
+/// The combination of one final region (§2.4, steps 2-4 of Fig. 3) into final task segments,
+/// cut out of an [`OnlineRecognizer`](crate::OnlineRecognizer). Running it is pure and
+/// deterministic: where and when it runs changes nothing in the result.
+pub struct Combination {
+    pub(crate) model: Arc<RecognizerModel>,
+    /// Which demonstration of the recogniser it belongs to (a `reset` starts a new one).
+    pub(crate) epoch: u64,
+    /// Its place among the recogniser's combinations: they are applied in this order.
+    pub(crate) sequence: u64,
+    /// The region's absolute sample indices.
+    pub(crate) range: Range<usize>,
+    /// Time just after the region's last sample.
+    pub(crate) end_time: f64,
+    pub(crate) buffers: RegionBuffers,
+    /// The final segments, once run.
+    pub(crate) segments: Option<Vec<TaskSegment>>,
+}
+
+impl Combination {
+    /// The accepted-sample indices the combination makes final.
+    pub fn range(&self) -> Range<usize> {
+        self.range.clone()
+    }
+
+    /// Whether [`Combination::run`] has been called.
+    pub fn is_done(&self) -> bool {
+        self.segments.is_some()
+    }
+
+    /// Combines the region: the work that takes time in proportion to it. Calling it again
+    /// does nothing.
+    pub fn run(&mut self) {
+        if self.segments.is_some() {
+            return;
+        }
+        let buffers = &mut self.buffers;
+        let workspace = buffers
+            .workspace
+            .get_or_insert_with(|| self.model.segment.workspace());
+        let stretch = Stretch {
+            base: self.range.start,
+            derived: &buffers.derived,
+            contact_levels: &buffers.contact_levels,
+            end_time: self.end_time,
+        };
+        let combined = combine_all(
+            &self.model,
+            workspace,
+            stretch,
+            self.range.clone(),
+            &buffers.symbolic,
+            &buffers.window,
+        );
+        self.segments = Some(task_segments(
+            &self.model,
+            workspace,
+            stretch,
+            &buffers.samples,
+            &combined,
+            Stage::Final,
+        ));
+    }
+}
+
+impl std::fmt::Debug for Combination {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Combination")
+            .field("epoch", &self.epoch)
+            .field("sequence", &self.sequence)
+            .field("range", &self.range)
+            .field("done", &self.is_done())
+            .finish_non_exhaustive()
+    }
+}
