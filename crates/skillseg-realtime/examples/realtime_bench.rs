@@ -3,13 +3,20 @@
 //! through [`RealtimeRecognizer`] (region combination on the worker thread) and, for
 //! comparison, through the ordinary [`OnlineRecognizer`], which combines inside `push`.
 //!
-//! For each run it prints the push latency (p50, p99, p99.9, p99.99, max), how many pushes
-//! took over 50 and 200 µs, the delay from the push that makes a region final to the push that
-//! reports its `Finalized` event (pushes and milliseconds), the delay from a gripper skill's
-//! end to that push in stream time (the symbolic recogniser's confirmation included), the
-//! allocations on the pushing thread, and the load average around the run. Timings on a
-//! shared machine vary, so the real-time recogniser runs `--runs` times (3) and the best run
-//! (smallest max) is reported at the end. Both recognisers' final segments are compared.
+//! For each run it prints:
+//! * the push latency (p50, p99, p99.9, p99.99, max; pushes over 50 and 200 µs), over all
+//!   pushes and over those during which the operating system did not switch the thread out
+//!   (getrusage), so that other processes' share of this machine can be told from ours;
+//! * the pushes that took over 100 µs of processor time, by what they reported, and the
+//!   longest ones (processor time is the thread's own work);
+//! * the delay from a gripper skill's end to the push that cuts its region (stream time), and
+//!   from that push to the one that reports its `Finalized` (wall clock and pushes; the
+//!   samples are pushed as fast as possible, or at 1 kHz with `--paced`);
+//! * the allocations on the pushing thread after one warm-up pass, and the load average.
+//!
+//! Timings on a shared machine vary, so the real-time recogniser runs `--runs` times (3) and
+//! the run with the smallest max is printed again at the end. Every run's final segments are
+//! checked against the ordinary recogniser's.
 //!
 //! ```sh
 //! nice -n -5 cargo run --release -p skillseg-realtime --example realtime_bench -- [--hours 1] [--runs 3]
@@ -25,7 +32,6 @@ use skillseg_recognize::{OnlineEvent, OnlineRecognizer, TaskSegment};
 use skillseg_sim::{SimParams, TaskKind};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
-use std::collections::VecDeque;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -87,6 +93,8 @@ impl Recognizer {
         }
     }
 
+    /// The last final segment, if it is a gripper skill (which then closes the region just
+    /// reported final).
     fn combining(&self) -> usize {
         match self {
             Recognizer::Realtime(r) => r.combining(),
@@ -94,18 +102,14 @@ impl Recognizer {
         }
     }
 
-    /// The end time of the gripper skill an inline recogniser has just made final; the
-    /// real-time one cuts the same regions at the same pushes (one code path) but has no
-    /// segments to show yet.
-    fn last_gripper_end(&self) -> Option<f64> {
-        match self {
-            Recognizer::Realtime(_) => None,
-            Recognizer::Inline(r) => r
-                .finalized()
-                .last()
-                .filter(|segment| segment.label.is_gripper())
-                .map(|segment| segment.end),
-        }
+    fn last_gripper(&self) -> Option<&TaskSegment> {
+        let finalized = match self {
+            Recognizer::Realtime(r) => r.finalized(),
+            Recognizer::Inline(r) => r.finalized(),
+        };
+        finalized
+            .last()
+            .filter(|segment| segment.label.is_gripper())
     }
 
     fn take_finalized(&mut self) -> Vec<TaskSegment> {
@@ -152,8 +156,8 @@ struct Run {
     undisturbed: Vec<f64>,
     preempted: usize,
     blocked: usize,
-    /// Wall-clock ms from the push that cut a region to the push that reports its
-    /// `Finalized`, and the same in pushes.
+    /// Wall-clock ms from the push that cut a region closed by a gripper skill to the push
+    /// that reports its `Finalized`, and the same in pushes.
     final_ms: Vec<f64>,
     final_pushes: Vec<f64>,
     /// Stream seconds from a region's closing gripper skill's end to its cut.
@@ -164,11 +168,9 @@ struct Run {
     event_pushes: usize,
     event_allocations: usize,
     segments: Vec<TaskSegment>,
-    /// Undisturbed pushes over [`SLOW_US`], by [`event_kind`], and those among them that cut
-    /// a region.
+    /// Pushes over [`SLOW_US`] of processor time, by [`event_kind`].
     slow: [usize; EVENT_KINDS.len()],
-    slow_cuts: usize,
-    /// The slowest undisturbed pushes: wall µs, processor µs, [`event_kind`].
+    /// The pushes that took the most processor time: wall µs, processor µs, [`event_kind`].
     slowest: Vec<(f64, f64, usize)>,
     load_before: String,
     load_after: String,
@@ -192,14 +194,13 @@ fn run(
     let mut latencies = Vec::with_capacity(total);
     let mut undisturbed = Vec::with_capacity(total);
     let (mut preempted, mut blocked) = (0, 0);
-    // Cut regions awaiting their `Finalized`: (push index, when), oldest first.
-    let mut cuts: VecDeque<(usize, Instant)> = VecDeque::with_capacity(64);
+    // When each push began, s after the session's start.
+    let mut push_started = Vec::with_capacity(total);
     let (mut final_ms, mut final_pushes, mut gripper_to_cut_s) =
         (Vec::new(), Vec::new(), Vec::new());
     let (mut quiet_pushes, mut quiet_allocations) = (0, 0);
     let (mut event_pushes, mut event_allocations) = (0, 0);
     let mut slow = [0; EVENT_KINDS.len()];
-    let mut slow_cuts = 0;
     let mut slowest = Vec::new();
     let mut segments = Vec::new();
     let mut offset = 0.0;
@@ -222,7 +223,7 @@ fn run(
                         std::thread::sleep(wait);
                     }
                 }
-                let combining = recognizer.combining();
+                push_started.push(session_start.elapsed().as_secs_f64());
                 let (involuntary, voluntary) = context_switches();
                 let allocated = allocations();
                 let cpu = thread_cpu_us();
@@ -236,17 +237,22 @@ fn run(
                     .filter(|event| matches!(event, OnlineEvent::Finalized { .. }))
                     .count();
                 let kind = events.iter().map(event_kind).max().unwrap_or(0);
+                // A push reporting nothing while combinations are out (the worker busy).
+                let kind = if kind == 0 && recognizer.combining() > 0 {
+                    EVENT_KINDS.len() - 1
+                } else {
+                    kind
+                };
                 let switches = context_switches();
                 let cpu = thread_cpu_us() - cpu;
                 latencies.push(took);
+                // Processor time is this thread's work, whatever else the machine ran.
+                if cpu > SLOW_US {
+                    slow[kind] += 1;
+                    slowest.push((took, cpu, kind));
+                }
                 match (switches.0 > involuntary, switches.1 > voluntary) {
-                    (false, false) => {
-                        undisturbed.push(took);
-                        if took > SLOW_US {
-                            slow[kind] += 1;
-                            slowest.push((took, cpu, kind));
-                        }
-                    }
+                    (false, false) => undisturbed.push(took),
                     (true, _) => preempted += 1,
                     (false, true) => blocked += 1,
                 }
@@ -259,24 +265,21 @@ fn run(
                         quiet_allocations += allocated;
                     }
                 }
-                // An inline recogniser cuts and finalises in one push; count its cuts by
-                // their `Finalized` events.
-                let cut = (recognizer.combining() + finals).saturating_sub(combining);
-                if cut > 0 && took > SLOW_US && switches == (involuntary, voluntary) {
-                    slow_cuts += 1;
-                }
-                for _ in 0..cut {
-                    cuts.push_back((pushed, began));
-                    // A region closed by a gripper skill ends with it, and is cut once
-                    // the symbolic recogniser has confirmed it.
-                    if let Some(gripper) = recognizer.last_gripper_end() {
-                        gripper_to_cut_s.push(shifted.time - gripper);
+                // A region closed by a gripper skill ends with it; the symbolic recogniser
+                // confirms the gripper skill, and the region is cut, at the push of the
+                // sample after it (`gripper skill end -> cut`, stream time, measured on the
+                // inline recogniser, which reports it there), so the delay to `Finalized`
+                // counts from that push.
+                if finals > 0
+                    && let Some(gripper) = recognizer.last_gripper()
+                {
+                    if matches!(recognizer, Recognizer::Inline(_)) {
+                        gripper_to_cut_s.push(shifted.time - gripper.end);
                     }
-                }
-                for _ in 0..finals {
-                    let (at, when) = cuts.pop_front().expect("a cut before its Finalized");
-                    final_pushes.push((pushed - at) as f64);
-                    final_ms.push(when.elapsed().as_secs_f64() * 1e3);
+                    let cut = gripper.end_index.min(pushed);
+                    final_pushes.push((pushed - cut) as f64);
+                    final_ms
+                        .push((session_start.elapsed().as_secs_f64() - push_started[cut]) * 1e3);
                 }
                 pushed += 1;
             }
@@ -289,7 +292,7 @@ fn run(
     segments.extend(recognizer.take_finalized());
     latencies.sort_by(f64::total_cmp);
     undisturbed.sort_by(f64::total_cmp);
-    slowest.sort_by(|a: &(f64, f64, usize), b| b.0.total_cmp(&a.0));
+    slowest.sort_by(|a: &(f64, f64, usize), b| b.1.total_cmp(&a.1));
     slowest.truncate(8);
     Run {
         latencies,
@@ -305,24 +308,24 @@ fn run(
         event_allocations,
         segments,
         slow,
-        slow_cuts,
         slowest,
         load_before,
         load_after: load(),
     }
 }
 
-/// Undisturbed pushes slower than this are counted by what they reported.
+/// Pushes that took more processor time than this, µs, are counted by what they reported.
 const SLOW_US: f64 = 100.0;
 
 /// What a push reported, by the event that costs the most.
-const EVENT_KINDS: [&str; 6] = [
+const EVENT_KINDS: [&str; 7] = [
     "nothing",
     "dropout/rejected",
     "gripper moving",
     "predicting",
     "preliminary",
     "finalized",
+    "nothing, with combinations out",
 ];
 
 fn event_kind(event: &OnlineEvent) -> usize {
@@ -369,13 +372,12 @@ fn print(name: &str, run: &Run) {
         .map(|(kind, count)| format!("{count} reporting {kind}"))
         .collect();
     println!(
-        "    undisturbed pushes over {SLOW_US} µs: {} ({} of them cut a region)",
+        "    pushes over {SLOW_US} µs of processor time: {}",
         if slow.is_empty() {
             "none".into()
         } else {
             slow.join(", ")
         },
-        run.slow_cuts
     );
     let slowest: Vec<String> = run
         .slowest
@@ -387,7 +389,10 @@ fn print(name: &str, run: &Run) {
             )
         })
         .collect();
-    println!("    slowest undisturbed pushes, µs: {}", slowest.join(", "));
+    println!(
+        "    most processor time in a push, µs: {}",
+        slowest.join(", ")
+    );
     println!(
         "    {} regions final: gripper skill end -> cut mean {:.1} / max {:.1} ms of stream time; \
          cut -> Finalized mean {:.2} / max {:.2} ms wall clock, mean {:.1} / max {:.0} pushes",
@@ -417,6 +422,10 @@ fn main() {
     let hours = option("--hours", 1.0);
     let runs = option("--runs", 3.0) as usize;
     let paced = args.iter().any(|a| a == "--paced");
+    // As a real-time process would (libfranka asks for it too): every page resident from its
+    // allocation on, so that the first touch of a reserved buffer is no page fault in a push.
+    // SAFETY: mlockall has no memory-safety preconditions.
+    let locked = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0;
 
     let started = Instant::now();
     // Trained as bench_recognizer's: every task kind of three simulated teachers at 50 Hz.
@@ -436,12 +445,18 @@ fn main() {
     let total = (hours * 3600.0 * RATE_HZ) as usize;
     println!(
         "model trained in {:.1} s (window SVM {} SVs, segment SVM {} SVs); streaming {hours} h at \
-         {RATE_HZ} Hz from {} simulated stamping and assembly demonstrations repeated; {} cores",
+         {RATE_HZ} Hz from {} simulated stamping and assembly demonstrations repeated; {} cores; \
+         memory {}",
         started.elapsed().as_secs_f64(),
         model.window.support_vectors(),
         model.segment.support_vectors(),
         pieces.len(),
         std::thread::available_parallelism().map_or(0, usize::from),
+        if locked {
+            "locked (mlockall)"
+        } else {
+            "not locked (mlockall refused)"
+        },
     );
 
     // One pass through the demonstrations grows every buffer to its longest region.

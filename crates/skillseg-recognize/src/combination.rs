@@ -9,11 +9,16 @@
 //! (on a worker thread, say) and returns it with
 //! [`OnlineRecognizer::complete`](crate::OnlineRecognizer::complete). The ordinary recogniser
 //! runs the same value at once, so both give the same segments.
+//!
+//! The preliminary label of a finished move or contact (Fig. 4, green) also takes time in
+//! proportion to it. A deferred recogniser copies such a run out of its buffers a bounded
+//! number of samples per push and then hands it out the same way, as a [`Combination`] whose
+//! result is an [`OnlineEvent::Preliminary`](crate::OnlineEvent::Preliminary).
 
 use crate::classifier::ClassifierWorkspace;
 use crate::combine::Stretch;
 use crate::model::RecognizerModel;
-use crate::recognizer::{combine_all, task_segments};
+use crate::recognizer::{combine_all, preliminary_segments, task_segments};
 use crate::task::{Stage, TaskSegment};
 use skillseg_core::{LabelRun, Sample};
 use skillseg_features::DerivedSample;
@@ -48,6 +53,15 @@ impl RegionBuffers {
     }
 }
 
+/// What a [`Combination`] computes.
+#[derive(Clone, Debug)]
+pub(crate) enum Work {
+    /// The final segments of a region.
+    Region,
+    /// The preliminary segment of one finished symbolic run.
+    Preliminary(LabelRun),
+}
+
 /// The combination of one final region (§2.4, steps 2-4 of Fig. 3) into final task segments,
 /// cut out of an [`OnlineRecognizer`](crate::OnlineRecognizer). Running it is pure and
 /// deterministic: where and when it runs changes nothing in the result.
@@ -57,9 +71,10 @@ pub struct Combination {
     pub(crate) epoch: u64,
     /// Its place among the recogniser's combinations: they are applied in this order.
     pub(crate) sequence: u64,
-    /// The region's absolute sample indices.
+    pub(crate) work: Work,
+    /// The absolute sample indices of the region (or the run) and `buffers[0]`'s.
     pub(crate) range: Range<usize>,
-    /// Time just after the region's last sample.
+    /// Time just after the last sample of the range.
     pub(crate) end_time: f64,
     pub(crate) buffers: RegionBuffers,
     /// The final segments, once run.
@@ -67,9 +82,16 @@ pub struct Combination {
 }
 
 impl Combination {
-    /// The accepted-sample indices the combination makes final.
+    /// The accepted-sample indices the combination makes final (or preliminary).
     pub fn range(&self) -> Range<usize> {
         self.range.clone()
+    }
+
+    /// Whether it makes a region final ([`OnlineEvent::Finalized`](crate::OnlineEvent)),
+    /// rather than label a finished run preliminarily
+    /// ([`OnlineEvent::Preliminary`](crate::OnlineEvent)).
+    pub fn is_final(&self) -> bool {
+        matches!(self.work, Work::Region)
     }
 
     /// Whether [`Combination::run`] has been called.
@@ -93,22 +115,29 @@ impl Combination {
             contact_levels: &buffers.contact_levels,
             end_time: self.end_time,
         };
-        let combined = combine_all(
-            &self.model,
-            workspace,
-            stretch,
-            self.range.clone(),
-            &buffers.symbolic,
-            &buffers.window,
-        );
-        self.segments = Some(task_segments(
-            &self.model,
-            workspace,
-            stretch,
-            &buffers.samples,
-            &combined,
-            Stage::Final,
-        ));
+        self.segments = Some(match &self.work {
+            Work::Region => {
+                let combined = combine_all(
+                    &self.model,
+                    workspace,
+                    stretch,
+                    self.range.clone(),
+                    &buffers.symbolic,
+                    &buffers.window,
+                );
+                task_segments(
+                    &self.model,
+                    workspace,
+                    stretch,
+                    &buffers.samples,
+                    &combined,
+                    Stage::Final,
+                )
+            }
+            Work::Preliminary(run) => {
+                preliminary_segments(&self.model, workspace, stretch, &buffers.samples, run)
+            }
+        });
     }
 }
 
@@ -117,6 +146,7 @@ impl std::fmt::Debug for Combination {
         f.debug_struct("Combination")
             .field("epoch", &self.epoch)
             .field("sequence", &self.sequence)
+            .field("work", &self.work)
             .field("range", &self.range)
             .field("done", &self.is_done())
             .finish_non_exhaustive()

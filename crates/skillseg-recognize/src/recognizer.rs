@@ -7,7 +7,7 @@
 //! recogniser, so the two cannot disagree.
 
 use crate::classifier::ClassifierWorkspace;
-use crate::combination::{Combination, RegionBuffers};
+use crate::combination::{Combination, RegionBuffers, Work};
 use crate::combine::{ClassifierScorer, Stretch, combine_region, top_scores};
 use crate::model::RecognizerModel;
 use crate::pool::free_regions;
@@ -220,6 +220,31 @@ pub(crate) fn task_segments(
             }
         })
         .collect()
+}
+
+/// The preliminary segment of a finished symbolic run: a contact takes the segment
+/// classifier's best label.
+pub(crate) fn preliminary_segments(
+    model: &RecognizerModel,
+    workspace: &mut ClassifierWorkspace,
+    stretch: Stretch<'_>,
+    samples: &[Sample],
+    run: &LabelRun,
+) -> Vec<TaskSegment> {
+    let mut segments = task_segments(
+        model,
+        workspace,
+        stretch,
+        samples,
+        std::slice::from_ref(run),
+        Stage::Preliminary,
+    );
+    if run.label == Skill::Contact
+        && let Some(best) = segments[0].scores.first()
+    {
+        segments[0].label = best.label;
+    }
+    segments
 }
 
 /// Everything the offline recogniser found in a demonstration.
@@ -438,13 +463,20 @@ pub enum OnlineEvent {
 /// # Real-time use
 ///
 /// Combining a region takes time in proportion to it (milliseconds for 20 s at 1 kHz), and
-/// the recogniser made with [`OnlineRecognizer::new`] does it inside the `push` (or `finish`)
-/// that makes the region final. One made with [`OnlineRecognizer::deferred`] never does: the
-/// region's buffers move into a [`Combination`] that the caller takes with
-/// [`OnlineRecognizer::take_combination`], runs where it likes ([`Combination::run`], e.g. on
-/// a worker thread) and hands back with [`OnlineRecognizer::complete`]; the next `push` (or
-/// [`OnlineRecognizer::poll`]) reports its [`OnlineEvent::Finalized`]. Until then the region's
-/// segments stay preliminary. The final segments are the same either way.
+/// so does the preliminary label of a long finished move or contact; the recogniser made with
+/// [`OnlineRecognizer::new`] does both inside the `push` (or `finish`) that needs them. One
+/// made with [`OnlineRecognizer::deferred`] never does:
+///
+/// * a region made final moves its buffers into a [`Combination`] (a swap, no copy);
+/// * a finished run is copied out 128 samples per push, then into a [`Combination`] too.
+///
+/// The caller takes each with [`OnlineRecognizer::take_combination`], runs it where it likes
+/// ([`Combination::run`], e.g. on a worker thread) and hands it back with
+/// [`OnlineRecognizer::complete`]; the next `push` (or [`OnlineRecognizer::poll`]) reports
+/// its [`OnlineEvent::Finalized`] or [`OnlineEvent::Preliminary`], in the order they were
+/// handed out. Until its `Finalized` a region's segments stay preliminary. A run whose region
+/// becomes final before its copy is done gets no `Preliminary` (its final segments follow).
+/// The final segments are the same either way.
 pub struct OnlineRecognizer {
     model: Arc<RecognizerModel>,
     front: FrontEnd,
@@ -468,7 +500,9 @@ pub struct OnlineRecognizer {
     history: Option<History>,
     /// Whether cut regions wait for the caller to combine them (see the type's docs).
     deferred: bool,
-    /// Cut regions not yet taken by the caller, oldest first.
+    /// Finished runs being copied out for their preliminary label, oldest first.
+    copying: VecDeque<PreliminaryCopy>,
+    /// Combinations not yet taken by the caller, oldest first.
     outbox: VecDeque<Combination>,
     /// Run combinations handed back ahead of an earlier one, in sequence order.
     ready: VecDeque<Combination>,
@@ -482,8 +516,22 @@ pub struct OnlineRecognizer {
 }
 
 /// Spare buffers [`OnlineRecognizer::reserve`] makes for a deferred recogniser: one region
-/// being combined while the next is cut.
-const SPARE_BUFFERS: usize = 2;
+/// being combined while the next is cut, and a run's copy for its preliminary label.
+const SPARE_BUFFERS: usize = 3;
+
+/// Samples of finished runs a deferred recogniser copies out per push for their preliminary
+/// label: about 40 kB, a few microseconds; a 20 s run at 1 kHz takes 160 pushes.
+const PRELIMINARY_COPY_PER_PUSH: usize = 128;
+
+/// A finished run being copied out of a deferred recogniser's buffers, for its preliminary
+/// label to be computed elsewhere.
+struct PreliminaryCopy {
+    run: LabelRun,
+    /// Time just after the run.
+    end_time: f64,
+    /// The run's samples copied so far, from its start.
+    buffers: RegionBuffers,
+}
 
 /// Combinations a deferred recogniser keeps room for without allocating: regions cut but not
 /// yet taken, or handed back out of order.
@@ -514,6 +562,7 @@ impl OnlineRecognizer {
             events: Vec::with_capacity(8),
             history: None,
             deferred: false,
+            copying: VecDeque::new(),
             outbox: VecDeque::new(),
             ready: VecDeque::new(),
             spares: Vec::new(),
@@ -530,6 +579,7 @@ impl OnlineRecognizer {
     pub fn deferred(model: Arc<RecognizerModel>) -> OnlineRecognizer {
         let mut recognizer = OnlineRecognizer::new(model);
         recognizer.deferred = true;
+        recognizer.copying.reserve(QUEUED_COMBINATIONS);
         recognizer.outbox.reserve(QUEUED_COMBINATIONS);
         recognizer.ready.reserve(QUEUED_COMBINATIONS);
         recognizer.spares.reserve(QUEUED_COMBINATIONS);
@@ -561,9 +611,11 @@ impl OnlineRecognizer {
         self.epoch += 1;
         self.next_cut = 0;
         self.next_apply = 0;
-        for mut combination in self.outbox.drain(..).chain(self.ready.drain(..)) {
-            combination.buffers.clear();
-            self.spares.push(combination.buffers);
+        let combinations = self.outbox.drain(..).chain(self.ready.drain(..));
+        let copies = self.copying.drain(..).map(|copy| copy.buffers);
+        for mut buffers in combinations.map(|c| c.buffers).chain(copies) {
+            buffers.clear();
+            self.spares.push(buffers);
         }
     }
 
@@ -632,23 +684,23 @@ impl OnlineRecognizer {
         &self.events
     }
 
-    /// Regions made final whose combination has not been applied yet: queued for
-    /// [`OnlineRecognizer::take_combination`], out with the caller, or handed back but not yet
-    /// reported. Always 0 for a recogniser made with [`OnlineRecognizer::new`].
+    /// Combinations (regions made final, finished runs to label) not applied yet: queued
+    /// for [`OnlineRecognizer::take_combination`], out with the caller, or handed back but not
+    /// yet reported. Always 0 for a recogniser made with [`OnlineRecognizer::new`].
     pub fn combining(&self) -> usize {
         (self.next_cut - self.next_apply) as usize
     }
 
-    /// The oldest region a [`OnlineRecognizer::deferred`] recogniser has made final and not
-    /// yet handed out, to be run and given back with [`OnlineRecognizer::complete`].
+    /// The oldest combination a [`OnlineRecognizer::deferred`] recogniser has not yet handed
+    /// out, to be run and given back with [`OnlineRecognizer::complete`].
     pub fn take_combination(&mut self) -> Option<Combination> {
         self.outbox.pop_front()
     }
 
     /// Hands back a combination taken with [`OnlineRecognizer::take_combination`] (running it
-    /// first if the caller has not). Its segments become final, and its
-    /// [`OnlineEvent::Finalized`] is reported, at the next `push`, `finish` or `poll`, once
-    /// every combination before it is back too. One from before a `reset` is dropped.
+    /// first if the caller has not). Its segments become final (or preliminary), and its
+    /// event is reported, at the next `push`, `finish` or `poll`, once every combination
+    /// before it is back too. One from before a `reset` is dropped.
     pub fn complete(&mut self, mut combination: Combination) {
         if combination.epoch != self.epoch {
             combination.buffers.clear();
@@ -662,8 +714,8 @@ impl OnlineRecognizer {
         self.ready.insert(at, combination);
     }
 
-    /// Reports the final segments of combinations handed back since the last `push`, without
-    /// a sample (e.g. after [`OnlineRecognizer::finish`] of a deferred recogniser).
+    /// Reports the segments of combinations handed back since the last `push`, without a
+    /// sample (e.g. after [`OnlineRecognizer::finish`] of a deferred recogniser).
     pub fn poll(&mut self) -> &[OnlineEvent] {
         self.events.clear();
         self.apply_ready();
@@ -685,18 +737,26 @@ impl OnlineRecognizer {
     /// Makes a run combination's segments final, in place of the preliminary ones of its
     /// region, and keeps its buffers for the next cut.
     fn apply(&mut self, mut combination: Combination) {
-        let mut segments = combination.segments.take().unwrap_or_default();
+        let segments = combination.segments.take().unwrap_or_default();
+        self.next_apply += 1;
+        match combination.work {
+            Work::Region => self.apply_final(segments, combination.range.end),
+            Work::Preliminary(_) => self.report_preliminary(segments),
+        }
+        combination.buffers.clear();
+        self.spares.push(combination.buffers);
+    }
+
+    /// Makes a region's final segments final, in place of the preliminary ones before `end`.
+    fn apply_final(&mut self, mut segments: Vec<TaskSegment>, end: usize) {
         let first = self.finalized.len();
         let count = segments.len();
         self.finalized.append(&mut segments);
         let replaced = self
             .preliminary
-            .partition_point(|segment| segment.end_index <= combination.range.end);
+            .partition_point(|segment| segment.end_index <= end);
         self.preliminary.drain(..replaced);
         self.events.push(OnlineEvent::Finalized { first, count });
-        self.next_apply += 1;
-        combination.buffers.clear();
-        self.spares.push(combination.buffers);
     }
 
     /// Feeds one sample and returns what it changed.
@@ -736,6 +796,7 @@ impl OnlineRecognizer {
             self.on_symbolic(*event);
         }
         self.cut_if_long(sample.time);
+        self.copy_preliminaries();
         if let Some((start, start_time, shown)) = self.open_contact
             && shown != label
         {
@@ -892,7 +953,23 @@ impl OnlineRecognizer {
     }
 
     /// A finished symbolic part, labelled by the segment classifier if it is a contact.
+    /// A deferred recogniser instead queues the run to be copied out of the buffers over the
+    /// next pushes and handed out (see [`OnlineRecognizer::copy_preliminaries`]).
     fn add_preliminary(&mut self, run: LabelRun, end_time: f64) {
+        // The time just after the run, as the whole buffer gives it.
+        let end_time = self
+            .derived
+            .get(run.range.end - self.base)
+            .map_or(end_time, |next| next.time);
+        if self.deferred {
+            let buffers = self.spares.pop().unwrap_or_default();
+            self.copying.push_back(PreliminaryCopy {
+                run,
+                end_time,
+                buffers,
+            });
+            return;
+        }
         let model = Arc::clone(&self.model);
         let stretch = Stretch {
             base: self.base,
@@ -900,19 +977,57 @@ impl OnlineRecognizer {
             contact_levels: &self.contact_levels,
             end_time,
         };
-        let mut segments = task_segments(
+        let segments = preliminary_segments(
             &model,
             &mut self.segment_workspace,
             stretch,
             &self.samples,
-            std::slice::from_ref(&run),
-            Stage::Preliminary,
+            &run,
         );
-        if run.label == Skill::Contact
-            && let Some(best) = segments[0].scores.first()
+        self.report_preliminary(segments);
+    }
+
+    /// Copies up to [`PRELIMINARY_COPY_PER_PUSH`] samples of the finished runs waiting for
+    /// their preliminary label, and hands out each run copied whole as a [`Combination`].
+    fn copy_preliminaries(&mut self) {
+        let mut budget = PRELIMINARY_COPY_PER_PUSH;
+        while budget > 0
+            && let Some(copy) = self.copying.front_mut()
         {
-            segments[0].label = best.label;
+            let run = copy.run.range.start - self.base..copy.run.range.end - self.base;
+            let from = run.start + copy.buffers.samples.len();
+            let to = run.end.min(from + budget);
+            copy.buffers
+                .samples
+                .extend_from_slice(&self.samples[from..to]);
+            copy.buffers
+                .derived
+                .extend_from_slice(&self.derived[from..to]);
+            copy.buffers
+                .contact_levels
+                .extend_from_slice(&self.contact_levels[from..to]);
+            budget -= to - from;
+            if to < run.end {
+                break;
+            }
+            let copy = self.copying.pop_front().expect("checked above");
+            let combination = Combination {
+                model: Arc::clone(&self.model),
+                epoch: self.epoch,
+                sequence: self.next_cut,
+                work: Work::Preliminary(copy.run.clone()),
+                range: copy.run.range,
+                end_time: copy.end_time,
+                buffers: copy.buffers,
+                segments: None,
+            };
+            self.next_cut += 1;
+            self.outbox.push_back(combination);
         }
+    }
+
+    /// Reports a preliminary segment and shows it until its region is final.
+    fn report_preliminary(&mut self, mut segments: Vec<TaskSegment>) {
         let segment = &segments[0];
         self.events.push(OnlineEvent::Preliminary {
             label: segment.label,
@@ -928,6 +1043,12 @@ impl OnlineRecognizer {
     /// a [`Combination`], which a deferred recogniser queues for the caller and any other runs
     /// and applies at once. `end_time` is the time just after sample `end - 1`.
     fn finalize_until(&mut self, end: usize, end_time: f64) {
+        // Runs still being copied for their preliminary label lie in the region: its final
+        // segments come first.
+        for mut copy in self.copying.drain(..) {
+            copy.buffers.clear();
+            self.spares.push(copy.buffers);
+        }
         let mut buffers = self.spares.pop().unwrap_or_default();
         // Every buffer in circulation grows to the longest region once, so that which one a
         // region lands in never makes a later push allocate.
@@ -956,6 +1077,7 @@ impl OnlineRecognizer {
             model: Arc::clone(&self.model),
             epoch: self.epoch,
             sequence: self.next_cut,
+            work: Work::Region,
             range: self.base..end,
             end_time,
             buffers,

@@ -92,14 +92,28 @@ fn both_rates(seed: u64, user: u32, strategy: usize) -> (Vec<Sample>, Vec<Sample
 /// still out, which comes back afterwards. Checks on the way that a region's segments become
 /// final only once its combination is back, and that every region is reported once.
 fn deferred_finals(samples: &[Sample], delay: usize, reverse: bool) -> Vec<TaskSegment> {
+    deferred_run(samples, delay, reverse).0
+}
+
+/// [`deferred_finals`] and the `Preliminary` events on the way.
+fn deferred_run(
+    samples: &[Sample],
+    delay: usize,
+    reverse: bool,
+) -> (Vec<TaskSegment>, Vec<OnlineEvent>) {
     let mut online = OnlineRecognizer::deferred(model());
     let mut out: VecDeque<(usize, Combination)> = VecDeque::new();
     let (mut cut, mut reported) = (0, 0);
+    let mut preliminaries = Vec::new();
     let mut count_finals = |events: &[OnlineEvent], finalized: usize| {
         for event in events {
-            if let OnlineEvent::Finalized { first, count } = *event {
-                assert!(first + count <= finalized, "{event:?} beyond {finalized}");
-                reported += 1;
+            match *event {
+                OnlineEvent::Finalized { first, count } => {
+                    assert!(first + count <= finalized, "{event:?} beyond {finalized}");
+                    reported += 1;
+                }
+                OnlineEvent::Preliminary { .. } => preliminaries.push(event.clone()),
+                _ => {}
             }
         }
     };
@@ -119,7 +133,7 @@ fn deferred_finals(samples: &[Sample], delay: usize, reverse: bool) -> Vec<TaskS
         }
         while let Some(combination) = online.take_combination() {
             assert!(!combination.is_done());
-            cut += 1;
+            cut += usize::from(combination.is_final());
             out.push_back((i + delay, combination));
         }
         // Those out with the caller, and any handed back ahead of one still out.
@@ -137,7 +151,7 @@ fn deferred_finals(samples: &[Sample], delay: usize, reverse: bool) -> Vec<TaskS
     let events = online.finish().to_vec();
     count_finals(&events, online.finalized().len());
     while let Some(combination) = online.take_combination() {
-        cut += 1;
+        cut += usize::from(combination.is_final());
         out.push_back((0, combination));
     }
     let mut rest: Vec<Combination> = out.into_iter().map(|(_, c)| c).collect();
@@ -152,7 +166,23 @@ fn deferred_finals(samples: &[Sample], delay: usize, reverse: bool) -> Vec<TaskS
     count_finals(&events, online.finalized().len());
     assert_eq!(online.combining(), 0);
     assert_eq!(reported, cut, "one Finalized per region");
-    online.take_finalized()
+    (online.take_finalized(), preliminaries)
+}
+
+/// The `Preliminary` events of the ordinary online recogniser.
+fn inline_preliminaries(samples: &[Sample]) -> Vec<OnlineEvent> {
+    let mut online = OnlineRecognizer::new(model());
+    let mut preliminaries = Vec::new();
+    for sample in samples {
+        let events = online.push(sample);
+        preliminaries.extend(
+            events
+                .iter()
+                .filter(|e| matches!(e, OnlineEvent::Preliminary { .. }))
+                .cloned(),
+        );
+    }
+    preliminaries
 }
 
 /// A stamping demonstration at 50 Hz whose first seconds of free motion (before its first
@@ -253,7 +283,16 @@ proptest! {
     ) {
         let samples = stamping(50.0, seed, user, 0);
         let offline = recognize(&samples);
-        prop_assert_eq!(deferred_finals(&samples, delay, reverse), offline.task.segments);
+        let (finals, preliminaries) = deferred_run(&samples, delay, reverse);
+        prop_assert_eq!(finals, offline.task.segments);
+        // The same preliminary labels as the ordinary recogniser's, but for runs whose
+        // region became final before their copy was done.
+        let inline = inline_preliminaries(&samples);
+        let mut rest = inline.iter();
+        for preliminary in &preliminaries {
+            prop_assert!(rest.any(|p| p == preliminary), "{:?} not among {:?}", preliminary, inline);
+        }
+        prop_assert!(preliminaries.len() * 2 >= inline.len(), "{} of {}", preliminaries.len(), inline.len());
     }
 
     /// Gripper skills a few samples apart cut a region at nearly every other push; deferred or
