@@ -95,6 +95,13 @@ impl Recognizer {
 
     /// The last final segment, if it is a gripper skill (which then closes the region just
     /// reported final).
+    fn reserve(&mut self, samples: usize) {
+        match self {
+            Recognizer::Realtime(r) => r.reserve(samples),
+            Recognizer::Inline(r) => r.reserve(samples),
+        }
+    }
+
     fn combining(&self) -> usize {
         match self {
             Recognizer::Realtime(r) => r.combining(),
@@ -430,6 +437,7 @@ fn main() {
     let started = Instant::now();
     // Trained as bench_recognizer's: every task kind of three simulated teachers at 50 Hz.
     let model = Arc::new(train(&three_teachers()));
+    // The stream of long_run.
     let source = SimParams {
         users: 6,
         seed: 2,
@@ -461,15 +469,14 @@ fn main() {
 
     // One pass through the demonstrations grows every buffer to its longest region.
     let warm_up: usize = pieces.iter().map(Vec::len).sum();
-    let mut recognizer = OnlineRecognizer::new(Arc::clone(&model));
-    recognizer.reserve((60.0 * RATE_HZ) as usize);
-    let inline = run(
-        Recognizer::Inline(recognizer),
-        &pieces,
-        total,
-        warm_up,
-        paced,
-    );
+    let measure = |mut recognizer: Recognizer| {
+        // Regions of up to a minute (the forced cut's horizon) never grow a buffer in a push.
+        recognizer.reserve((60.0 * RATE_HZ) as usize);
+        run(recognizer, &pieces, total, warm_up, paced)
+    };
+    let inline = measure(Recognizer::Inline(OnlineRecognizer::new(Arc::clone(
+        &model,
+    ))));
     println!(
         "regions end every {:.1} s on average (a gripper skill each); allocations counted after \
          the first {:.0} s (one pass through the demonstrations)",
@@ -480,16 +487,9 @@ fn main() {
 
     let mut best: Option<Run> = None;
     for index in 1..=runs {
-        let mut recognizer = RealtimeRecognizer::new(Arc::clone(&model));
-        // Regions of up to a minute (the forced cut's horizon) never grow a buffer in a push.
-        recognizer.reserve((60.0 * RATE_HZ) as usize);
-        let realtime = run(
-            Recognizer::Realtime(recognizer),
-            &pieces,
-            total,
-            warm_up,
-            paced,
-        );
+        let realtime = measure(Recognizer::Realtime(RealtimeRecognizer::new(Arc::clone(
+            &model,
+        ))));
         print(&format!("RealtimeRecognizer run {index}/{runs}"), &realtime);
         assert!(
             realtime.segments == inline.segments,

@@ -3,11 +3,12 @@
 //! skills.
 //!
 //! The recognition core ([`OnlineRecognizer`]) stays single-threaded and deterministic. This
-//! crate runs one made with [`OnlineRecognizer::deferred`] and gives each region's
-//! [`Combination`] — the work that grows with the region — to one worker thread over bounded
-//! channels; a later push hands the result back and reports its [`OnlineEvent::Finalized`].
-//! The final segments are those of [`OnlineRecognizer::new`] and of offline recognition; only
-//! the push at which they arrive depends on the worker's speed.
+//! crate runs one made with [`OnlineRecognizer::deferred`] and gives its [`Combination`]s —
+//! the work that grows with a region: combining it once final, labelling a finished move or
+//! contact — to one worker thread over bounded channels; a later push hands each result back
+//! and reports its [`OnlineEvent::Finalized`] or [`OnlineEvent::Preliminary`]. The final
+//! segments are those of [`OnlineRecognizer::new`] and of offline recognition; only the push
+//! at which they arrive depends on the worker's speed.
 //!
 //! ```no_run
 //! # fn demo(model: std::sync::Arc<skillseg_recognize::RecognizerModel>, samples: &[skillseg_core::Sample]) {

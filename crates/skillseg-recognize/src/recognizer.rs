@@ -572,10 +572,11 @@ impl OnlineRecognizer {
         }
     }
 
-    /// A recogniser whose `push` and `finish` never combine a region: each region made final
-    /// waits as a [`Combination`] for the caller to run and [`OnlineRecognizer::complete`] (see
-    /// the type's docs, "Real-time use"). Every push then does work bounded by the front end's,
-    /// independent of how long the regions are.
+    /// A recogniser whose `push` and `finish` never combine a region nor label a finished run:
+    /// that work waits as [`Combination`]s for the caller to run and
+    /// [`OnlineRecognizer::complete`] (see the type's docs, "Real-time use"). Every push then
+    /// does work bounded by the front end's and a 128-sample copy, independent of how long the
+    /// regions and runs are.
     pub fn deferred(model: Arc<RecognizerModel>) -> OnlineRecognizer {
         let mut recognizer = OnlineRecognizer::new(model);
         recognizer.deferred = true;
@@ -734,8 +735,8 @@ impl OnlineRecognizer {
         }
     }
 
-    /// Makes a run combination's segments final, in place of the preliminary ones of its
-    /// region, and keeps its buffers for the next cut.
+    /// Applies a run combination (final segments of a region, or a run's preliminary one) and
+    /// keeps its buffers for the next cut or copy.
     fn apply(&mut self, mut combination: Combination) {
         let segments = combination.segments.take().unwrap_or_default();
         self.next_apply += 1;
