@@ -508,11 +508,18 @@ pub struct OnlineRecognizer {
     ready: VecDeque<Combination>,
     /// Buffers of applied combinations, for the next cut.
     spares: Vec<RegionBuffers>,
-    /// The demonstration (counts resets): a combination of an earlier one is stale.
+    /// The demonstration, unique among all recognisers' ([`new_epoch`]): a combination from
+    /// an earlier demonstration, or from another recogniser, is not applied.
     epoch: u64,
     /// Sequence number of the next region cut, and of the next combination to apply.
     next_cut: u64,
     next_apply: u64,
+}
+
+/// A number no recogniser's demonstration has had yet.
+fn new_epoch() -> u64 {
+    static EPOCHS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    EPOCHS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
 }
 
 /// Spare buffers [`OnlineRecognizer::reserve`] makes for a deferred recogniser: one region
@@ -566,7 +573,7 @@ impl OnlineRecognizer {
             outbox: VecDeque::new(),
             ready: VecDeque::new(),
             spares: Vec::new(),
-            epoch: 0,
+            epoch: new_epoch(),
             next_cut: 0,
             next_apply: 0,
         }
@@ -609,7 +616,7 @@ impl OnlineRecognizer {
             *history = History::default();
         }
         // Combinations of the old demonstration still out are recognised as stale on return.
-        self.epoch += 1;
+        self.epoch = new_epoch();
         self.next_cut = 0;
         self.next_apply = 0;
         let combinations = self.outbox.drain(..).chain(self.ready.drain(..));
@@ -701,7 +708,8 @@ impl OnlineRecognizer {
     /// Hands back a combination taken with [`OnlineRecognizer::take_combination`] (running it
     /// first if the caller has not). Its segments become final (or preliminary), and its
     /// event is reported, at the next `push`, `finish` or `poll`, once every combination
-    /// before it is back too. One from before a `reset` is dropped.
+    /// before it is back too. One from before a `reset`, or from another recogniser, is
+    /// dropped.
     pub fn complete(&mut self, mut combination: Combination) {
         if combination.epoch != self.epoch {
             combination.buffers.clear();

@@ -420,3 +420,42 @@ proptest! {
         prop_assert_eq!(sequence(&recognize(&slow)), sequence(&recognize(&fast)));
     }
 }
+
+/// A combination handed to the wrong recogniser, or back after a `reset`, changes nothing.
+#[test]
+fn foreign_and_stale_combinations_are_dropped() {
+    let samples = stamping(50.0, 17, 4, 0);
+    let mut other = OnlineRecognizer::deferred(model());
+    let mut foreign = Vec::new();
+    for sample in &samples {
+        other.push(sample);
+        foreign.extend(std::iter::from_fn(|| other.take_combination()));
+    }
+    assert!(!foreign.is_empty());
+    let mut online = OnlineRecognizer::deferred(model());
+    let mut stale = Vec::new();
+    for sample in &samples[..samples.len() / 2] {
+        online.push(sample);
+        stale.extend(std::iter::from_fn(|| online.take_combination()));
+    }
+    assert!(!stale.is_empty());
+    online.reset();
+    for combination in foreign.into_iter().chain(stale) {
+        online.complete(combination);
+    }
+    let mut finals = Vec::new();
+    for sample in &samples {
+        online.push(sample);
+        while let Some(combination) = online.take_combination() {
+            online.complete(combination);
+        }
+        finals.extend(online.take_finalized());
+    }
+    online.finish();
+    while let Some(combination) = online.take_combination() {
+        online.complete(combination);
+    }
+    online.poll();
+    finals.extend(online.take_finalized());
+    assert_eq!(finals, recognize(&samples).task.segments);
+}
