@@ -7,6 +7,7 @@
 //! recogniser, so the two cannot disagree.
 
 use crate::classifier::ClassifierWorkspace;
+use crate::combination::{Combination, RegionBuffers, Work};
 use crate::combine::{ClassifierScorer, Stretch, combine_region};
 use crate::model::RecognizerModel;
 use crate::pool::free_regions;
@@ -171,8 +172,13 @@ fn extend_runs(runs: &mut Vec<LabelRun>, start: usize, until: usize, label: Skil
     }
 }
 
+/// Makes room in the empty `spare` for as many elements as `current` has room for.
+fn reserve_like<T>(spare: &mut Vec<T>, current: &Vec<T>) {
+    spare.reserve(current.capacity());
+}
+
 /// Task segments for runs over a stretch, with scores for the classified ones.
-fn task_segments(
+pub(crate) fn task_segments(
     model: &RecognizerModel,
     workspace: &mut ClassifierWorkspace,
     stretch: Stretch<'_>,
@@ -212,6 +218,31 @@ fn task_segments(
         .collect()
 }
 
+/// The preliminary segment of a finished symbolic run: a contact takes the segment
+/// classifier's best label.
+pub(crate) fn preliminary_segments(
+    model: &RecognizerModel,
+    workspace: &mut ClassifierWorkspace,
+    stretch: Stretch<'_>,
+    samples: &[Sample],
+    run: &LabelRun,
+) -> Vec<TaskSegment> {
+    let mut segments = task_segments(
+        model,
+        workspace,
+        stretch,
+        samples,
+        std::slice::from_ref(run),
+        Stage::Preliminary,
+    );
+    if run.label == Skill::Contact
+        && let Some(best) = segments[0].scores.first()
+    {
+        segments[0].label = best.label;
+    }
+    segments
+}
+
 /// Everything the offline recogniser found in a demonstration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Recognition {
@@ -249,7 +280,7 @@ pub fn expand(runs: &[LabelRun]) -> Vec<Skill> {
 
 /// Combines the regions of `range` (absolute indices) given the symbolic runs over it: the
 /// gripper runs are kept, every region between them is combined.
-fn combine_all(
+pub(crate) fn combine_all(
     model: &RecognizerModel,
     workspace: &mut ClassifierWorkspace,
     stretch: Stretch<'_>,
@@ -424,6 +455,24 @@ pub enum OnlineEvent {
 ///   than the onset reach apart) for longer than that keeps growing the buffer.
 /// * Final segments accumulate in [`OnlineRecognizer::finalized`] until a caller that has
 ///   consumed them takes them out with [`OnlineRecognizer::take_finalized`].
+///
+/// # Real-time use
+///
+/// Combining a region takes time in proportion to it (milliseconds for 20 s at 1 kHz), and
+/// so does the preliminary label of a long finished move or contact; the recogniser made with
+/// [`OnlineRecognizer::new`] does both inside the `push` (or `finish`) that needs them. One
+/// made with [`OnlineRecognizer::deferred`] never does:
+///
+/// * a region made final moves its buffers into a [`Combination`] (a swap, no copy);
+/// * a finished run is copied out 128 samples per push, then into a [`Combination`] too.
+///
+/// The caller takes each with [`OnlineRecognizer::take_combination`], runs it where it likes
+/// ([`Combination::run`], e.g. on a worker thread) and hands it back with
+/// [`OnlineRecognizer::complete`]; the next `push` (or [`OnlineRecognizer::poll`]) reports
+/// its [`OnlineEvent::Finalized`] or [`OnlineEvent::Preliminary`], in the order they were
+/// handed out. Until its `Finalized` a region's segments stay preliminary. A run whose region
+/// becomes final before its copy is done gets no `Preliminary` (its final segments follow).
+/// The final segments are the same either way.
 pub struct OnlineRecognizer {
     model: Arc<RecognizerModel>,
     front: FrontEnd,
@@ -445,7 +494,51 @@ pub struct OnlineRecognizer {
     finalized: Vec<TaskSegment>,
     events: Vec<OnlineEvent>,
     history: Option<History>,
+    /// Whether cut regions wait for the caller to combine them (see the type's docs).
+    deferred: bool,
+    /// Finished runs being copied out for their preliminary label, oldest first.
+    copying: VecDeque<PreliminaryCopy>,
+    /// Combinations not yet taken by the caller, oldest first.
+    outbox: VecDeque<Combination>,
+    /// Run combinations handed back ahead of an earlier one, in sequence order.
+    ready: VecDeque<Combination>,
+    /// Buffers of applied combinations, for the next cut.
+    spares: Vec<RegionBuffers>,
+    /// The demonstration, unique among all recognisers' ([`new_epoch`]): a combination from
+    /// an earlier demonstration, or from another recogniser, is not applied.
+    epoch: u64,
+    /// Sequence number of the next region cut, and of the next combination to apply.
+    next_cut: u64,
+    next_apply: u64,
 }
+
+/// A number no recogniser's demonstration has had yet.
+fn new_epoch() -> u64 {
+    static EPOCHS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    EPOCHS.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Spare buffers [`OnlineRecognizer::reserve`] makes for a deferred recogniser: one region
+/// being combined while the next is cut, and a run's copy for its preliminary label.
+const SPARE_BUFFERS: usize = 3;
+
+/// Samples of finished runs a deferred recogniser copies out per push for their preliminary
+/// label: about 40 kB, a few microseconds; a 20 s run at 1 kHz takes 160 pushes.
+const PRELIMINARY_COPY_PER_PUSH: usize = 128;
+
+/// A finished run being copied out of a deferred recogniser's buffers, for its preliminary
+/// label to be computed elsewhere.
+struct PreliminaryCopy {
+    run: LabelRun,
+    /// Time just after the run.
+    end_time: f64,
+    /// The run's samples copied so far, from its start.
+    buffers: RegionBuffers,
+}
+
+/// Combinations a deferred recogniser keeps room for without allocating: regions cut but not
+/// yet taken, or handed back out of order.
+const QUEUED_COMBINATIONS: usize = 8;
 
 impl OnlineRecognizer {
     /// A recogniser for a new demonstration.
@@ -471,7 +564,30 @@ impl OnlineRecognizer {
             finalized: Vec::new(),
             events: Vec::with_capacity(8),
             history: None,
+            deferred: false,
+            copying: VecDeque::new(),
+            outbox: VecDeque::new(),
+            ready: VecDeque::new(),
+            spares: Vec::new(),
+            epoch: new_epoch(),
+            next_cut: 0,
+            next_apply: 0,
         }
+    }
+
+    /// A recogniser whose `push` and `finish` never combine a region nor label a finished run:
+    /// that work waits as [`Combination`]s for the caller to run and
+    /// [`OnlineRecognizer::complete`] (see the type's docs, "Real-time use"). Every push then
+    /// does work bounded by the front end's and a 128-sample copy, independent of how long the
+    /// regions and runs are.
+    pub fn deferred(model: Arc<RecognizerModel>) -> OnlineRecognizer {
+        let mut recognizer = OnlineRecognizer::new(model);
+        recognizer.deferred = true;
+        recognizer.copying.reserve(QUEUED_COMBINATIONS);
+        recognizer.outbox.reserve(QUEUED_COMBINATIONS);
+        recognizer.ready.reserve(QUEUED_COMBINATIONS);
+        recognizer.spares.reserve(QUEUED_COMBINATIONS);
+        recognizer
     }
 
     /// Starts a new demonstration with the same model, keeping the buffers' capacity, so a
@@ -494,6 +610,16 @@ impl OnlineRecognizer {
         self.events.clear();
         if let Some(history) = &mut self.history {
             *history = History::default();
+        }
+        // Combinations of the old demonstration still out are recognised as stale on return.
+        self.epoch = new_epoch();
+        self.next_cut = 0;
+        self.next_apply = 0;
+        let combinations = self.outbox.drain(..).chain(self.ready.drain(..));
+        let copies = self.copying.drain(..).map(|copy| copy.buffers);
+        for mut buffers in combinations.map(|c| c.buffers).chain(copies) {
+            buffers.clear();
+            self.spares.push(buffers);
         }
     }
 
@@ -528,9 +654,120 @@ impl OnlineRecognizer {
         &self.preliminary
     }
 
+    /// Makes room for regions of up to `samples` samples in the buffers, and in spare buffers
+    /// for the combinations of a [`OnlineRecognizer::deferred`] recogniser that are usually
+    /// out at once, so that the first regions of a session do not grow them inside a push.
+    /// Without it the buffers grow as regions come, until the longest has been seen.
+    pub fn reserve(&mut self, samples: usize) {
+        if self.deferred {
+            while self.spares.len() < SPARE_BUFFERS {
+                self.spares.push(RegionBuffers::default());
+            }
+        }
+        let buffers = std::iter::once((
+            &mut self.samples,
+            &mut self.derived,
+            &mut self.contact_levels,
+        ))
+        .chain(self.spares.iter_mut().map(|spare| {
+            (
+                &mut spare.samples,
+                &mut spare.derived,
+                &mut spare.contact_levels,
+            )
+        }));
+        for (samples_buffer, derived, contact_levels) in buffers {
+            samples_buffer.reserve(samples.saturating_sub(samples_buffer.len()));
+            derived.reserve(samples.saturating_sub(derived.len()));
+            contact_levels.reserve(samples.saturating_sub(contact_levels.len()));
+        }
+    }
+
+    /// What the last `push`, `finish` or `poll` reported.
+    pub fn events(&self) -> &[OnlineEvent] {
+        &self.events
+    }
+
+    /// Combinations (regions made final, finished runs to label) not applied yet: queued
+    /// for [`OnlineRecognizer::take_combination`], out with the caller, or handed back but not
+    /// yet reported. Always 0 for a recogniser made with [`OnlineRecognizer::new`].
+    pub fn combining(&self) -> usize {
+        (self.next_cut - self.next_apply) as usize
+    }
+
+    /// The oldest combination a [`OnlineRecognizer::deferred`] recogniser has not yet handed
+    /// out, to be run and given back with [`OnlineRecognizer::complete`].
+    pub fn take_combination(&mut self) -> Option<Combination> {
+        self.outbox.pop_front()
+    }
+
+    /// Hands back a combination taken with [`OnlineRecognizer::take_combination`] (running it
+    /// first if the caller has not). Its segments become final (or preliminary), and its
+    /// event is reported, at the next `push`, `finish` or `poll`, once every combination
+    /// before it is back too. One from before a `reset`, or from another recogniser, is
+    /// dropped.
+    pub fn complete(&mut self, mut combination: Combination) {
+        if combination.epoch != self.epoch {
+            combination.buffers.clear();
+            self.spares.push(combination.buffers);
+            return;
+        }
+        combination.run();
+        let at = self
+            .ready
+            .partition_point(|other| other.sequence < combination.sequence);
+        self.ready.insert(at, combination);
+    }
+
+    /// Reports the segments of combinations handed back since the last `push`, without a
+    /// sample (e.g. after [`OnlineRecognizer::finish`] of a deferred recogniser).
+    pub fn poll(&mut self) -> &[OnlineEvent] {
+        self.events.clear();
+        self.apply_ready();
+        &self.events
+    }
+
+    /// Applies the handed-back combinations that are next in order.
+    fn apply_ready(&mut self) {
+        while self
+            .ready
+            .front()
+            .is_some_and(|combination| combination.sequence == self.next_apply)
+        {
+            let combination = self.ready.pop_front().expect("checked above");
+            self.apply(combination);
+        }
+    }
+
+    /// Applies a run combination (final segments of a region, or a run's preliminary one) and
+    /// keeps its buffers for the next cut or copy.
+    fn apply(&mut self, mut combination: Combination) {
+        let segments = combination.segments.take().unwrap_or_default();
+        self.next_apply += 1;
+        match combination.work {
+            Work::Region => self.apply_final(segments, combination.range.end),
+            Work::Preliminary(_) => self.report_preliminary(segments),
+        }
+        combination.buffers.clear();
+        self.spares.push(combination.buffers);
+    }
+
+    /// Makes a region's final segments final, in place of the preliminary ones before `end`.
+    fn apply_final(&mut self, mut segments: Vec<TaskSegment>, end: usize) {
+        let first = self.finalized.len();
+        let count = segments.len();
+        self.finalized.append(&mut segments);
+        let replaced = self
+            .preliminary
+            .partition_point(|segment| segment.end_index <= end);
+        self.preliminary.drain(..replaced);
+        self.events.push(OnlineEvent::Finalized { first, count });
+    }
+
     /// Feeds one sample and returns what it changed.
     pub fn push(&mut self, sample: &Sample) -> &[OnlineEvent] {
         self.events.clear();
+        self.apply_ready();
         let input_index = self.pushed;
         self.pushed += 1;
         let step = match self.front.push(&self.model, sample, self.accepted) {
@@ -564,6 +801,7 @@ impl OnlineRecognizer {
             self.on_symbolic(*event);
         }
         self.cut_if_long(sample.time);
+        self.copy_preliminaries();
         if let Some((start, start_time, shown)) = self.open_contact
             && shown != label
         {
@@ -577,9 +815,13 @@ impl OnlineRecognizer {
         &self.events
     }
 
-    /// Ends the demonstration: everything not yet final is combined and becomes final.
+    /// Ends the demonstration: everything not yet final is combined and becomes final. A
+    /// [`OnlineRecognizer::deferred`] recogniser queues it as the last [`Combination`]
+    /// instead; its segments become final once it and any still out are
+    /// [`complete`](OnlineRecognizer::complete)d and [`poll`](OnlineRecognizer::poll)ed.
     pub fn finish(&mut self) -> &[OnlineEvent] {
         self.events.clear();
+        self.apply_ready();
         // The window labels lag behind by up to half a window: the last one covers the rest.
         if let Some(last) = self.window.last().map(|run| run.label) {
             extend_runs(&mut self.window, self.base, self.accepted, last);
@@ -716,7 +958,23 @@ impl OnlineRecognizer {
     }
 
     /// A finished symbolic part, labelled by the segment classifier if it is a contact.
+    /// A deferred recogniser instead queues the run to be copied out of the buffers over the
+    /// next pushes and handed out (see [`OnlineRecognizer::copy_preliminaries`]).
     fn add_preliminary(&mut self, run: LabelRun, end_time: f64) {
+        // The time just after the run, as the whole buffer gives it.
+        let end_time = self
+            .derived
+            .get(run.range.end - self.base)
+            .map_or(end_time, |next| next.time);
+        if self.deferred {
+            let buffers = self.spares.pop().unwrap_or_default();
+            self.copying.push_back(PreliminaryCopy {
+                run,
+                end_time,
+                buffers,
+            });
+            return;
+        }
         let model = Arc::clone(&self.model);
         let stretch = Stretch {
             base: self.base,
@@ -724,19 +982,57 @@ impl OnlineRecognizer {
             contact_levels: &self.contact_levels,
             end_time,
         };
-        let mut segments = task_segments(
+        let segments = preliminary_segments(
             &model,
             &mut self.segment_workspace,
             stretch,
             &self.samples,
-            std::slice::from_ref(&run),
-            Stage::Preliminary,
+            &run,
         );
-        if run.label == Skill::Contact
-            && let Some(best) = segments[0].scores.first()
+        self.report_preliminary(segments);
+    }
+
+    /// Copies up to [`PRELIMINARY_COPY_PER_PUSH`] samples of the finished runs waiting for
+    /// their preliminary label, and hands out each run copied whole as a [`Combination`].
+    fn copy_preliminaries(&mut self) {
+        let mut budget = PRELIMINARY_COPY_PER_PUSH;
+        while budget > 0
+            && let Some(copy) = self.copying.front_mut()
         {
-            segments[0].label = best.label;
+            let run = copy.run.range.start - self.base..copy.run.range.end - self.base;
+            let from = run.start + copy.buffers.samples.len();
+            let to = run.end.min(from + budget);
+            copy.buffers
+                .samples
+                .extend_from_slice(&self.samples[from..to]);
+            copy.buffers
+                .derived
+                .extend_from_slice(&self.derived[from..to]);
+            copy.buffers
+                .contact_levels
+                .extend_from_slice(&self.contact_levels[from..to]);
+            budget -= to - from;
+            if to < run.end {
+                break;
+            }
+            let copy = self.copying.pop_front().expect("checked above");
+            let combination = Combination {
+                model: Arc::clone(&self.model),
+                epoch: self.epoch,
+                sequence: self.next_cut,
+                work: Work::Preliminary(copy.run.clone()),
+                range: copy.run.range,
+                end_time: copy.end_time,
+                buffers: copy.buffers,
+                segments: None,
+            };
+            self.next_cut += 1;
+            self.outbox.push_back(combination);
         }
+    }
+
+    /// Reports a preliminary segment and shows it until its region is final.
+    fn report_preliminary(&mut self, mut segments: Vec<TaskSegment>) {
         let segment = &segments[0];
         self.events.push(OnlineEvent::Preliminary {
             label: segment.label,
@@ -748,44 +1044,57 @@ impl OnlineRecognizer {
         self.preliminary.append(&mut segments);
     }
 
-    /// Combines everything buffered before `end` (absolute), makes it final, and drops it
-    /// from the buffers. `end_time` is the time just after sample `end - 1`.
+    /// Makes everything buffered before `end` (absolute) final: cuts it out of the buffers as
+    /// a [`Combination`], which a deferred recogniser queues for the caller and any other runs
+    /// and applies at once. `end_time` is the time just after sample `end - 1`.
     fn finalize_until(&mut self, end: usize, end_time: f64) {
-        let model = Arc::clone(&self.model);
-        let range = self.base..end;
-        let symbolic: Vec<LabelRun> = self
-            .symbolic
-            .iter()
-            .filter(|run| run.range.end <= end)
-            .cloned()
-            .collect();
-        let stretch = Stretch {
-            base: self.base,
-            derived: &self.derived,
-            contact_levels: &self.contact_levels,
+        // Runs still being copied for their preliminary label lie in the region: its final
+        // segments come first.
+        for mut copy in self.copying.drain(..) {
+            copy.buffers.clear();
+            self.spares.push(copy.buffers);
+        }
+        let mut buffers = self.spares.pop().unwrap_or_default();
+        // Every buffer in circulation grows to the longest region once, so that which one a
+        // region lands in never makes a later push allocate.
+        reserve_like(&mut buffers.samples, &self.samples);
+        reserve_like(&mut buffers.derived, &self.derived);
+        reserve_like(&mut buffers.contact_levels, &self.contact_levels);
+        // The combination takes the buffers whole (a swap, not a copy of the region); the
+        // samples after `end` stay, copied into the spare buffers that take their place.
+        let drop = end - self.base;
+        buffers.samples.extend_from_slice(&self.samples[drop..]);
+        buffers.derived.extend_from_slice(&self.derived[drop..]);
+        buffers
+            .contact_levels
+            .extend_from_slice(&self.contact_levels[drop..]);
+        std::mem::swap(&mut buffers.samples, &mut self.samples);
+        std::mem::swap(&mut buffers.derived, &mut self.derived);
+        std::mem::swap(&mut buffers.contact_levels, &mut self.contact_levels);
+        buffers.symbolic.extend(
+            self.symbolic
+                .iter()
+                .filter(|run| run.range.end <= end)
+                .cloned(),
+        );
+        buffers.window.extend_from_slice(&self.window);
+        let mut combination = Combination {
+            model: Arc::clone(&self.model),
+            epoch: self.epoch,
+            sequence: self.next_cut,
+            work: Work::Region,
+            range: self.base..end,
             end_time,
+            buffers,
+            segments: None,
         };
-        let combined = combine_all(
-            &model,
-            &mut self.segment_workspace,
-            stretch,
-            range,
-            &symbolic,
-            &self.window,
-        );
-        let mut segments = task_segments(
-            &model,
-            &mut self.segment_workspace,
-            stretch,
-            &self.samples,
-            &combined,
-            Stage::Final,
-        );
-        let first = self.finalized.len();
-        let count = segments.len();
-        self.finalized.append(&mut segments);
-        self.preliminary.clear();
-        self.events.push(OnlineEvent::Finalized { first, count });
+        self.next_cut += 1;
+        if self.deferred {
+            self.outbox.push_back(combination);
+        } else {
+            combination.run();
+            self.apply(combination);
+        }
 
         if let Some(history) = &mut self.history {
             for run in self.window.iter().filter(|run| run.range.start < end) {
@@ -796,10 +1105,6 @@ impl OnlineRecognizer {
             let last = history.window.last().map_or(Skill::Move, |run| run.label);
             extend_runs(&mut history.window, 0, end, last);
         }
-        let drop = end - self.base;
-        self.samples.drain(..drop);
-        self.derived.drain(..drop);
-        self.contact_levels.drain(..drop);
         self.base = end;
         self.symbolic.retain(|run| run.range.start >= end);
         self.window.retain_mut(|run| {
