@@ -524,15 +524,35 @@ fn steer_tip(
     )
 }
 
+/// Starts `peg_in_hole`: from above `point`, touches the peg down on the face around the hole
+/// there, held at `rotation`, and presses with `force`.
+fn land_peg(
+    sim: &mut Sim,
+    point: Vector3<f64>,
+    rotation: UnitQuaternion<f64>,
+    ext: f64,
+    mu: f64,
+    force: f64,
+) {
+    let above = point + Vector3::z() * 0.03 - rotation * Vector3::z() * ext;
+    move_to(sim, above, rotation);
+    sim.begin(Skill::PegInHole, mu);
+    let surface = Surface {
+        point,
+        normal: Vector3::z(),
+        mu,
+    };
+    let speed = sim.rng.random_range(0.005..0.015);
+    let rise = ramp_time(sim, 0.2, 0.5);
+    make_contact(sim, &surface, force, rise, speed);
+}
+
 /// `peg_in_hole` with the held peg: search, insert (possibly jamming and wiggling free), then
 /// pull out, or let go of it in the hole (`release`).
 pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: bool) {
     let ext = sim.tool_extension();
     let yaw = current_yaw(sim);
     let upright = tool_down(yaw);
-    let tcp_for = |bottom: Vector3<f64>, rotation: &UnitQuaternion<f64>| {
-        bottom - rotation * Vector3::z() * ext
-    };
     let azimuth = sim.rng.random_range(0.0..TAU);
     let u = Vector3::new(azimuth.cos(), azimuth.sin(), 0.0);
     let force = sim.tuning().peg_search.draw(&mut sim.rng, sim.style.force);
@@ -554,16 +574,7 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
         Search::Spiral => {
             let miss = sim.rng.random_range(0.0015..0.004);
             let first = belief + u * miss;
-            move_to(sim, tcp_for(first + Vector3::z() * 0.03, &upright), upright);
-            sim.begin(Skill::PegInHole, hole.mu);
-            let surface = Surface {
-                point: first,
-                normal: Vector3::z(),
-                mu: hole.mu,
-            };
-            let speed = sim.rng.random_range(0.005..0.015);
-            let rise = ramp_time(sim, 0.2, 0.5);
-            make_contact(sim, &surface, force, rise, speed);
+            land_peg(sim, first, upright, ext, hole.mu, force);
             let turn_time = sim.rng.random_range(0.8..1.6);
             let shrink = sim.rng.random_range(4.0..8.0);
             steer_tip(
@@ -591,16 +602,7 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             let land = belief
                 + u * (peg_r * tilt.cos() - radius * 0.5)
                 + Vector3::z() * (peg_r * tilt.sin());
-            move_to(sim, tcp_for(land + Vector3::z() * 0.03, &tilted), tilted);
-            sim.begin(Skill::PegInHole, hole.mu);
-            let surface = Surface {
-                point: land,
-                normal: Vector3::z(),
-                mu: hole.mu,
-            };
-            let speed = sim.rng.random_range(0.005..0.015);
-            let rise = ramp_time(sim, 0.2, 0.5);
-            make_contact(sim, &surface, force * 0.7, rise, speed);
+            land_peg(sim, land, tilted, ext, hole.mu, force * 0.7);
             // Rotate upright about the caught edge while moving over the centre.
             let upright_time = ramp_time(sim, 0.8, 1.8);
             let start = sim.tcp_position() + tilted * Vector3::z() * ext;
@@ -623,16 +625,7 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             let axis = Vector3::z().cross(&u).normalize();
             let tilted = UnitQuaternion::from_scaled_axis(axis * tilt) * upright;
             let land = belief + u * offset;
-            move_to(sim, tcp_for(land + Vector3::z() * 0.03, &tilted), tilted);
-            sim.begin(Skill::PegInHole, hole.mu);
-            let surface = Surface {
-                point: land,
-                normal: Vector3::z(),
-                mu: hole.mu,
-            };
-            let speed = sim.rng.random_range(0.005..0.015);
-            let rise = ramp_time(sim, 0.2, 0.5);
-            make_contact(sim, &surface, force, rise, speed);
+            land_peg(sim, land, tilted, ext, hole.mu, force);
             let slide_speed = sim.rng.random_range(0.002..0.008);
             let slide_time = offset / slide_speed;
             steer_tip(
