@@ -4,9 +4,10 @@ use crate::progress;
 use anyhow::Context;
 use rayon::prelude::*;
 use skillseg_core::Demonstration;
-use skillseg_io::{DemoReader, ReadError, Record, Repair, Repairs};
+use skillseg_io::{DemoReader, ReadError, ReadErrorKind, Record, Repair, Repairs};
 use skillseg_recognize::{ModelFile, ModelHeader, RecognizerModel, RecognizerParams};
 use skillseg_sim::Manifest;
+use skillseg_tabular::{ColumnMap, GripperSource};
 use std::io::BufRead;
 use std::path::{Path, PathBuf};
 
@@ -45,64 +46,159 @@ pub fn read_bag(path: &Path) -> anyhow::Result<skillseg_ros2::BagDemonstration> 
     Ok(bag)
 }
 
-/// Reads one demonstration: a CSV v1 file (`.csv`, `.csv.gz`) or a rosbag2 bag.
-pub fn read_demonstration(path: &Path) -> anyhow::Result<Demonstration> {
-    #[cfg(feature = "ros2")]
-    if is_bag(path) {
-        return Ok(read_bag(path)?.demonstration);
-    }
-    Ok(skillseg_io::read_demonstration(path)?)
+/// The column map of files in other layouts (`--columns`); unset, CSV v1 files stream through
+/// the strict reader and others are read by CSV v1 column names.
+static COLUMN_MAP: std::sync::OnceLock<ColumnMap> = std::sync::OnceLock::new();
+
+/// Sets the column map of every demonstration read from now on (`--columns MAP.toml`).
+pub fn set_column_map(path: &Path) -> anyhow::Result<()> {
+    let map = ColumnMap::from_file(path).map_err(anyhow::Error::msg)?;
+    COLUMN_MAP
+        .set(map)
+        .map_err(|_| anyhow::anyhow!("the column map is already set"))
 }
 
-/// A demonstration read record by record: a CSV file streamed line by line, or a bag, which is
-/// aligned whole (every topic is resampled onto the wrench stamps) and then handed out sample by
-/// sample, its records numbered by sample instead of line.
+/// The column map in use: `--columns`, else the empty map (CSV v1 names, units, conventions).
+pub fn column_map() -> &'static ColumnMap {
+    COLUMN_MAP.get_or_init(ColumnMap::default)
+}
+
+/// A header the strict CSV v1 reader refuses only for its names or their order: such a file is
+/// read by column name instead.
+fn is_layout_error(err: &ReadError) -> bool {
+    matches!(
+        err.kind,
+        ReadErrorKind::UnknownColumn { .. }
+            | ReadErrorKind::ReorderedColumns { .. }
+            | ReadErrorKind::MissingColumns { .. }
+    )
+}
+
+/// A demonstration read whole from a file of another layout (or a bag), with where its
+/// gripper state came from.
+struct Loaded {
+    demo: Demonstration,
+    gripper: GripperSource,
+}
+
+/// Reads a bag, a Parquet file, or with `--columns` a CSV file by column name; `None` for a
+/// CSV file the strict CSV v1 reader should stream (or fall back from to [`read_by_name`]).
+fn load_other_layout(path: &Path) -> anyhow::Result<Option<Loaded>> {
+    #[cfg(feature = "ros2")]
+    if is_bag(path) {
+        return Ok(Some(Loaded {
+            demo: read_bag(path)?.demonstration,
+            gripper: GripperSource::Column,
+        }));
+    }
+    if COLUMN_MAP.get().is_none() && !skillseg_tabular::is_parquet(path) {
+        return Ok(None);
+    }
+    read_by_name(path).map(Some)
+}
+
+/// Reads a CSV or Parquet file by column name through the column map, printing what was
+/// ignored and any doubts about the units as warnings.
+fn read_by_name(path: &Path) -> anyhow::Result<Loaded> {
+    let read = skillseg_tabular::read_table_file(path, column_map())?;
+    if !read.ignored.is_empty() {
+        eprintln!(
+            "warning: {}: ignored {} column(s) no channel is mapped to: {}",
+            path.display(),
+            read.ignored.len(),
+            read.ignored.join(", ")
+        );
+    }
+    for warning in &read.warnings {
+        eprintln!("warning: {}: {warning}", path.display());
+    }
+    if read.gripper == GripperSource::Absent {
+        eprintln!("warning: {}: {}", path.display(), NO_GRIPPER);
+    }
+    Ok(Loaded {
+        demo: read.demonstration,
+        gripper: read.gripper,
+    })
+}
+
+/// What a demonstration without any gripper channel means for its recognition.
+pub const NO_GRIPPER: &str = "no gripper channel (gripper_width or gripper_state): no gripper \
+                              skills (pick, place, open_gripper, close_gripper) can be recognised";
+
+/// Reads one demonstration: CSV v1 or any other CSV layout (`.csv`, `.csv.gz`), Parquet, or a
+/// rosbag2 bag.
+pub fn read_demonstration(path: &Path) -> anyhow::Result<Demonstration> {
+    if let Some(loaded) = load_other_layout(path)? {
+        return Ok(loaded.demo);
+    }
+    match skillseg_io::read_demonstration(path) {
+        Err(err) if is_layout_error(&err) => Ok(read_by_name(path)?.demo),
+        result => Ok(result?),
+    }
+}
+
+/// A demonstration read record by record: a CSV v1 file streamed line by line, or a file of
+/// another layout or a bag, which is read whole (a bag's topics are resampled onto the wrench
+/// stamps) and then handed out sample by sample, its records numbered by sample instead of line.
 pub enum DemoInput {
     /// A CSV v1 file.
     Csv(DemoReader<Box<dyn BufRead + Send>>),
-    /// A bag, read.
-    #[cfg(feature = "ros2")]
-    Bag {
-        /// The bag as given.
+    /// A file of another layout, or a bag, read.
+    Loaded {
+        /// The file or bag as given.
         path: PathBuf,
         /// Its demonstration.
         demo: Demonstration,
+        /// Where its gripper state came from.
+        gripper: GripperSource,
         /// The next sample to hand out.
         next: usize,
     },
 }
 
 impl DemoInput {
-    /// Opens a CSV file (with the repairs allowed) or reads a bag.
+    /// Opens a CSV v1 file (with the repairs allowed), or reads a file of another layout or a bag.
     pub fn open(path: &Path, repairs: Repairs) -> anyhow::Result<DemoInput> {
-        #[cfg(feature = "ros2")]
-        if is_bag(path) {
-            return Ok(DemoInput::Bag {
-                path: path.to_owned(),
-                demo: read_bag(path)?.demonstration,
-                next: 0,
-            });
+        let loaded = |loaded: Loaded| DemoInput::Loaded {
+            path: path.to_owned(),
+            demo: loaded.demo,
+            gripper: loaded.gripper,
+            next: 0,
+        };
+        if let Some(other) = load_other_layout(path)? {
+            return Ok(loaded(other));
         }
-        Ok(DemoInput::Csv(
-            DemoReader::open(path)?.with_repairs(repairs),
-        ))
+        match DemoReader::open(path) {
+            Ok(reader) => Ok(DemoInput::Csv(reader.with_repairs(repairs))),
+            Err(err) if is_layout_error(&err) => Ok(loaded(read_by_name(path)?)),
+            Err(err) => Err(err.into()),
+        }
+    }
+
+    /// Whether the demonstration has no gripper channel at all (so no gripper skills).
+    pub fn lacks_gripper(&self) -> bool {
+        matches!(
+            self,
+            DemoInput::Loaded {
+                gripper: GripperSource::Absent,
+                ..
+            }
+        )
     }
 
     /// The file or bag, as given.
     pub fn path(&self) -> &Path {
         match self {
             DemoInput::Csv(reader) => reader.path(),
-            #[cfg(feature = "ros2")]
-            DemoInput::Bag { path, .. } => path,
+            DemoInput::Loaded { path, .. } => path,
         }
     }
 
-    /// The repairs made so far (a bag reports its problems when it is read).
+    /// The repairs made so far (other files report their problems when they are read).
     pub fn repairs(&self) -> &[Repair] {
         match self {
             DemoInput::Csv(reader) => reader.repairs(),
-            #[cfg(feature = "ros2")]
-            DemoInput::Bag { .. } => &[],
+            DemoInput::Loaded { .. } => &[],
         }
     }
 
@@ -110,8 +206,9 @@ impl DemoInput {
     pub fn read_remaining(&mut self) -> Result<Demonstration, ReadError> {
         match self {
             DemoInput::Csv(reader) => reader.read_remaining(),
-            #[cfg(feature = "ros2")]
-            DemoInput::Bag { path, demo, next } => {
+            DemoInput::Loaded {
+                path, demo, next, ..
+            } => {
                 let (meta, mut samples, labels) = std::mem::take(demo).into_parts();
                 let labels = labels.map(|labels| labels[*next..].to_vec());
                 samples.drain(..*next);
@@ -120,7 +217,7 @@ impl DemoInput {
                     path: path.clone(),
                     line: None,
                     column: None,
-                    kind: skillseg_io::ReadErrorKind::Demonstration(err),
+                    kind: ReadErrorKind::Demonstration(err),
                 })
             }
         }
@@ -139,8 +236,7 @@ impl Iterator for DemoInput {
     fn next(&mut self) -> Option<Self::Item> {
         match self {
             DemoInput::Csv(reader) => reader.next(),
-            #[cfg(feature = "ros2")]
-            DemoInput::Bag { demo, next, .. } => {
+            DemoInput::Loaded { demo, next, .. } => {
                 let sample = *demo.samples().get(*next)?;
                 let label = demo.labels().map(|labels| labels[*next]);
                 *next += 1;
@@ -155,7 +251,7 @@ impl Iterator for DemoInput {
 }
 
 /// The demonstration files named by `paths`: files and bags as given, directories expanded to
-/// their CSV files and bags. With `users`, a directory's `manifest.json` restricts it to those users' files.
+/// their CSV and Parquet files and bags. With `users`, a directory's `manifest.json` restricts it to those users' files.
 pub fn demonstration_files(
     paths: &[PathBuf],
     users: Option<&[u32]>,
@@ -169,7 +265,7 @@ pub fn demonstration_files(
             continue;
         }
         let mut listed = skillseg_io::list_demonstrations(path)?;
-        listed.extend(bags_in(path)?);
+        listed.extend(bags_and_parquet_in(path)?);
         match users {
             None => files.extend(listed),
             Some(users) => {
@@ -197,11 +293,9 @@ pub fn demonstration_files(
     Ok(files)
 }
 
-/// The bags directly inside `directory` (`.mcap`, `.db3`, bag directories), sorted.
-fn bags_in(directory: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    if cfg!(not(feature = "ros2")) {
-        return Ok(Vec::new());
-    }
+/// The bags (`.mcap`, `.db3`, bag directories) and Parquet files directly inside
+/// `directory`, sorted.
+fn bags_and_parquet_in(directory: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let mut bags = Vec::new();
     for entry in
         std::fs::read_dir(directory).with_context(|| format!("listing {}", directory.display()))?
@@ -212,7 +306,7 @@ fn bags_in(directory: &Path) -> anyhow::Result<Vec<PathBuf>> {
         let hidden = path
             .file_name()
             .is_some_and(|name| name.to_string_lossy().starts_with('.'));
-        if !hidden && is_bag(&path) {
+        if !hidden && (is_bag(&path) || skillseg_tabular::is_parquet(&path)) {
             bags.push(path);
         }
     }

@@ -19,6 +19,11 @@ struct Cli {
     #[cfg(feature = "ros2")]
     #[arg(long, global = true, value_name = "PRESET|MAP.toml")]
     topics: Option<String>,
+    /// Column map for demonstrations in other layouts (CSV with other column names, order,
+    /// units or conventions; Parquet); see FORMAT.md. Without it, files are read by the CSV
+    /// v1 column names.
+    #[arg(long, global = true, value_name = "MAP.toml")]
+    columns: Option<std::path::PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -51,9 +56,13 @@ enum Command {
     Serve(commands::serve::Args),
     /// Write simulated, labelled kinesthetic demonstrations and a manifest.json.
     Simulate(commands::simulate::Args),
-    /// Convert a rosbag2 bag (directory, .mcap or .db3) to demonstration CSV v1.
-    #[cfg(feature = "ros2")]
+    /// Convert a recording (rosbag2 bag, CSV of any layout with --columns, Parquet) to
+    /// demonstration CSV v1 or Parquet.
     Convert(commands::convert::Args),
+    /// Recognise every episode of a LeRobot dataset (v2/v3) and write the skills back: a
+    /// per-frame `skill` column in an annotated copy, or an annotations file.
+    #[cfg(feature = "parquet")]
+    SegmentDataset(commands::segment_dataset::Args),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +70,12 @@ fn main() -> ExitCode {
     #[cfg(feature = "ros2")]
     if let Some(topics) = &cli.topics
         && let Err(err) = data::set_topic_map(topics)
+    {
+        eprintln!("error: {err:#}");
+        return ExitCode::from(2);
+    }
+    if let Some(columns) = &cli.columns
+        && let Err(err) = data::set_column_map(columns)
     {
         eprintln!("error: {err:#}");
         return ExitCode::from(2);
@@ -79,8 +94,9 @@ fn main() -> ExitCode {
         Command::InspectModel(args) => commands::inspect_model::run(args),
         Command::Segment(args) => commands::segment::run(args),
         Command::Serve(args) => commands::serve::run(args),
-        #[cfg(feature = "ros2")]
         Command::Convert(args) => commands::convert::run(args),
+        #[cfg(feature = "parquet")]
+        Command::SegmentDataset(args) => commands::segment_dataset::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

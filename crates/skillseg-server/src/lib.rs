@@ -57,6 +57,8 @@ pub struct ServerConfig {
     pub models: Option<PathBuf>,
     /// A source to start in a new session right away.
     pub start: Option<StartSource>,
+    /// How uploaded recordings that are not CSV v1 are read (`--columns`).
+    pub columns: skillseg_tabular::ColumnMap,
 }
 
 /// A source started with the server.
@@ -107,10 +109,10 @@ impl Server {
         let models = config
             .models
             .unwrap_or_else(|| session::default_models_directory(&config.sessions));
-        let hub = Arc::new(Hub::with_models(
-            config.sessions.clone(),
-            Models::new(models, config.model),
-        ));
+        let hub = Arc::new(
+            Hub::with_models(config.sessions.clone(), Models::new(models, config.model))
+                .with_columns(config.columns),
+        );
         let requested = config.guard.addr();
         let listener = std::net::TcpListener::bind(requested)
             .and_then(|listener| listener.set_nonblocking(true).map(|()| listener))

@@ -363,7 +363,8 @@ struct ReplayQuery {
     speed: Option<f64>,
 }
 
-/// Replays an uploaded CSV v1 file (plain, not gzipped).
+/// Replays an uploaded CSV file (plain, not gzipped): CSV v1, or another layout read by
+/// column name through the server's `--columns` map.
 async fn replay(
     State(hub): State<Arc<Hub>>,
     Path(id): Path<String>,
@@ -372,7 +373,8 @@ async fn replay(
 ) -> ApiResult<impl IntoResponse> {
     let handle = session(&hub, id).await?;
     let speed = sources::check_speed(query.speed.unwrap_or(1.0)).map_err(unprocessable)?;
-    let samples = blocking(move || sources::parse_csv(&body, "upload.csv"))
+    let columns = hub.columns().clone();
+    let samples = blocking(move || sources::parse_csv(&body, "upload.csv", &columns))
         .await?
         .map_err(unprocessable)?;
     let recording = sources::Replay {

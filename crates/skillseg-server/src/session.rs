@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use skillseg_core::{GripperState, Sample, Skill};
 use skillseg_io::{DemoWriter, read_demonstration, write_atomic, write_json};
 use skillseg_recognize::{OnlineRecognizer, RecognizerModel, Stage, TaskProgram, TaskSegment};
+use skillseg_tabular::ColumnMap;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -868,6 +869,8 @@ pub struct Hub {
     residents: Mutex<Residents>,
     counter: AtomicU64,
     resident_limit: usize,
+    /// How uploaded recordings in other layouts are read.
+    columns: ColumnMap,
 }
 
 /// The sessions in memory, with when each was last handed out.
@@ -949,7 +952,18 @@ impl Hub {
             residents: Mutex::new(Residents::default()),
             counter: AtomicU64::new(0),
             resident_limit: DEFAULT_RESIDENT_LIMIT,
+            columns: ColumnMap::default(),
         }
+    }
+
+    /// The same hub reading uploaded recordings that are not CSV v1 through `columns`.
+    pub fn with_columns(self, columns: ColumnMap) -> Hub {
+        Hub { columns, ..self }
+    }
+
+    /// The column map uploaded recordings in other layouts are read with.
+    pub fn columns(&self) -> &ColumnMap {
+        &self.columns
     }
 
     /// The same hub keeping at most `limit` sessions in memory, busy ones aside (0: only the

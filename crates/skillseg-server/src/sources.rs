@@ -6,9 +6,9 @@ use crate::runner;
 use crate::session::{SessionError, SessionHandle};
 use serde::Deserialize;
 use skillseg_core::Sample;
-use skillseg_io::DemoReader;
+use skillseg_io::{DemoReader, ReadErrorKind};
 use skillseg_sim::{SimParams, TaskKind};
-use std::path::Path;
+use skillseg_tabular::ColumnMap;
 use std::sync::Arc;
 
 /// A recording to replay into a session.
@@ -22,19 +22,6 @@ pub struct Replay {
     pub speed: f64,
 }
 
-impl Replay {
-    /// Reads a CSV v1 file (`.csv` or `.csv.gz`).
-    pub fn from_file(path: &Path, speed: f64) -> Result<Replay, String> {
-        let speed = check_speed(speed)?;
-        let demo = skillseg_io::read_demonstration(path).map_err(|err| err.to_string())?;
-        Ok(Replay {
-            source: path.display().to_string(),
-            samples: demo.into_parts().1,
-            speed,
-        })
-    }
-}
-
 /// Checks a replay speed: positive and at most [`MAX_SPEED`].
 pub fn check_speed(speed: f64) -> Result<f64, String> {
     if speed > 0.0 && speed <= MAX_SPEED {
@@ -44,11 +31,26 @@ pub fn check_speed(speed: f64) -> Result<f64, String> {
     }
 }
 
-/// Reads an uploaded CSV v1 file; the error names the line, column and problem.
-pub fn parse_csv(bytes: &[u8], name: &str) -> Result<Vec<Sample>, String> {
-    let demo = DemoReader::new(bytes, name)
-        .and_then(DemoReader::read_all)
-        .map_err(|err| err.to_string())?;
+/// Reads an uploaded CSV file: CSV v1, or another layout by column name through `columns`
+/// (a header CSV v1 refuses only for its names or order); the error names the line, column
+/// and problem.
+pub fn parse_csv(bytes: &[u8], name: &str, columns: &ColumnMap) -> Result<Vec<Sample>, String> {
+    let demo = match DemoReader::new(bytes, name).and_then(DemoReader::read_all) {
+        Ok(demo) => demo,
+        Err(err)
+            if matches!(
+                err.kind,
+                ReadErrorKind::UnknownColumn { .. }
+                    | ReadErrorKind::ReorderedColumns { .. }
+                    | ReadErrorKind::MissingColumns { .. }
+            ) =>
+        {
+            skillseg_tabular::read_csv_bytes(bytes, name, columns)
+                .map_err(|err| err.to_string())?
+                .demonstration
+        }
+        Err(err) => return Err(err.to_string()),
+    };
     Ok(demo.into_parts().1)
 }
 

@@ -377,6 +377,7 @@ fn server_config(directory: &std::path::Path, guard: Guard) -> ServerConfig {
         model: base_model(),
         models: None,
         start: None,
+        columns: Default::default(),
     }
 }
 

@@ -143,6 +143,7 @@ fn start_server(
             model: base_model(),
             models: None,
             start: None,
+            columns: Default::default(),
         }))
         .unwrap();
     // What `skillseg serve` prints after "skillseg live UI: ".

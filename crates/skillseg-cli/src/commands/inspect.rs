@@ -10,8 +10,12 @@ const SUPPORTED_RATES_HZ: std::ops::RangeInclusive<f64> = 20.0..=2000.0;
 /// Arguments of `skillseg inspect`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Demonstration CSV (or .csv.gz), or a rosbag2 bag, to summarise.
+    /// Demonstration CSV (or .csv.gz) of any layout, Parquet file, or rosbag2 bag, to summarise.
     pub file: PathBuf,
+    /// Print a column map (TOML, for `--columns`) guessed from the file's header names and
+    /// values instead of the summary; check it before use.
+    #[arg(long, conflicts_with_all = ["json", "repair"])]
+    pub suggest_columns: bool,
     /// Print the summary as JSON instead of text.
     #[arg(long)]
     pub json: bool,
@@ -40,6 +44,11 @@ pub fn warn_repairs(path: &Path, repairs: &[Repair]) {
 
 /// Prints a summary of one demonstration file.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.suggest_columns {
+        let suggestion = skillseg_tabular::suggest_for_file(&args.file)?;
+        print!("{}", suggestion.render());
+        return Ok(());
+    }
     // Streamed record by record: a multi-gigabyte recording is never held in memory.
     let mut builder = SummaryBuilder::new(None);
     let mut reader = open_reader(&args.file, args.repair)?;

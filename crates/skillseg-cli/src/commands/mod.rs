@@ -2,7 +2,6 @@
 
 pub mod adapt;
 pub mod compare;
-#[cfg(feature = "ros2")]
 pub mod convert;
 pub mod cv;
 pub mod demo;
@@ -12,6 +11,8 @@ pub mod inspect_model;
 pub mod plot;
 pub mod report;
 pub mod segment;
+#[cfg(feature = "parquet")]
+pub mod segment_dataset;
 pub mod serve;
 pub mod simulate;
 pub mod train;

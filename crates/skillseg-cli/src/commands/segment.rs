@@ -3,10 +3,13 @@ use crate::commands::train::SearchChoice;
 use crate::data::DemoInput;
 use crate::{data, default_model};
 use skillseg_core::LabelRun;
+use skillseg_recognize::TaskSegment;
 use skillseg_recognize::task::task_segments;
 use skillseg_recognize::{
     OnlineEvent, OnlineRecognizer, RecognizerModel, Stage, TaskProgram, task::TASK_SCHEMA_VERSION,
 };
+use skillseg_tabular::OutColumn;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -24,10 +27,24 @@ pub enum Output {
     Combined,
 }
 
+/// How `segment` writes the task.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// A table for people (the default).
+    Table,
+    /// The task representation as JSON (TASK_FORMAT.md).
+    Json,
+    /// One row per segment, as CSV.
+    Csv,
+    /// One row per segment, as Parquet (needs `--output`).
+    #[cfg(feature = "parquet")]
+    Parquet,
+}
+
 /// Arguments of `skillseg segment`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Demonstration CSV (or .csv.gz), or a rosbag2 bag.
+    /// Demonstration CSV (or .csv.gz) of any layout, Parquet file, or rosbag2 bag.
     pub file: PathBuf,
     /// Model file from `skillseg train`; without it, the built-in default model.
     #[arg(long)]
@@ -39,9 +56,15 @@ pub struct Args {
     /// Override the model's search of the segments pool.
     #[arg(long, value_enum)]
     pub search: Option<SearchChoice>,
-    /// Print the task representation as JSON instead of a table.
-    #[arg(long)]
+    /// Print the task representation as JSON instead of a table (`--format json`).
+    #[arg(long, conflicts_with = "format")]
     pub json: bool,
+    /// How to write the task: a table, JSON, or one row per segment as CSV or Parquet.
+    #[arg(long, value_enum)]
+    pub format: Option<Format>,
+    /// Write the task to this file (atomically) instead of standard output.
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
     /// Repair instead of rejecting, with a warning (as `inspect --repair`).
     #[arg(long)]
     pub repair: bool,
@@ -62,9 +85,13 @@ pub fn model_for(
     })
 }
 
-/// Prints a task program as a table.
-pub fn print_table(program: &TaskProgram) {
-    println!(
+/// A task program as a table for people.
+pub fn render_table(program: &TaskProgram) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    // Writing to a String cannot fail.
+    let _ = writeln!(
+        out,
         "{:>3}  {:<14} {:>8} {:>8} {:>7}  {:<11} {:>9}  {:>7}  scores",
         "#", "skill", "start s", "end s", "dur s", "stage", "peak |f|", "novelty"
     );
@@ -81,7 +108,8 @@ pub fn print_table(program: &TaskProgram) {
             Some(novelty) => format!("{novelty:.1}  "),
             None => "–  ".to_owned(),
         };
-        println!(
+        let _ = writeln!(
+            out,
             "{:>3}  {:<14} {:>8.2} {:>8.2} {:>7.2}  {:<11} {:>7.1} N  {:>7}  {}",
             i + 1,
             segment.label.name(),
@@ -96,11 +124,91 @@ pub fn print_table(program: &TaskProgram) {
     }
     let uncertain = program.segments.iter().filter(|s| s.uncertain).count();
     if uncertain > 0 {
-        println!(
+        let _ = writeln!(
+            out,
             "{uncertain} segment(s) marked ? are uncertain: their features lie beyond what the \
              model's training data covers; check their labels"
         );
     }
+    out
+}
+
+/// The segments of a task as columns, one row per segment.
+pub fn task_columns(program: &TaskProgram) -> Vec<(String, OutColumn)> {
+    let segments = &program.segments;
+    let numbers =
+        |value: &dyn Fn(&TaskSegment) -> f64| OutColumn::F64(segments.iter().map(value).collect());
+    let indices = |value: &dyn Fn(&TaskSegment) -> usize| {
+        OutColumn::I64(segments.iter().map(|s| value(s) as i64).collect())
+    };
+    vec![
+        (
+            "segment".into(),
+            OutColumn::I64((1..=segments.len() as i64).collect()),
+        ),
+        (
+            "skill".into(),
+            OutColumn::Text(segments.iter().map(|s| s.label.name().to_owned()).collect()),
+        ),
+        ("start_s".into(), numbers(&|s| s.start)),
+        ("end_s".into(), numbers(&|s| s.end)),
+        ("start_index".into(), indices(&|s| s.start_index)),
+        ("end_index".into(), indices(&|s| s.end_index)),
+        (
+            "stage".into(),
+            OutColumn::Text(
+                segments
+                    .iter()
+                    .map(|s| format!("{:?}", s.stage).to_lowercase())
+                    .collect(),
+            ),
+        ),
+        (
+            "novelty".into(),
+            OutColumn::OptionalF64(segments.iter().map(|s| s.novelty).collect()),
+        ),
+        (
+            "uncertain".into(),
+            OutColumn::Bool(segments.iter().map(|s| s.uncertain).collect()),
+        ),
+        ("peak_force_n".into(), numbers(&|s| s.parameters.peak_force)),
+        ("mean_force_n".into(), numbers(&|s| s.parameters.mean_force)),
+        (
+            "peak_torque_nm".into(),
+            numbers(&|s| s.parameters.peak_torque),
+        ),
+        (
+            "path_length_m".into(),
+            numbers(&|s| s.parameters.path_length),
+        ),
+    ]
+}
+
+/// Writes the task in `format` to `output`, or prints it.
+fn write_task(program: &TaskProgram, format: Format, output: Option<&Path>) -> anyhow::Result<()> {
+    let text = match format {
+        Format::Table => render_table(program),
+        Format::Json => serde_json::to_string_pretty(program)? + "\n",
+        Format::Csv => {
+            let mut bytes = Vec::new();
+            skillseg_tabular::write_csv_columns(&mut bytes, &task_columns(program))?;
+            String::from_utf8(bytes)?
+        }
+        #[cfg(feature = "parquet")]
+        Format::Parquet => {
+            let output = output
+                .ok_or_else(|| anyhow::anyhow!("--format parquet needs --output FILE.parquet"))?;
+            skillseg_tabular::parquet::write_parquet_columns(output, task_columns(program))?;
+            return Ok(());
+        }
+    };
+    match output {
+        Some(output) => {
+            skillseg_io::write_atomic(output, |file| file.write_all(text.as_bytes()))?;
+        }
+        None => print!("{text}"),
+    }
+    Ok(())
 }
 
 /// Runs `skillseg segment`.
@@ -121,10 +229,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     };
     warn_repairs(&args.file, reader.repairs());
-    if args.json {
-        println!("{}", serde_json::to_string_pretty(&program)?);
-    } else {
-        print_table(&program);
+    let format = match (args.json, args.format) {
+        (true, _) => Format::Json,
+        (false, format) => format.unwrap_or(Format::Table),
+    };
+    write_task(&program, format, args.output.as_deref())?;
+    if reader.lacks_gripper() {
+        eprintln!(
+            "note: {}: {}; the task above has none",
+            args.file.display(),
+            data::NO_GRIPPER
+        );
     }
     Ok(())
 }
@@ -132,7 +247,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// Pushes every record through the online recogniser as it is read; its final segments are
 /// the offline result (offline recognition is built on the same recogniser). Dropouts are
 /// reported as warnings.
-fn recognise_streaming(
+pub fn recognise_streaming(
     model: &Arc<RecognizerModel>,
     reader: &mut DemoInput,
 ) -> anyhow::Result<TaskProgram> {

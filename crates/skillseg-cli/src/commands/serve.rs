@@ -19,7 +19,9 @@ pub struct Args {
     /// free port.
     #[arg(long, default_value = skillseg_server::DEFAULT_ADDR)]
     pub addr: SocketAddr,
-    /// Replay this demonstration CSV (or .csv.gz), or rosbag2 bag, into a new session right away.
+    /// Replay this demonstration (CSV of any layout, Parquet, or rosbag2 bag) into a new
+    /// session right away. Uploads from the page that are not CSV v1 are read through
+    /// `--columns` too.
     #[arg(long)]
     pub replay: Option<PathBuf>,
     /// Replay speed, times real time.
@@ -100,14 +102,11 @@ impl AccessArgs {
 pub fn run(args: Args) -> anyhow::Result<()> {
     // The files are checked before a model is trained or loaded.
     let start = match &args.replay {
-        Some(path) if crate::data::is_bag(path) => Some(StartSource::Replay(Replay {
+        Some(path) => Some(StartSource::Replay(Replay {
             speed: skillseg_server::sources::check_speed(args.speed).map_err(anyhow::Error::msg)?,
             source: path.display().to_string(),
             samples: crate::data::read_demonstration(path)?.into_parts().1,
         })),
-        Some(path) => Some(StartSource::Replay(
-            Replay::from_file(path, args.speed).map_err(anyhow::Error::msg)?,
-        )),
         None => None,
     };
     serve(args, start)
@@ -147,6 +146,7 @@ fn serve(args: Args, start: Option<StartSource>) -> anyhow::Result<()> {
         model: LoadedModel::base(file, reference),
         models: args.models,
         start,
+        columns: crate::data::column_map().clone(),
     })
     .map_err(anyhow::Error::msg)
 }
