@@ -6,25 +6,11 @@
 
 mod common;
 
-use common::{path, run_ok, scratch, skillseg, text};
+use common::{path, run_ok, scratch, sequence, skillseg, text};
 use skillseg_core::Demonstration;
 use skillseg_core::nalgebra::UnitQuaternion;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-
-/// The skill labels of the task `segment --json` printed, with any extra arguments.
-fn sequence(file: &Path, model: &Path, extra: &[&str]) -> Vec<String> {
-    let mut args = vec!["segment", path(file), "--model", path(model), "--json"];
-    args.extend_from_slice(extra);
-    let printed = run_ok(&args);
-    let task: serde_json::Value = serde_json::from_str(&printed).unwrap();
-    task["segments"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|segment| segment["label"].as_str().unwrap().to_owned())
-        .collect()
-}
 
 /// Columns of the rewritten recording, before they are reversed: another logger's names,
 /// time in ns from the Unix epoch, millimetres, x-y-z-w quaternions, the wrench in the base

@@ -4,21 +4,8 @@
 
 mod common;
 
-use common::{path, run_ok, scratch, skillseg, text};
+use common::{path, run_ok, scratch, sequence, skillseg, text};
 use skillseg_ros2::write::{default_topic_messages, write_mcap};
-use std::path::Path;
-
-/// The skill labels of the task `segment --json` printed.
-fn sequence(file: &Path, model: &Path) -> Vec<String> {
-    let printed = run_ok(&["segment", path(file), "--model", path(model), "--json"]);
-    let task: serde_json::Value = serde_json::from_str(&printed).unwrap();
-    task["segments"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|segment| segment["label"].as_str().unwrap().to_owned())
-        .collect()
-}
 
 #[test]
 fn a_bag_converts_to_its_csv_and_segments_the_same() {
@@ -54,7 +41,7 @@ fn a_bag_converts_to_its_csv_and_segments_the_same() {
     assert_eq!(read.len(), demo.len());
     assert_eq!(read.labels(), demo.labels());
 
-    assert_eq!(sequence(&bag, &model), sequence(&csv, &model));
+    assert_eq!(sequence(&bag, &model, &[]), sequence(&csv, &model, &[]));
     // Pose and joints at half the wrench rate: interpolated, the same task.
     let mut slower = messages.clone();
     let mut count = 0;
@@ -65,7 +52,10 @@ fn a_bag_converts_to_its_csv_and_segments_the_same() {
     });
     let half_rate = directory.join("half-rate.mcap");
     write_mcap(&half_rate, &slower, None).unwrap();
-    assert_eq!(sequence(&half_rate, &model), sequence(&csv, &model));
+    assert_eq!(
+        sequence(&half_rate, &model, &[]),
+        sequence(&csv, &model, &[])
+    );
     assert!(run_ok(&["inspect", path(&bag)]).contains("label run(s)"));
     // A directory of bags is data like a directory of CSV files.
     let evaluated = run_ok(&["evaluate", "--data", path(&bags), "--model", path(&model)]);

@@ -9,7 +9,6 @@ use skillseg_recognize::{
     OnlineEvent, OnlineRecognizer, RecognizerModel, Stage, TaskProgram, task::TASK_SCHEMA_VERSION,
 };
 use skillseg_tabular::OutColumn;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -36,8 +35,7 @@ pub enum Format {
     Json,
     /// One row per segment, as CSV.
     Csv,
-    /// One row per segment, as Parquet (needs `--output`).
-    #[cfg(feature = "parquet")]
+    /// One row per segment, as Parquet (needs `--output`; cargo feature `parquet`).
     Parquet,
 }
 
@@ -184,6 +182,24 @@ pub fn task_columns(program: &TaskProgram) -> Vec<(String, OutColumn)> {
     ]
 }
 
+/// Writes the task's segments as a Parquet table.
+#[cfg(feature = "parquet")]
+fn write_parquet_task(output: &Path, program: &TaskProgram) -> anyhow::Result<()> {
+    Ok(skillseg_tabular::parquet::write_parquet_columns(
+        output,
+        task_columns(program),
+    )?)
+}
+
+/// Without the `parquet` feature, Parquet output is an error saying so.
+#[cfg(not(feature = "parquet"))]
+fn write_parquet_task(output: &Path, _: &TaskProgram) -> anyhow::Result<()> {
+    anyhow::bail!(
+        "{}: Parquet support is not built in (cargo feature `parquet`)",
+        output.display()
+    )
+}
+
 /// Writes the task in `format` to `output`, or prints it.
 fn write_task(program: &TaskProgram, format: Format, output: Option<&Path>) -> anyhow::Result<()> {
     let text = match format {
@@ -194,12 +210,10 @@ fn write_task(program: &TaskProgram, format: Format, output: Option<&Path>) -> a
             skillseg_tabular::write_csv_columns(&mut bytes, &task_columns(program))?;
             String::from_utf8(bytes)?
         }
-        #[cfg(feature = "parquet")]
         Format::Parquet => {
             let output = output
                 .ok_or_else(|| anyhow::anyhow!("--format parquet needs --output FILE.parquet"))?;
-            skillseg_tabular::parquet::write_parquet_columns(output, task_columns(program))?;
-            return Ok(());
+            return write_parquet_task(output, program);
         }
     };
     match output {

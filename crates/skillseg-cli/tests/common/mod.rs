@@ -41,6 +41,20 @@ pub fn run_ok(args: &[&str]) -> String {
     text(&output.stdout)
 }
 
+/// The skill labels of the task `segment --json` printed, with any extra arguments.
+pub fn sequence(file: &Path, model: &Path, extra: &[&str]) -> Vec<String> {
+    let mut args = vec!["segment", path(file), "--model", path(model), "--json"];
+    args.extend_from_slice(extra);
+    let printed = run_ok(&args);
+    let task: serde_json::Value = serde_json::from_str(&printed).unwrap();
+    task["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|segment| segment["label"].as_str().unwrap().to_owned())
+        .collect()
+}
+
 /// Simulates teacher 1's stamping task into `directory`; returns its CSV file.
 pub fn simulate_one_stamping(directory: &Path) -> PathBuf {
     run_ok(&[
