@@ -163,6 +163,12 @@ fn a_recording_in_another_layout_segments_as_its_csv_v1_original() {
     // Without any gripper channel: no gripper skills, and the output says so.
     let no_gripper = directory.join("no_gripper.csv");
     rewrite(&demo, &no_gripper, &["gripper_width_mm"]);
+    let map = directory.join("map_without_gripper.toml");
+    std::fs::write(
+        &map,
+        REWRITTEN_MAP.replace("gripper_width = \"gripper_width_mm\"\n", ""),
+    )
+    .unwrap();
     let output = skillseg(&[
         "segment",
         path(&no_gripper),
@@ -290,7 +296,7 @@ fn a_lerobot_dataset_is_annotated_with_every_original_column_unchanged() {
         "--out",
         path(&data),
         "--users",
-        "1,2",
+        "2",
         "--kinds",
         "stamping",
         "--rate",
