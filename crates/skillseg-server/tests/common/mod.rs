@@ -257,6 +257,7 @@ pub fn server_config(directory: &Path, guard: Guard) -> ServerConfig {
         model: base_model(),
         models: None,
         start: None,
+        columns: Default::default(),
     }
 }
 
