@@ -67,15 +67,10 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     #[cfg(feature = "ros2")]
-    if let Some(topics) = &cli.topics
-        && let Err(err) = data::set_topic_map(topics)
-    {
-        eprintln!("error: {err:#}");
-        return ExitCode::from(2);
-    }
-    if let Some(columns) = &cli.columns
-        && let Err(err) = data::set_column_map(columns)
-    {
+    let topics = cli.topics.as_deref();
+    #[cfg(not(feature = "ros2"))]
+    let topics = None;
+    if let Err(err) = data::configure(topics, cli.columns.as_deref()) {
         eprintln!("error: {err:#}");
         return ExitCode::from(2);
     }

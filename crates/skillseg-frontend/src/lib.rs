@@ -12,7 +12,10 @@ mod models;
 mod progress;
 mod simulation;
 
-pub use demos::{DemoReader, demonstration_files, display_paths, is_bag, plain_program};
+pub use demos::{
+    DemoReader, LoadedDemo, NO_GRIPPER, demonstration_files, display_paths, is_bag,
+    is_layout_error, plain_program,
+};
 pub use models::{
     file_sha256, load_model, load_model_file, params_for_search, params_with_overrides,
     params_with_settings, save_model_file, train,

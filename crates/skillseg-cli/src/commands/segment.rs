@@ -2,10 +2,8 @@ use crate::commands::inspect::{open_reader, warn_repairs};
 use crate::commands::train::SearchChoice;
 use crate::data::DemoInput;
 use crate::{data, progress};
-use skillseg_core::LabelRun;
 use skillseg_frontend::{default_model, plain_program};
 use skillseg_recognize::TaskSegment;
-use skillseg_recognize::task::task_segments;
 use skillseg_recognize::{
     OnlineEvent, OnlineRecognizer, RecognizerModel, TaskProgram, task::TASK_SCHEMA_VERSION,
 };
@@ -253,7 +251,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!(
             "note: {}: {}; the task above has none",
             args.file.display(),
-            data::NO_GRIPPER
+            skillseg_frontend::NO_GRIPPER
         );
     }
     Ok(())

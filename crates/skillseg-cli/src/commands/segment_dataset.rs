@@ -72,7 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         }
     }
-    let map = dataset_map(data::column_map());
+    let map = dataset_map(&data::column_map());
     let model = Arc::new(model_for(args.model.as_ref(), None)?);
     if let Some(output) = &args.output {
         copy_dataset_without_data(&dataset, output)?;
@@ -114,7 +114,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .collect::<Vec<_>>();
     bar.finish_and_clear();
     if no_gripper.load(Ordering::Relaxed) {
-        eprintln!("warning: {}: {}", args.dataset.display(), data::NO_GRIPPER);
+        eprintln!(
+            "warning: {}: {}",
+            args.dataset.display(),
+            skillseg_frontend::NO_GRIPPER
+        );
     }
     if let Some(path) = &args.annotations {
         write_annotations(path, &annotations)?;

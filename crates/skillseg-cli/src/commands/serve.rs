@@ -247,7 +247,7 @@ fn serve(args: Args, start: Option<StartSource>) -> anyhow::Result<()> {
         model: LoadedModel::base(file, reference),
         models: args.models,
         start,
-        columns: crate::data::column_map().clone(),
+        columns: crate::data::column_map(),
     })
     .map_err(anyhow::Error::msg)
 }
