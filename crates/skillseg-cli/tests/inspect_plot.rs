@@ -172,8 +172,13 @@ fn inspect_exits_2_on_every_bad_corpus_file_and_0_on_the_good_ones() {
         }
         let output = skillseg(&["inspect", path.to_str().unwrap()]);
         let stderr = text(&output.stderr);
-        if name.starts_with("ok_") {
+        // Layouts the strict CSV v1 reader refuses, which the CLI reads by column name.
+        let read_by_name = ["extra_column.csv", "reordered_columns.csv"];
+        if name.starts_with("ok_") || read_by_name.contains(&name.as_str()) {
             assert!(output.status.success(), "{name}: {stderr}");
+            if name == "extra_column.csv" {
+                assert!(stderr.contains("ignored 1 column(s)"), "{name}: {stderr}");
+            }
         } else {
             assert_eq!(output.status.code(), Some(2), "{name}: {stderr}");
             let expected = format!("error: {}", path.display());
