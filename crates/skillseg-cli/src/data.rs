@@ -25,12 +25,12 @@ pub fn set_topic_map(argument: &str) -> anyhow::Result<()> {
 
 fn reader() -> &'static DemoReader {
     READER.get_or_init(DemoReader::default)
+}
 
 /// The topic map: `--topics`, else the default map.
 #[cfg(feature = "ros2")]
 pub fn topic_map() -> &'static skillseg_ros2::TopicMap {
     reader().topics()
-}
 }
 
 /// Reads a bag with the topic map and prints the warnings of its report.
