@@ -4,6 +4,7 @@
 use crate::geometry::Solid;
 use crate::motion::{Path, Quintic, min_jerk};
 use crate::sim::{Command, GRIPPER_OPEN, Sim};
+use crate::tasks::HOLED_BLOCK_HALF_SIZE;
 use nalgebra::{UnitQuaternion, Vector2, Vector3};
 use rand::RngExt;
 use skillseg_core::{GripperState, Skill};
@@ -595,10 +596,7 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             let axis = Vector3::z().cross(&u).normalize();
             // Tilted so that the peg's edge on the hole's side (-u) is the lowest point.
             let tilted = UnitQuaternion::from_scaled_axis(axis * tilt) * upright;
-            let peg_r = sim
-                .held_object()
-                .map(|i| sim.objects[i].size.x / 2.0)
-                .unwrap_or(0.005);
+            let peg_r = held_peg_radius(sim);
             let land = belief
                 + u * (peg_r * tilt.cos() - radius * 0.5)
                 + Vector3::z() * (peg_r * tilt.sin());
@@ -619,8 +617,12 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
             );
         }
         Search::Slide => {
-            // On the block, off the mouth by one to three centimetres.
-            let offset = sim.rng.random_range(0.012..0.03);
+            // Flat on the block's face, its near edge 2-15 mm outside the rim (a centre offset
+            // alone would let a wide peg overhang the mouth and drop in at once, unloaded),
+            // its centre on the block.
+            let peg_r = held_peg_radius(sim);
+            let offset = (radius + peg_r + sim.rng.random_range(0.002..0.015))
+                .min(HOLED_BLOCK_HALF_SIZE - 0.002);
             let tilt = sim.rng.random_range(0.0..0.2);
             let axis = Vector3::z().cross(&u).normalize();
             let tilted = UnitQuaternion::from_scaled_axis(axis * tilt) * upright;
@@ -659,6 +661,13 @@ pub(crate) fn peg_in_hole(sim: &mut Sim, hole: &Hole, search: Search, release: b
     let duration = ramp_time(sim, 0.8, 1.6);
     glide(sim, out, Vector3::zeros(), duration);
     sim.end();
+}
+
+/// Radius of the peg in the fingers (5 mm if nothing is held).
+fn held_peg_radius(sim: &Sim) -> f64 {
+    sim.held_object()
+        .map(|i| sim.objects[i].size.x / 2.0)
+        .unwrap_or(0.005)
 }
 
 /// Pushes a peg that has found the hole down to depth, with a small residual tilt that may

@@ -322,11 +322,14 @@ fn contour_anywhere(sim: &mut Sim, outlines: &[Outline]) {
     contour(sim, &outline, start, length, force, wipe);
 }
 
-/// A block with a hole, and the peg that fits it with sub-millimetre clearance.
 /// Share of the insertions that do not tilt which slide along the part's face into the hole
 /// rather than spiral around the mouth.
 const SLIDE_SEARCH_SHARE: f64 = 0.35;
 
+/// Half the side of the square block a hole is drilled in, m.
+pub(crate) const HOLED_BLOCK_HALF_SIZE: f64 = 0.04;
+
+/// A block with a hole, and the peg that fits it with sub-millimetre clearance.
 fn add_hole_and_peg(sim: &mut Sim, peg_xy: Vector2<f64>) -> (Hole, usize) {
     let tuning = sim.tuning();
     let peg_radius = sim
@@ -344,7 +347,7 @@ fn add_hole_and_peg(sim: &mut Sim, peg_xy: Vector2<f64>) -> (Hole, usize) {
     sim.fixed.push(Shape {
         solid: Solid::Holed {
             frame: Isometry3::translation(top.x, top.y, top.z),
-            half_size: 0.04,
+            half_size: HOLED_BLOCK_HALF_SIZE,
             height,
             radius: peg_radius + clearance,
             depth,
