@@ -129,7 +129,7 @@ impl Inputs {
 
 #[pymethods]
 impl Model {
-    /// The built-in default model: trained once on simulated teachers (users 1-3, every task
+    /// The built-in default model: trained once on 21 simulated teachers (every task
     /// and setup family, about a minute) and cached where `skillseg` caches it
     /// (`$SKILLSEG_CACHE`, else `$XDG_CACHE_HOME/skillseg`, else `~/.cache/skillseg`), so the
     /// CLI and Python share it. `retrain=True` ignores the cache.

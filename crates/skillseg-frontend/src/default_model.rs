@@ -1,21 +1,17 @@
-//! The built-in default model: trained on simulated demonstrations of users 1-3 and cached, so
+//! The built-in default model: trained on simulated demonstrations of 21 teachers (users 1-24
+//! but the held-out 4-6) and cached, so
 //! that `skillseg demo`, `skillseg segment` and `skillseg.Model.default()` work on a fresh
 //! machine without downloads, and share one cache.
 
-use crate::{Progress, load_model_file, save_model_file, simulate, train};
+use crate::{Progress, load_model_file, save_model_file, simulate_users, train};
 use skillseg_recognize::{
     HeldOutSimulation, Lineage, ModelFile, RecognizerModel, RecognizerParams, WeightedTrainingSet,
 };
+use skillseg_report::{
+    DEFAULT_MODEL_SIMULATED_USERS, HELD_OUT_USERS, default_model_training_users,
+};
 use skillseg_sim::{SetupFamily, SimParams, TaskKind};
 use std::path::PathBuf;
-
-/// The simulated users the default model is trained on; users 4 and up are never seen in
-/// training, so the demo and the report test on new teachers.
-pub const TRAINING_USERS: [u32; 3] = [1, 2, 3];
-
-/// The simulated users held out from the default model: what `skillseg adapt` checks an
-/// adaptation of it against (and the report tests on).
-pub const HELD_OUT_USERS: [u32; 3] = [4, 5, 6];
 
 /// The name lineage gives the default model.
 pub const NAME: &str = "built-in default";
@@ -26,7 +22,7 @@ pub const NAME: &str = "built-in default";
 /// paper's features took the demo's light open-finger press of user 4 for a peg_in_hole.
 pub fn training_simulation() -> SimParams {
     SimParams {
-        users: TRAINING_USERS.len() as u32,
+        users: DEFAULT_MODEL_SIMULATED_USERS,
         seed: 42,
         rate_hz: 50.0,
         kinds: TaskKind::ALL.to_vec(),
@@ -54,6 +50,7 @@ pub fn cache_path(params: &RecognizerParams) -> PathBuf {
     let settings = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "simulation": training_simulation(),
+        "training_users": default_model_training_users(),
         "params": params,
         // Cached files from before model files kept their training set cannot be adapted.
         "contents": "training set and lineage",
@@ -112,17 +109,19 @@ pub fn default_model_file(
         }
     }
     progress.note(&format!(
-        "training the default model on simulated users {TRAINING_USERS:?} (once; cached in {})",
+        "training the default model on {} simulated teachers (once; cached in {})",
+        default_model_training_users().len(),
         path.display()
     ));
     let simulation = training_simulation();
-    let demos: Vec<_> = simulate(&simulation, progress)?
+    let users = default_model_training_users();
+    let demos: Vec<_> = simulate_users(&simulation, |user| users.contains(&user), progress)?
         .into_iter()
         .map(|demo| demo.demonstration)
         .collect();
     let (model, set) = train(&params, &demos, progress)?;
     let trained_on = format!(
-        "{NAME}: {} simulated demonstrations of users {TRAINING_USERS:?}, seed {}",
+        "{NAME}: {} simulated demonstrations of users {users:?}, seed {}",
         demos.len(),
         simulation.seed
     );

@@ -21,4 +21,4 @@ pub use models::{
     params_with_settings, save_model_file, train,
 };
 pub use progress::{Progress, Quiet};
-pub use simulation::{parse_rate, simulate, simulate_to_directory};
+pub use simulation::{parse_rate, simulate, simulate_to_directory, simulate_users};

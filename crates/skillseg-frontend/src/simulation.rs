@@ -9,9 +9,20 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Simulates demonstrations, reporting progress as stage `simulating`.
 pub fn simulate(params: &SimParams, progress: &dyn Progress) -> anyhow::Result<Vec<SimulatedDemo>> {
-    Ok(skillseg_sim::simulate(params, &|done, total| {
-        progress.update("simulating", done, total)
-    })?)
+    simulate_users(params, |_| true, progress)
+}
+
+/// Simulates the demonstrations of the users `keep` accepts, as [`simulate`] does.
+pub fn simulate_users(
+    params: &SimParams,
+    keep: impl Fn(u32) -> bool,
+    progress: &dyn Progress,
+) -> anyhow::Result<Vec<SimulatedDemo>> {
+    Ok(skillseg_sim::simulate_where(
+        params,
+        |spec| keep(spec.user),
+        &|done, total| progress.update("simulating", done, total),
+    )?)
 }
 
 /// A rate as `skillseg simulate --rate` takes it: a fixed rate in Hz, `random` (50 Hz to

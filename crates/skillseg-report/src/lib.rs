@@ -29,8 +29,9 @@ pub use cv::{FoldResult, assign_folds, cross_validate};
 pub use evaluation::{EvalSettings, FileEvaluation, Recogniser, Totals, UncertaintyCounts};
 pub use figures::{ComparisonRow, comparison_svg, confusion_svg, segments_of};
 pub use report::{
-    ModelChoice, RealFileResult, ReportOutcome, ReportSettings, TargetResult,
-    paper_faithful_params, real_file_result, write_report,
+    DEFAULT_MODEL_SIMULATED_USERS, HELD_OUT_USERS, ModelChoice, RealFileResult, ReportOutcome,
+    ReportSettings, TargetResult, default_model_training_users, paper_faithful_params,
+    real_file_result, write_report,
 };
 pub use transfer::{GroupedDemo, TransferInputs, TransferOutcome, ablation_sets, transfer_section};
 

@@ -92,7 +92,7 @@ impl ReportSettings {
         if self.quick {
             vec![4, 5]
         } else {
-            vec![4, 5, 6]
+            HELD_OUT_USERS.to_vec()
         }
     }
 
@@ -254,19 +254,11 @@ pub(crate) fn simulate_some_users(
         families,
         ..SimParams::default()
     };
-    let specs: Vec<_> = skillseg_sim::plan(&params)?
-        .into_iter()
-        .filter(|spec| users.contains(&spec.user))
-        .collect();
-    let done = AtomicUsize::new(0);
-    specs
-        .par_iter()
-        .map(|spec| {
-            let demo = skillseg_sim::simulate_spec(&params, spec)?;
-            progress(stage, done.fetch_add(1, Ordering::Relaxed) + 1, specs.len());
-            Ok(demo)
-        })
-        .collect()
+    Ok(skillseg_sim::simulate_where(
+        &params,
+        |spec| users.contains(&spec.user),
+        &|done, total| progress(stage, done, total),
+    )?)
 }
 
 /// Trains a model with `params`, reporting progress under `name`; also returns its training
@@ -1113,6 +1105,29 @@ pub fn write_report(
 /// Training seeds of the transfer section's real-data check (the report's own seed first).
 const TRANSFER_SEEDS: [u64; 5] = [42, 11, 1, 2, 3];
 
+/// How many simulated teachers the built-in default model's simulation numbers (users
+/// `1..=24`).
+///
+/// Breadth of teachers is what makes a sim-only model's labels stable: trained on three users,
+/// whether the real HIRO snap insertions (`shared/data/real/hiro-snap`) came out as
+/// `peg_in_hole` depended on the simulation seed (seed 11: 0 of 10 files; 42: 10 of 10);
+/// trained on 21, each of the seeds 42, 11, 1, 2 and 3 gives 10 of 10, and C on the held-out
+/// users of seed 42 rises from 0.969 to 0.977, for about a minute's training on 2 cores.
+pub const DEFAULT_MODEL_SIMULATED_USERS: u32 = 24;
+
+/// The simulated users held out from the built-in default model and from the report's
+/// training: never seen in training, what the report tests on and `skillseg adapt` checks an
+/// adaptation of the default model against.
+pub const HELD_OUT_USERS: [u32; 3] = [4, 5, 6];
+
+/// The simulated users the built-in default model is trained on: every one of
+/// `1..=DEFAULT_MODEL_SIMULATED_USERS` but the [`HELD_OUT_USERS`].
+pub fn default_model_training_users() -> Vec<u32> {
+    (1..=DEFAULT_MODEL_SIMULATED_USERS)
+        .filter(|user| !HELD_OUT_USERS.contains(user))
+        .collect()
+}
+
 /// The transfer section: leave one setup family out over every simulated recording, the
 /// feature ablation, and the real recordings under sim-only models from several seeds.
 fn transfer_section_of(
@@ -1139,9 +1154,16 @@ fn transfer_section_of(
     } else {
         TRANSFER_SEEDS.len()
     };
+    // The full report checks the built-in default model's recipe; the quick one its own
+    // small training set.
+    let seed_users = if settings.quick {
+        settings.training_users()
+    } else {
+        default_model_training_users()
+    };
     let mut seeds = Vec::new();
     for &seed in TRANSFER_SEEDS.iter().take(seed_count) {
-        let demos = if seed == settings.seed {
+        let demos = if seed == settings.seed && seed_users == settings.training_users() {
             training_demos.clone()
         } else {
             let other = ReportSettings {
@@ -1150,7 +1172,7 @@ fn transfer_section_of(
             };
             simulate_users(
                 &other,
-                &settings.training_users(),
+                &seed_users,
                 settings.training_kinds(),
                 settings.rate_hz,
                 &format!("simulating training users, seed {seed}"),

@@ -359,7 +359,18 @@ pub fn simulate(
     params: &SimParams,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Vec<SimulatedDemo>, SimError> {
-    let specs = plan(params)?;
+    simulate_where(params, |_| true, progress)
+}
+
+/// Simulates the recordings of [`plan`] that `keep` accepts (e.g. only some users), as
+/// [`simulate`] does: each recording is the same as in the full plan.
+pub fn simulate_where(
+    params: &SimParams,
+    keep: impl Fn(&DemoSpec) -> bool,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<SimulatedDemo>, SimError> {
+    let mut specs = plan(params)?;
+    specs.retain(|spec| keep(spec));
     let total = specs.len();
     let done = AtomicUsize::new(0);
     specs

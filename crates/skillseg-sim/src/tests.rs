@@ -338,6 +338,26 @@ fn simulation_is_deterministic_for_a_seed() {
 }
 
 #[test]
+fn simulating_some_users_gives_their_recordings_of_the_whole_plan() {
+    let params = SimParams {
+        users: 3,
+        kinds: vec![TaskKind::Stamping],
+        ..SimParams::default()
+    };
+    let all = simulate(&params, &|_, _| {}).expect("valid parameters");
+    let totals = std::sync::Mutex::new(Vec::new());
+    let some = crate::simulate_where(&params, |spec| spec.user != 2, &|_, total| {
+        totals.lock().unwrap().push(total)
+    })
+    .expect("valid parameters");
+    assert_eq!(totals.into_inner().unwrap(), [2, 2]);
+    let names: Vec<_> = some.iter().map(|demo| demo.name.as_str()).collect();
+    assert_eq!(names, ["user1-stamping", "user3-stamping"]);
+    assert_eq!(some[0], all[0]);
+    assert_eq!(some[1], all[2]);
+}
+
+#[test]
 fn rate_1000_records_every_millisecond() {
     let params = SimParams {
         rate_hz: 1000.0,
