@@ -50,7 +50,7 @@ def test_program_parts_and_data_frame(model, held_out):
     program = model.recognize(skillseg.read(held_out))
     as_dict = json.loads(program.to_json())
     assert as_dict == program.to_dict()
-    assert as_dict["schema_version"] == 1
+    assert as_dict["schema_version"] == 2
     frame = program.to_dataframe()
     assert list(frame["label"]) == program.sequence
     assert len(frame) == len(program.segments)

@@ -212,7 +212,8 @@ pub(crate) fn task_segments(
                 scores,
                 novelty,
                 uncertain: novelty.is_some_and(|n| n > 1.0),
-                parameters: skill_parameters(&samples[local], end),
+                parameters: skill_parameters(&samples[local.clone()], end)
+                    .with_specific(run.label, &samples[local]),
             }
         })
         .collect()

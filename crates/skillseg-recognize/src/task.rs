@@ -3,9 +3,11 @@
 
 use serde::{Deserialize, Serialize};
 use skillseg_core::{LabelRun, Sample, Skill};
+pub use skillseg_skills::SkillSpec;
 
-/// Version of the task JSON; bumped on any incompatible change.
-pub const TASK_SCHEMA_VERSION: u32 = 1;
+/// Version of the task JSON; bumped on any incompatible change. Version 2 added the per-skill
+/// parameters (`parameters.specific`); version-1 files read as programs without them.
+pub const TASK_SCHEMA_VERSION: u32 = 2;
 
 /// How far the online recognition of a segment has come (paper Fig. 4).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -53,6 +55,18 @@ pub struct SkillParameters {
     pub start_gripper_width: f64,
     /// Gripper opening at the end, metres.
     pub end_gripper_width: f64,
+    /// The parameters of the segment's skill type (schema version 2; see `TASK_FORMAT.md`):
+    /// absent for `user`, `contact`, segments still `predicting` and version-1 files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub specific: Option<SkillSpec>,
+}
+
+impl SkillParameters {
+    /// These parameters with those of `label`'s skill type taken from the same samples.
+    pub fn with_specific(mut self, label: Skill, samples: &[Sample]) -> Self {
+        self.specific = skillseg_skills::extract(label, samples);
+        self
+    }
 }
 
 /// One recognised skill of the task.
@@ -119,6 +133,7 @@ pub fn skill_parameters(samples: &[Sample], end_time: f64) -> SkillParameters {
             path_length: 0.0,
             start_gripper_width: 0.0,
             end_gripper_width: 0.0,
+            specific: None,
         };
     };
     let quaternion = |sample: &Sample| {
@@ -141,6 +156,7 @@ pub fn skill_parameters(samples: &[Sample], end_time: f64) -> SkillParameters {
             .sum(),
         start_gripper_width: first.gripper_width,
         end_gripper_width: last.gripper_width,
+        specific: None,
     }
 }
 
@@ -166,7 +182,8 @@ pub fn task_segments(
                 scores: Vec::new(),
                 novelty: None,
                 uncertain: false,
-                parameters: skill_parameters(&samples[run.range.clone()], end),
+                parameters: skill_parameters(&samples[run.range.clone()], end)
+                    .with_specific(run.label, &samples[run.range.clone()]),
             }
         })
         .collect()
@@ -224,5 +241,23 @@ mod tests {
         assert_eq!(json["segments"][0]["end"], 1.0);
         assert_eq!(json["segments"][0]["stage"], "final");
         assert_eq!(json["segments"][0]["parameters"]["peak_force"], 20.0);
+        assert_eq!(
+            json["segments"][0]["parameters"]["specific"]["type"],
+            "press"
+        );
+    }
+
+    #[test]
+    fn version_1_files_still_read() {
+        let v1 = r#"{"schema_version": 1, "segments": [{"label": "move", "start": 0.0,
+            "end": 1.0, "start_index": 0, "end_index": 2, "stage": "final", "scores": [],
+            "parameters": {"duration": 1.0, "start_position": [0, 0, 0],
+            "end_position": [0, 0, 0], "start_orientation": [1, 0, 0, 0],
+            "end_orientation": [1, 0, 0, 0], "peak_force": 0, "mean_force": 0,
+            "peak_torque": 0, "path_length": 0, "start_gripper_width": 0.085,
+            "end_gripper_width": 0.085}}]}"#;
+        let program: TaskProgram = serde_json::from_str(v1).unwrap();
+        assert_eq!(program.schema_version, 1);
+        assert_eq!(program.segments[0].parameters.specific, None);
     }
 }

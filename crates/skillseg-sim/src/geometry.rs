@@ -1,9 +1,10 @@
 //! Signed distance fields of the objects a tool can touch, each with its contact material.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// Contact properties of a surface.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Material {
     /// Hunt-Crossley stiffness `k` in `F = k·δ^1.5`, N/m^1.5.
     pub stiffness: f64,
@@ -29,7 +30,8 @@ impl Material {
 
 /// A solid: a box or a vertical cylinder (a box with rounded vertical edges covers both), or a
 /// block with a cylindrical hole.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
 pub(crate) enum Solid {
     /// A box in `pose` with half extents `half_xy`, `half_z` whose vertical edges are rounded
     /// by `radius` (`half_xy = 0` gives a cylinder of that radius).
@@ -52,7 +54,7 @@ pub(crate) enum Solid {
 }
 
 /// A fixed solid with its material.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Shape {
     pub solid: Solid,
     pub material: Material,

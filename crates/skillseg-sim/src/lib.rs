@@ -39,6 +39,8 @@ mod family_tests;
 mod geometry;
 mod motion;
 mod params;
+mod robot;
+mod scene;
 mod sim;
 mod skills;
 mod style;
@@ -48,6 +50,8 @@ mod tests;
 
 pub use family::{RateRange, SetupFamily, SetupParams, TeacherStyle, parse_families};
 pub use params::{MAX_USERS, SimError, SimParams, TaskKind, parse_kinds};
+pub use robot::{IMPEDANCE_STIFFNESS, Robot};
+pub use scene::Scene;
 pub use style::UserStyle;
 pub use tasks::{AssemblyStrategy, StampingStrategy};
 
@@ -219,6 +223,9 @@ pub struct SimulatedDemo {
     pub truth: Vec<SampleTruth>,
     /// The scripted interactions.
     pub interactions: Vec<InteractionTruth>,
+    /// The scene as it stood when the script started (`None` for a script that never
+    /// rests, which none does).
+    pub scene: Option<Scene>,
 }
 
 impl SimulatedDemo {
@@ -293,6 +300,7 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
         Task::Assembly(strategy) => tasks::assembly(&mut world, strategy),
         Task::Random(_) => tasks::random(&mut world),
     }
+    let scene = world.scene.take();
     let recording = world.finish();
     let truth: Vec<SampleTruth> = recording
         .info
@@ -346,6 +354,7 @@ pub fn simulate_spec(params: &SimParams, spec: &DemoSpec) -> Result<SimulatedDem
         setup: setup_params,
         truth,
         interactions,
+        scene,
     })
 }
 
@@ -427,6 +436,10 @@ pub struct ManifestEntry {
     /// The randomised sensor and physics, including this file's sample rate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub setup: Option<SetupParams>,
+    /// The scene the file was recorded in (absent in manifests written before scenes were),
+    /// for `skillseg execute --scene`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scene: Option<Scene>,
 }
 
 /// `manifest.json` of a simulated dataset.
@@ -496,6 +509,7 @@ impl ManifestEntry {
             family: demo.family,
             teacher: demo.teacher,
             setup: Some(demo.setup.clone()),
+            scene: demo.scene.clone(),
         }
     }
 }

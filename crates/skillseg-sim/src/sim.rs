@@ -14,6 +14,7 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
 use skillseg_core::{GripperState, Sample, Skill};
 
 /// Gravity in the base frame, m/s².
@@ -56,7 +57,8 @@ impl Command {
 }
 
 /// How a movable object touches things while held.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub(crate) enum ObjectShape {
     /// A box of the object's size; contacts at its bottom corners and centre.
     Block,
@@ -67,7 +69,7 @@ pub(crate) enum ObjectShape {
 }
 
 /// A movable object of the scene.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Object {
     pub mass: f64,
     /// Full size; for disks and pegs `x` is the diameter.
@@ -136,7 +138,7 @@ impl Object {
 }
 
 /// Friction memory of one contact point: where it stuck, and whether it is sliding.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct Slot {
     anchor: Option<Vector3<f64>>,
     sliding: bool,
@@ -260,7 +262,7 @@ struct Sensor {
 /// A snap fit inside a hole: a latch the held peg's bottom rests on until the push along the
 /// hole's axis exceeds its yield force, then the peg snaps past it (and the latch re-arms once
 /// the peg has left the hole).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Latch {
     /// Centre of the hole's mouth; the hole's axis is vertical.
     pub top: Vector3<f64>,
@@ -274,6 +276,7 @@ pub(crate) struct Latch {
     pub yield_force: f64,
     /// Whether the peg is past the catch.
     pub passed: bool,
+    #[serde(skip)]
     slot: Slot,
 }
 
@@ -374,6 +377,8 @@ pub(crate) struct Sim {
     hesitations_per_second: f64,
     /// The snap fit of the scene's hole, if it has one.
     pub latch: Option<Latch>,
+    /// The scene as it stood when the script started (for the manifest).
+    pub scene: Option<crate::scene::Scene>,
 }
 
 fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
@@ -486,6 +491,7 @@ impl Sim {
             mounting: None,
             hesitations_per_second: 0.0,
             latch: None,
+            scene: None,
         }
     }
 
@@ -572,6 +578,11 @@ impl Sim {
         self.step_index as f64 * self.dt
     }
 
+    /// Length of one physics step, s.
+    pub(crate) fn step_length(&self) -> f64 {
+        self.dt
+    }
+
     /// The hand's current reference pose.
     pub(crate) fn reference(&self) -> Command {
         self.reference
@@ -583,13 +594,11 @@ impl Sim {
     }
 
     /// Number of samples recorded so far.
-    #[cfg(test)]
     pub(crate) fn recorded(&self) -> usize {
         self.samples.len()
     }
 
     /// The samples recorded so far.
-    #[cfg(test)]
     pub(crate) fn samples(&self) -> &[Sample] {
         &self.samples
     }

@@ -426,6 +426,10 @@ fn hold_sponge(sim: &mut Sim) {
 }
 
 fn start_and_end_rest(sim: &mut Sim) {
+    // The first rest starts the script: the scene is set up.
+    if sim.scene.is_none() {
+        sim.scene = Some(crate::scene::Scene::capture(sim));
+    }
     sim.rest(0.5, 1.5);
 }
 

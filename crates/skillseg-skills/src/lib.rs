@@ -1,0 +1,488 @@
+//! Skill parameters per skill type (paper §4.6: "skill implementations parameterised from each
+//! data segment"): what a robot program needs to carry out one recognised segment again, taken
+//! from the segment's samples. Move: via points and speeds; press: contact point, force
+//! direction, target force, dwell; slide: path, normal force, speed; contour: path with its
+//! normal-force profile; peg-in-hole: axis, depth, search amplitude, insertion force; pick and
+//! place: pose and grasp width; the empty gripper skills: the width they end at.
+//!
+//! Units and frames: seconds since the segment's first sample, metres and unit quaternions
+//! `[w, x, y, z]` of the sensor frame in the robot base frame (as in the CSV), forces in newtons
+//! in the base frame. A contact force is the sensor's force rotated into the base frame minus
+//! the force at the segment's first sample (a held object's weight, sensor bias): it points
+//! the way the tool pushes. Pure and deterministic; no I/O.
+
+use serde::{Deserialize, Serialize};
+use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
+use skillseg_core::{Sample, Skill};
+
+/// Douglas-Peucker tolerance of via points, m: below the 1 cm a teacher can tell apart.
+pub const VIA_POINT_TOLERANCE: f64 = 0.005;
+/// A contact is "loaded" above this share of its peak force: the samples that say which way
+/// the tool pushes and where.
+const LOADED_SHARE: f64 = 0.5;
+/// Share of the target force a press must hold to count as dwelling.
+const DWELL_SHARE: f64 = 0.8;
+
+/// A pose on a path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ViaPoint {
+    /// Seconds since the segment's first sample.
+    pub time: f64,
+    /// Sensor position, base frame, m.
+    pub position: [f64; 3],
+    /// Sensor orientation, unit quaternion `[w, x, y, z]`.
+    pub orientation: [f64; 4],
+}
+
+/// `move`: free motion through via points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MoveParams {
+    /// Douglas-Peucker via points of the path ([`VIA_POINT_TOLERANCE`]), first and last
+    /// sample included; their times give the speed profile.
+    pub via_points: Vec<ViaPoint>,
+    /// Mean speed between consecutive via points, m/s (one fewer than via points).
+    pub speed_profile: Vec<f64>,
+    /// Largest speed between consecutive samples, m/s.
+    pub peak_speed: f64,
+}
+
+/// `press`: push the tool along a direction until a force is reached, hold it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PressParams {
+    /// Mean sensor position while loaded (above half the target force), m.
+    pub contact_point: [f64; 3],
+    /// Unit direction the tool pushes, base frame.
+    pub force_direction: [f64; 3],
+    /// Peak contact force (3-sample mean against spikes), N.
+    pub target_force: f64,
+    /// Time the contact force stays above 80 % of the target, s.
+    pub dwell_time: f64,
+}
+
+/// `slide`: keep a normal force while moving along a surface.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SlideParams {
+    /// Via points of the path on the surface.
+    pub path: Vec<ViaPoint>,
+    /// Unit surface normal pointing into the surface (the way the tool pushes), base frame.
+    pub normal: [f64; 3],
+    /// Mean contact force along `normal` while loaded, N.
+    pub normal_force: f64,
+    /// Path length over duration, m/s.
+    pub speed: f64,
+}
+
+/// `contour`: follow a curved outline with a varying normal force.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ContourParams {
+    /// Via points of the path.
+    pub path: Vec<ViaPoint>,
+    /// Contact force magnitude at each via point (3-sample mean), N.
+    pub normal_force_profile: Vec<f64>,
+}
+
+/// `peg_in_hole`: insert along an axis, searching around it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PegInHoleParams {
+    /// Sensor position at first contact, m.
+    pub start_point: [f64; 3],
+    /// Unit insertion direction (the way the tool pushes while loaded), base frame.
+    pub axis: [f64; 3],
+    /// Deepest advance along `axis` from the first contact, m.
+    pub depth: f64,
+    /// Largest distance from the axis line through the first contact, m.
+    pub search_amplitude: f64,
+    /// Peak contact force along `axis`, N.
+    pub insertion_force: f64,
+}
+
+/// `pick` and `place`: where the fingers closed or opened, and how wide the object is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GraspParams {
+    /// Sensor position when the fingers started moving, m.
+    pub position: [f64; 3],
+    /// Sensor orientation then, `[w, x, y, z]`.
+    pub orientation: [f64; 4],
+    /// Finger opening on the object (pick: at the end; place: at the start), m.
+    pub grasp_width: f64,
+}
+
+/// `open_gripper` and `close_gripper` without an object.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GripperParams {
+    /// Finger opening at the end, m.
+    pub width: f64,
+}
+
+/// The parameters of one segment, by skill type. `user` (the person, not the robot) and the
+/// symbolic layer's abstract `contact` have none.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum SkillSpec {
+    /// Free motion.
+    Move(MoveParams),
+    /// Press.
+    Press(PressParams),
+    /// Slide.
+    Slide(SlideParams),
+    /// Contour.
+    Contour(ContourParams),
+    /// Peg in hole.
+    PegInHole(PegInHoleParams),
+    /// Pick.
+    Pick(GraspParams),
+    /// Place.
+    Place(GraspParams),
+    /// Open the empty gripper.
+    OpenGripper(GripperParams),
+    /// Close the empty gripper.
+    CloseGripper(GripperParams),
+}
+
+impl SkillSpec {
+    /// The skill these parameters are for.
+    pub fn skill(&self) -> Skill {
+        match self {
+            SkillSpec::Move(_) => Skill::Move,
+            SkillSpec::Press(_) => Skill::Press,
+            SkillSpec::Slide(_) => Skill::Slide,
+            SkillSpec::Contour(_) => Skill::Contour,
+            SkillSpec::PegInHole(_) => Skill::PegInHole,
+            SkillSpec::Pick(_) => Skill::Pick,
+            SkillSpec::Place(_) => Skill::Place,
+            SkillSpec::OpenGripper(_) => Skill::OpenGripper,
+            SkillSpec::CloseGripper(_) => Skill::CloseGripper,
+        }
+    }
+}
+
+/// The parameters of `skill` from a segment's samples; `None` for `user`, `contact` and an
+/// empty segment. Exchanging a skill type is extracting again with the other skill.
+pub fn extract(skill: Skill, samples: &[Sample]) -> Option<SkillSpec> {
+    let first = samples.first()?;
+    let last = samples.last()?;
+    let spec = match skill {
+        Skill::Move => SkillSpec::Move(move_params(samples)),
+        Skill::Press => SkillSpec::Press(press_params(samples)),
+        Skill::Slide => SkillSpec::Slide(slide_params(samples)),
+        Skill::Contour => {
+            let forces = smoothed_magnitudes(&contact_forces(samples));
+            let keep = douglas_peucker(samples, VIA_POINT_TOLERANCE);
+            SkillSpec::Contour(ContourParams {
+                path: via_points(samples, &keep),
+                normal_force_profile: keep.iter().map(|&i| forces[i]).collect(),
+            })
+        }
+        Skill::PegInHole => SkillSpec::PegInHole(peg_params(samples)),
+        Skill::Pick => SkillSpec::Pick(grasp(first, last.gripper_width)),
+        Skill::Place => SkillSpec::Place(grasp(first, first.gripper_width)),
+        Skill::OpenGripper => SkillSpec::OpenGripper(GripperParams {
+            width: last.gripper_width,
+        }),
+        Skill::CloseGripper => SkillSpec::CloseGripper(GripperParams {
+            width: last.gripper_width,
+        }),
+        Skill::User | Skill::Contact => return None,
+    };
+    Some(spec)
+}
+
+/// Contact force of each sample: base-frame force minus the force at the segment's first
+/// sample (a contact segment starts at first touch, so that is the weight and the bias).
+pub fn contact_forces(samples: &[Sample]) -> Vec<Vector3<f64>> {
+    let baseline = samples
+        .first()
+        .map_or_else(Vector3::zeros, Sample::force_in_base);
+    samples
+        .iter()
+        .map(|s| s.force_in_base() - baseline)
+        .collect()
+}
+
+/// Magnitudes averaged over each sample and its neighbours, so a single spike is no peak.
+fn smoothed_magnitudes(forces: &[Vector3<f64>]) -> Vec<f64> {
+    (0..forces.len())
+        .map(|i| {
+            let window = &forces[i.saturating_sub(1)..(i + 2).min(forces.len())];
+            window.iter().map(|f| f.norm()).sum::<f64>() / window.len() as f64
+        })
+        .collect()
+}
+
+/// Indices of the loaded samples (above [`LOADED_SHARE`] of the peak) and the peak.
+fn loaded(magnitudes: &[f64]) -> (Vec<usize>, f64) {
+    let peak = magnitudes.iter().copied().fold(0.0, f64::max);
+    let indices = (0..magnitudes.len())
+        .filter(|&i| magnitudes[i] >= LOADED_SHARE * peak)
+        .collect();
+    (indices, peak)
+}
+
+fn unit_or(v: Vector3<f64>, fallback: Vector3<f64>) -> Vector3<f64> {
+    v.try_normalize(1e-12).unwrap_or(fallback)
+}
+
+fn mean_position(samples: &[Sample], indices: &[usize]) -> Vector3<f64> {
+    indices
+        .iter()
+        .map(|&i| samples[i].position)
+        .sum::<Vector3<f64>>()
+        / indices.len().max(1) as f64
+}
+
+fn move_params(samples: &[Sample]) -> MoveParams {
+    let keep = douglas_peucker(samples, VIA_POINT_TOLERANCE);
+    let via_points = via_points(samples, &keep);
+    let speed_profile = keep
+        .windows(2)
+        .map(|w| {
+            let (a, b) = (&samples[w[0]], &samples[w[1]]);
+            path_length(&samples[w[0]..=w[1]]) / (b.time - a.time).max(1e-9)
+        })
+        .collect();
+    let peak_speed = samples
+        .windows(2)
+        .map(|w| (w[1].position - w[0].position).norm() / (w[1].time - w[0].time).max(1e-9))
+        .fold(0.0, f64::max);
+    MoveParams {
+        via_points,
+        speed_profile,
+        peak_speed,
+    }
+}
+
+fn press_params(samples: &[Sample]) -> PressParams {
+    let forces = contact_forces(samples);
+    let magnitudes = smoothed_magnitudes(&forces);
+    let (loaded, peak) = loaded(&magnitudes);
+    let direction = unit_or(
+        loaded.iter().map(|&i| forces[i]).sum(),
+        samples[0].rotation() * Vector3::z(),
+    );
+    let dwell = samples
+        .windows(2)
+        .zip(&magnitudes)
+        .filter(|(_, m)| **m >= DWELL_SHARE * peak)
+        .map(|(w, _)| w[1].time - w[0].time)
+        .sum();
+    PressParams {
+        contact_point: mean_position(samples, &loaded).into(),
+        force_direction: direction.into(),
+        target_force: peak,
+        dwell_time: dwell,
+    }
+}
+
+fn slide_params(samples: &[Sample]) -> SlideParams {
+    let forces = contact_forces(samples);
+    let (loaded, _) = loaded(&smoothed_magnitudes(&forces));
+    let mean: Vector3<f64> = loaded.iter().map(|&i| forces[i]).sum();
+    // The tool pushes into the surface and along its motion (against friction); what is left
+    // of the mean push without its share along the net displacement is the normal.
+    let along = unit_or(
+        samples[samples.len() - 1].position - samples[0].position,
+        Vector3::zeros(),
+    );
+    let normal = unit_or(mean - along * mean.dot(&along), -Vector3::z());
+    let normal_force =
+        loaded.iter().map(|&i| forces[i].dot(&normal)).sum::<f64>() / loaded.len().max(1) as f64;
+    let duration = samples[samples.len() - 1].time - samples[0].time;
+    SlideParams {
+        path: via_points(samples, &douglas_peucker(samples, VIA_POINT_TOLERANCE)),
+        normal: normal.into(),
+        normal_force,
+        speed: path_length(samples) / duration.max(1e-9),
+    }
+}
+
+fn peg_params(samples: &[Sample]) -> PegInHoleParams {
+    let forces = contact_forces(samples);
+    let (loaded, _) = loaded(&smoothed_magnitudes(&forces));
+    let axis = unit_or(loaded.iter().map(|&i| forces[i]).sum(), -Vector3::z());
+    let start = samples[0].position;
+    let (mut depth, mut amplitude) = (0.0f64, 0.0f64);
+    for s in samples {
+        let d = s.position - start;
+        let advance = d.dot(&axis);
+        depth = depth.max(advance);
+        amplitude = amplitude.max((d - axis * advance).norm());
+    }
+    PegInHoleParams {
+        start_point: start.into(),
+        axis: axis.into(),
+        depth,
+        search_amplitude: amplitude,
+        insertion_force: forces.iter().map(|f| f.dot(&axis)).fold(0.0, f64::max),
+    }
+}
+
+fn grasp(at: &Sample, width: f64) -> GraspParams {
+    GraspParams {
+        position: at.position.into(),
+        orientation: quaternion(&at.rotation()),
+        grasp_width: width,
+    }
+}
+
+/// `[w, x, y, z]` of a rotation.
+pub fn quaternion(q: &UnitQuaternion<f64>) -> [f64; 4] {
+    [q.w, q.i, q.j, q.k]
+}
+
+fn path_length(samples: &[Sample]) -> f64 {
+    samples
+        .windows(2)
+        .map(|w| (w[1].position - w[0].position).norm())
+        .sum()
+}
+
+fn via_points(samples: &[Sample], keep: &[usize]) -> Vec<ViaPoint> {
+    let t0 = samples[0].time;
+    keep.iter()
+        .map(|&i| ViaPoint {
+            time: samples[i].time - t0,
+            position: samples[i].position.into(),
+            orientation: quaternion(&samples[i].rotation()),
+        })
+        .collect()
+}
+
+/// Douglas-Peucker simplification of the positions: the indices of the samples kept, first
+/// and last included, so that no sample lies farther than `tolerance` from the polyline.
+pub fn douglas_peucker(samples: &[Sample], tolerance: f64) -> Vec<usize> {
+    if samples.len() < 2 {
+        return (0..samples.len()).collect();
+    }
+    let mut keep = vec![false; samples.len()];
+    keep[0] = true;
+    keep[samples.len() - 1] = true;
+    // An explicit stack: long recordings would recurse deeply.
+    let mut stack = vec![(0, samples.len() - 1)];
+    while let Some((a, b)) = stack.pop() {
+        let (pa, pb) = (samples[a].position, samples[b].position);
+        let farthest = (a + 1..b)
+            .map(|i| (i, distance_to_segment(&samples[i].position, &pa, &pb)))
+            .max_by(|x, y| x.1.total_cmp(&y.1));
+        if let Some((i, d)) = farthest
+            && d > tolerance
+        {
+            keep[i] = true;
+            stack.push((a, i));
+            stack.push((i, b));
+        }
+    }
+    (0..samples.len()).filter(|&i| keep[i]).collect()
+}
+
+fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let ab = b - a;
+    let s = if ab.norm_squared() > 0.0 {
+        ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * s)).norm()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skillseg_core::GripperState;
+    use skillseg_core::nalgebra::Quaternion;
+
+    /// A sample with the tool pointing down (sensor z along base −z).
+    fn sample(time: f64, position: Vector3<f64>, force_down: f64) -> Sample {
+        Sample {
+            time,
+            position,
+            // 180° about x: sensor z is base −z, so +force_z pushes down.
+            orientation: Quaternion::new(0.0, 1.0, 0.0, 0.0),
+            force: Vector3::new(0.0, 0.0, force_down),
+            torque: Vector3::zeros(),
+            gripper_width: 0.04,
+            gripper_state: GripperState::Holding,
+        }
+    }
+
+    #[test]
+    fn douglas_peucker_keeps_the_corner_of_an_l_shaped_path() {
+        let mut samples = Vec::new();
+        for i in 0..=10 {
+            samples.push(sample(
+                i as f64 * 0.1,
+                Vector3::new(i as f64 * 0.01, 0.0, 0.2),
+                0.0,
+            ));
+        }
+        for i in 1..=10 {
+            samples.push(sample(
+                1.0 + i as f64 * 0.1,
+                Vector3::new(0.1, i as f64 * 0.01, 0.2),
+                0.0,
+            ));
+        }
+        assert_eq!(douglas_peucker(&samples, 0.001), vec![0, 10, 20]);
+        let Some(SkillSpec::Move(m)) = extract(Skill::Move, &samples) else {
+            panic!("a move has move parameters");
+        };
+        assert_eq!(m.via_points.len(), 3);
+        assert!((m.via_points[1].time - 1.0).abs() < 1e-12);
+        assert!(m.speed_profile.iter().all(|v| (v - 0.1).abs() < 1e-9));
+    }
+
+    #[test]
+    fn press_reports_the_held_peak_its_direction_and_dwell() {
+        // Weight of a held object (2 N) throughout; the press adds up to 20 N on top.
+        let profile = [0.0, 5.0, 12.0, 19.0, 20.0, 20.0, 19.5, 12.0, 3.0, 0.0];
+        let samples: Vec<Sample> = profile
+            .iter()
+            .enumerate()
+            .map(|(i, f)| sample(i as f64 * 0.1, Vector3::new(0.4, 0.1, 0.05), 2.0 + f))
+            .collect();
+        let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples) else {
+            panic!("a press has press parameters");
+        };
+        // The held weight is the baseline; the peak is a 3-sample mean.
+        assert!(
+            (p.target_force - (20.0 + 20.0 + 19.5) / 3.0).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert!((p.force_direction[2] + 1.0).abs() < 1e-9, "{p:?}");
+        assert!(p.dwell_time > 0.25 && p.dwell_time < 0.55, "{p:?}");
+        assert_eq!(p.contact_point, [0.4, 0.1, 0.05]);
+    }
+
+    #[test]
+    fn peg_depth_and_search_follow_the_motion() {
+        let samples: Vec<Sample> = (0..20)
+            .map(|i| {
+                let t = i as f64 * 0.05;
+                let lateral = if i < 10 {
+                    0.002 * (i as f64).sin()
+                } else {
+                    0.0
+                };
+                let down = if i < 10 { 0.0 } else { 0.001 * (i - 9) as f64 };
+                sample(t, Vector3::new(0.5 + lateral, 0.0, 0.1 - down), 5.0)
+            })
+            .collect();
+        let Some(SkillSpec::PegInHole(p)) = extract(Skill::PegInHole, &samples) else {
+            panic!("peg parameters");
+        };
+        assert!((p.depth - 0.01).abs() < 1e-9, "{p:?}");
+        assert!(p.search_amplitude > 0.0015 && p.search_amplitude <= 0.002);
+    }
+
+    #[test]
+    fn user_and_empty_segments_have_no_parameters_and_json_is_tagged() {
+        let samples = [sample(0.0, Vector3::zeros(), 0.0)];
+        assert_eq!(extract(Skill::User, &samples), None);
+        assert_eq!(extract(Skill::Move, &[]), None);
+        let spec = extract(Skill::Pick, &samples).unwrap();
+        let json = serde_json::to_value(&spec).unwrap();
+        assert_eq!(json["type"], "pick");
+        assert_eq!(json["grasp_width"], 0.04);
+        let back: SkillSpec = serde_json::from_value(json).unwrap();
+        assert_eq!(back, spec);
+    }
+}
