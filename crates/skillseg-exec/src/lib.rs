@@ -1,0 +1,681 @@
+//! Runs a task program on the simulated robot (paper §4.1 step 9, §4.6): each recognised
+//! skill carried out with the parameters of its segment, in the scene the demonstration was
+//! recorded in.
+//!
+//! * `move`: the demonstrated motion as GMR over a GMM of (time, pose) ([`MotionModel`]),
+//!   followed by the Cartesian impedance controller of [`skillseg_sim::Robot`]; the motion
+//!   starts where the robot is and blends into the demonstrated path (minimum jerk).
+//! * contact skills: force-controlled phases. The set point moves along the force direction
+//!   by an integral force controller on the measured contact force (the wrist force in the base
+//!   frame minus the force before contact): `press` approaches, ramps to the target force,
+//!   dwells, releases; `slide` loads to the normal force and follows the demonstrated path
+//!   on the surface; `contour` follows the path and the normal-force profile; `peg_in_hole`
+//!   pushes along the axis with the insertion force while spiralling with the search
+//!   amplitude until the depth is reached.
+//! * gripper skills actuate the simulated gripper and wait for its report.
+//!
+//! The execution is recorded as the robot's own demonstration, every sample labelled with the
+//! skill being executed, with a [`SkillOutcome`] per skill. Deterministic for a seed.
+
+mod trajectory;
+
+pub use trajectory::MotionModel;
+
+use serde::Serialize;
+use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
+use skillseg_core::{GripperState, Sample, Skill};
+use skillseg_recognize::TaskProgram;
+use skillseg_sim::Robot;
+use skillseg_skills::{
+    ContourParams, PegInHoleParams, PressParams, SkillSpec, SlideParams, ViaPoint,
+};
+use std::fmt;
+
+/// Contact is made once the contact force along the approach exceeds this, N.
+const CONTACT_FORCE: f64 = 1.0;
+/// Contact is left once the contact force falls below this, N.
+const RELEASE_FORCE: f64 = 0.5;
+/// Approach speed towards a contact, m/s: slow enough that touching is no impact.
+const APPROACH_SPEED: f64 = 0.02;
+/// Farthest approach before a missing contact is a failure, m.
+const APPROACH_LIMIT: f64 = 0.05;
+/// Integral gain of the force controller, m/(N·s): with the 2.5 kN/m impedance a time
+/// constant of 0.1 s.
+const FORCE_GAIN: f64 = 0.004;
+/// Fastest set-point motion of the force controller, m/s.
+const FORCE_SPEED_LIMIT: f64 = 0.05;
+/// Rise and fall time of a contact force, s.
+const FORCE_RAMP: f64 = 0.3;
+/// Shortest dwell at a press's target force, s.
+const MIN_DWELL: f64 = 0.2;
+/// Longest wait for the gripper, s.
+const GRIPPER_TIMEOUT: f64 = 4.0;
+/// Relative force tolerance of a press (the issue's ±15 %).
+pub const PRESS_TOLERANCE: f64 = 0.15;
+/// Relative tolerance of a slide's mean normal force.
+const SLIDE_FORCE_TOLERANCE: f64 = 0.25;
+/// Share of the demonstrated path a slide must travel.
+const SLIDE_PATH_SHARE: f64 = 0.7;
+/// Share of the demonstrated depth an insertion must reach.
+const INSERT_DEPTH_SHARE: f64 = 0.8;
+/// Largest final position error of a move, m.
+const MOVE_TOLERANCE: f64 = 0.01;
+/// Longest insertion, s.
+const INSERT_TIMEOUT: f64 = 8.0;
+/// Period of the insertion search spiral, s.
+const SEARCH_PERIOD: f64 = 1.5;
+
+/// Why a program cannot be executed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExecError {
+    /// A segment's sample range lies outside the demonstration.
+    OutOfRange {
+        /// Segment index in the program (from 0).
+        segment: usize,
+        /// Its end index.
+        end_index: usize,
+        /// Samples of the demonstration.
+        samples: usize,
+    },
+    /// A segment's motion model could not be fitted.
+    Motion {
+        /// Segment index in the program (from 0).
+        segment: usize,
+        /// Why.
+        reason: String,
+    },
+}
+
+impl fmt::Display for ExecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ExecError::OutOfRange {
+                segment,
+                end_index,
+                samples,
+            } => write!(
+                f,
+                "segment {}: end_index {end_index} is beyond the demonstration's {samples} \
+                 samples (is it the program of this demonstration?)",
+                segment + 1
+            ),
+            ExecError::Motion { segment, reason } => {
+                write!(f, "segment {}: motion model: {reason}", segment + 1)
+            }
+        }
+    }
+}
+
+impl std::error::Error for ExecError {}
+
+/// What became of one skill of the program.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SkillOutcome {
+    /// Index of the segment in the program (from 0).
+    pub segment: usize,
+    /// The skill.
+    pub skill: Skill,
+    /// Whether the skill's goal was met (below).
+    pub success: bool,
+    /// The goal and what was reached, in words.
+    pub summary: String,
+    /// Press: target force; slide: normal force; peg-in-hole: insertion force, N.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_force: Option<f64>,
+    /// Press: executed peak; slide: mean normal force while sliding, N.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub achieved_force: Option<f64>,
+    /// Peg-in-hole: depth reached along the axis, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<f64>,
+    /// Pick: object in the fingers afterwards; place: object released.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub grasped: Option<bool>,
+    /// Distance of the sensor from the pose the skill ends at in the program, m.
+    pub final_pose_error: f64,
+    /// First sample of the skill in the execution.
+    pub start_index: usize,
+    /// One past its last sample.
+    pub end_index: usize,
+}
+
+/// A program as executed.
+#[derive(Clone, Debug)]
+pub struct Execution {
+    /// The robot's recording.
+    pub samples: Vec<Sample>,
+    /// The skill being executed at each sample.
+    pub labels: Vec<Skill>,
+    /// One outcome per executed skill, in program order.
+    pub outcomes: Vec<SkillOutcome>,
+}
+
+impl Execution {
+    /// Whether every skill met its goal.
+    pub fn success(&self) -> bool {
+        self.outcomes.iter().all(|o| o.success)
+    }
+
+    /// The executed skill sequence (consecutive repeats collapsed), as a recogniser should
+    /// find it again.
+    pub fn sequence(&self) -> Vec<Skill> {
+        let mut sequence: Vec<Skill> = Vec::new();
+        for &label in &self.labels {
+            if sequence.last() != Some(&label) {
+                sequence.push(label);
+            }
+        }
+        sequence
+    }
+}
+
+/// Executes `program` on `robot`. `demonstration` is the recording the program was
+/// recognised from: its samples give the free motions their GMR models, and the parameters of
+/// segments without them (version-1 programs). `seed` fixes the k-means++ draws.
+pub fn execute(
+    program: &TaskProgram,
+    demonstration: &[Sample],
+    robot: Robot,
+    seed: u64,
+) -> Result<Execution, ExecError> {
+    let mut exec = Executor {
+        robot,
+        labels: Vec::new(),
+        label: Skill::Move,
+        outcomes: Vec::new(),
+    };
+    for (index, segment) in program.segments.iter().enumerate() {
+        let samples = demonstration
+            .get(segment.start_index..segment.end_index)
+            .ok_or(ExecError::OutOfRange {
+                segment: index,
+                end_index: segment.end_index,
+                samples: demonstration.len(),
+            })?;
+        let spec = segment
+            .parameters
+            .specific
+            .clone()
+            .or_else(|| skillseg_skills::extract(segment.label, samples));
+        let end_pose = samples.last().map(|s| s.position);
+        let start = exec.robot.recorded();
+        exec.label = if segment.label == Skill::User {
+            // The person's skill: the robot holds still where the person would push it.
+            Skill::Move
+        } else {
+            segment.label
+        };
+        let mut outcome = match spec {
+            Some(SkillSpec::Move(_)) | None => {
+                let model = MotionModel::fit(&[samples], seed).map_err(|e| ExecError::Motion {
+                    segment: index,
+                    reason: e.to_string(),
+                })?;
+                exec.follow(&model);
+                Goal::Pose
+            }
+            Some(SkillSpec::Press(p)) => exec.press(&p),
+            Some(SkillSpec::Slide(p)) => exec.slide(&p),
+            Some(SkillSpec::Contour(p)) => exec.contour(&p),
+            Some(SkillSpec::PegInHole(p)) => exec.insert(&p),
+            Some(SkillSpec::Pick(_)) => {
+                exec.robot.close_gripper();
+                exec.wait_gripper();
+                Goal::Grasp(true)
+            }
+            Some(SkillSpec::Place(_)) => {
+                exec.robot
+                    .open_gripper(segment.parameters.end_gripper_width);
+                exec.wait_gripper();
+                Goal::Grasp(false)
+            }
+            Some(SkillSpec::OpenGripper(g)) => {
+                exec.robot.open_gripper(g.width);
+                exec.wait_gripper();
+                Goal::Pose
+            }
+            Some(SkillSpec::CloseGripper(_)) => {
+                let object = exec.robot.close_gripper();
+                exec.wait_gripper();
+                Goal::Grasp(object).empty()
+            }
+        }
+        .judge(&exec, start);
+        outcome.segment = index;
+        outcome.skill = segment.label;
+        outcome.final_pose_error = match (end_pose, exec.robot.samples().last()) {
+            (Some(want), Some(got)) => (got.position - want).norm(),
+            _ => 0.0,
+        };
+        if matches!(outcome.skill, Skill::Move) {
+            outcome.success = outcome.final_pose_error <= MOVE_TOLERANCE;
+            outcome.summary = format!(
+                "ended {:.1} mm from the demonstrated pose (goal ≤ {:.0} mm)",
+                outcome.final_pose_error * 1000.0,
+                MOVE_TOLERANCE * 1000.0
+            );
+        }
+        exec.outcomes.push(outcome);
+    }
+    let samples = exec.robot.samples().to_vec();
+    let mut labels = exec.labels;
+    labels.resize(samples.len(), exec.label);
+    Ok(Execution {
+        samples,
+        labels,
+        outcomes: exec.outcomes,
+    })
+}
+
+/// What a skill was to achieve, with the figures to judge it by.
+enum Goal {
+    /// Reach the end pose (moves, the empty gripper).
+    Pose,
+    /// Hold an object afterwards (pick) or not (place).
+    Grasp(bool),
+    /// Close on nothing.
+    Empty(bool),
+    /// Reach a peak force.
+    Force { target: f64 },
+    /// Keep a normal force over a path.
+    Slide {
+        target: f64,
+        achieved: f64,
+        travelled: f64,
+        demonstrated: f64,
+    },
+    /// Reach a depth.
+    Depth {
+        target: f64,
+        reached: f64,
+        force: f64,
+    },
+    /// No contact was found within the approach limit.
+    NoContact,
+}
+
+impl Goal {
+    fn empty(self) -> Goal {
+        match self {
+            Goal::Grasp(object) => Goal::Empty(!object),
+            other => other,
+        }
+    }
+
+    fn judge(self, exec: &Executor, start: usize) -> SkillOutcome {
+        let end = exec.robot.recorded();
+        let mut outcome = SkillOutcome {
+            segment: 0,
+            skill: Skill::Move,
+            success: true,
+            summary: String::new(),
+            target_force: None,
+            achieved_force: None,
+            depth: None,
+            grasped: None,
+            final_pose_error: 0.0,
+            start_index: start,
+            end_index: end,
+        };
+        match self {
+            Goal::Pose => outcome.summary = "done".into(),
+            Goal::Grasp(want) => {
+                let holding = exec.robot.holding();
+                outcome.grasped = Some(holding);
+                outcome.success = holding == want;
+                outcome.summary = match (want, holding) {
+                    (true, true) => "object grasped".into(),
+                    (true, false) => "nothing between the fingers".into(),
+                    (false, false) => "object released".into(),
+                    (false, true) => "object still held".into(),
+                };
+            }
+            Goal::Empty(empty) => {
+                outcome.success = empty;
+                outcome.summary = if empty {
+                    "closed on nothing".into()
+                } else {
+                    "closed on an object".into()
+                };
+            }
+            Goal::Force { target } => {
+                let samples = &exec.robot.samples()[start..end];
+                let peak = match skillseg_skills::extract(Skill::Press, samples) {
+                    Some(SkillSpec::Press(p)) => p.target_force,
+                    _ => 0.0,
+                };
+                outcome.target_force = Some(target);
+                outcome.achieved_force = Some(peak);
+                outcome.success = (peak - target).abs() <= PRESS_TOLERANCE * target;
+                outcome.summary = format!(
+                    "peak {peak:.1} N for a target of {target:.1} N (goal ±{:.0} %)",
+                    PRESS_TOLERANCE * 100.0
+                );
+            }
+            Goal::Slide {
+                target,
+                achieved,
+                travelled,
+                demonstrated,
+            } => {
+                outcome.target_force = Some(target);
+                outcome.achieved_force = Some(achieved);
+                outcome.success = (achieved - target).abs() <= SLIDE_FORCE_TOLERANCE * target
+                    && travelled >= SLIDE_PATH_SHARE * demonstrated;
+                outcome.summary = format!(
+                    "normal force {achieved:.1} N for {target:.1} N, {:.0} of {:.0} mm along \
+                     the surface",
+                    travelled * 1000.0,
+                    demonstrated * 1000.0
+                );
+            }
+            Goal::Depth {
+                target,
+                reached,
+                force,
+            } => {
+                outcome.target_force = Some(force);
+                outcome.depth = Some(reached);
+                outcome.success = reached >= INSERT_DEPTH_SHARE * target;
+                outcome.summary = format!(
+                    "inserted {:.1} of {:.1} mm",
+                    reached * 1000.0,
+                    target * 1000.0
+                );
+            }
+            Goal::NoContact => {
+                outcome.success = false;
+                outcome.summary = format!(
+                    "no contact within {:.0} mm of approach",
+                    APPROACH_LIMIT * 1000.0
+                );
+            }
+        }
+        outcome
+    }
+}
+
+/// The robot with the labels of what it executes.
+struct Executor {
+    robot: Robot,
+    labels: Vec<Skill>,
+    label: Skill,
+    outcomes: Vec<SkillOutcome>,
+}
+
+fn min_jerk(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
+}
+
+fn vector(v: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+/// The position along `path` at `t`, linear between via points.
+fn path_at(path: &[ViaPoint], t: f64) -> Vector3<f64> {
+    let Some(last) = path.last() else {
+        return Vector3::zeros();
+    };
+    let next = path
+        .iter()
+        .position(|v| v.time >= t)
+        .unwrap_or(path.len() - 1);
+    if next == 0 || t >= last.time {
+        return vector(path[next].position);
+    }
+    let (a, b) = (&path[next - 1], &path[next]);
+    let s = (t - a.time) / (b.time - a.time).max(1e-9);
+    vector(a.position) + (vector(b.position) - vector(a.position)) * s
+}
+
+impl Executor {
+    /// One control step towards a set point, labelling the samples it records.
+    fn step(&mut self, position: Vector3<f64>, rotation: UnitQuaternion<f64>) {
+        self.robot.step(position, rotation);
+        let recorded = self.robot.recorded();
+        if self.labels.len() < recorded {
+            self.labels.resize(recorded, self.label);
+        }
+    }
+
+    fn steps(&self, seconds: f64) -> usize {
+        (seconds / self.robot.dt()).round().max(0.0) as usize
+    }
+
+    /// The latest base-frame force, N.
+    fn force(&self) -> Vector3<f64> {
+        self.robot
+            .samples()
+            .last()
+            .map_or_else(Vector3::zeros, Sample::force_in_base)
+    }
+
+    /// Follows a free motion, blending from the current set point into it.
+    fn follow(&mut self, model: &MotionModel) {
+        let (p0, q0) = self.robot.target();
+        let (m0, r0) = model.at(0.0);
+        let offset = p0 - m0;
+        let turn = q0 * r0.inverse();
+        let duration = model.duration();
+        let n = self.steps(duration);
+        let dt = self.robot.dt();
+        for k in 1..=n {
+            let t = k as f64 * dt;
+            let keep = 1.0 - min_jerk(t / duration.max(1e-9));
+            let (p, q) = model.at(t);
+            let blend = UnitQuaternion::identity().slerp(&turn, keep);
+            self.step(p + offset * keep, blend * q);
+        }
+    }
+
+    /// Moves the set point along `direction` until the contact force along it exceeds
+    /// [`CONTACT_FORCE`]; returns the force before contact (the baseline), or `None`.
+    fn approach(&mut self, direction: &Vector3<f64>) -> Option<Vector3<f64>> {
+        let baseline = self.force();
+        let (mut p, q) = self.robot.target();
+        let dt = self.robot.dt();
+        let mut travelled = 0.0;
+        while travelled < APPROACH_LIMIT {
+            if (self.force() - baseline).dot(direction) > CONTACT_FORCE {
+                return Some(baseline);
+            }
+            p += direction * (APPROACH_SPEED * dt);
+            travelled += APPROACH_SPEED * dt;
+            self.step(p, q);
+        }
+        None
+    }
+
+    /// One step of the force controller: moves `p` along `direction` so that the contact
+    /// force along it approaches `want`; returns the force measured.
+    fn regulate(
+        &mut self,
+        p: &mut Vector3<f64>,
+        baseline: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        want: f64,
+    ) -> f64 {
+        let dt = self.robot.dt();
+        let measured = (self.force() - baseline).dot(direction);
+        let speed = (FORCE_GAIN * (want - measured)).clamp(-FORCE_SPEED_LIMIT, FORCE_SPEED_LIMIT);
+        *p += direction * (speed * dt);
+        measured
+    }
+
+    /// Lowers the force to zero and backs off until contact is left.
+    fn unload(&mut self, baseline: &Vector3<f64>, direction: &Vector3<f64>, from: f64) {
+        let (mut p, q) = self.robot.target();
+        let n = self.steps(FORCE_RAMP);
+        for k in 1..=n {
+            let want = from * (1.0 - k as f64 / n as f64);
+            self.regulate(&mut p, baseline, direction, want);
+            self.step(p, q);
+        }
+        for _ in 0..self.steps(1.0) {
+            if (self.force() - baseline).dot(direction) < RELEASE_FORCE {
+                break;
+            }
+            p -= direction * (APPROACH_SPEED * self.robot.dt());
+            self.step(p, q);
+        }
+    }
+
+    fn press(&mut self, params: &PressParams) -> Goal {
+        let direction = vector(params.force_direction);
+        let target = params.target_force;
+        let Some(baseline) = self.approach(&direction) else {
+            return Goal::NoContact;
+        };
+        let (mut p, q) = self.robot.target();
+        let rise = self.steps(FORCE_RAMP);
+        let hold = self.steps(params.dwell_time.max(MIN_DWELL));
+        for k in 1..=rise + hold {
+            let want = target * (k as f64 / rise as f64).min(1.0);
+            self.regulate(&mut p, &baseline, &direction, want);
+            self.step(p, q);
+        }
+        self.unload(&baseline, &direction, target);
+        Goal::Force { target }
+    }
+
+    fn slide(&mut self, params: &SlideParams) -> Goal {
+        let normal = vector(params.normal);
+        let target = params.normal_force;
+        let Some(baseline) = self.approach(&normal) else {
+            return Goal::NoContact;
+        };
+        let (mut p, q) = self.robot.target();
+        for k in 1..=self.steps(FORCE_RAMP) {
+            let want = target * k as f64 / self.steps(FORCE_RAMP) as f64;
+            self.regulate(&mut p, &baseline, &normal, want);
+            self.step(p, q);
+        }
+        // The path on the surface: the demonstrated offsets without their normal share.
+        let first = params
+            .path
+            .first()
+            .map_or_else(Vector3::zeros, |v| vector(v.position));
+        let duration = params.path.last().map_or(0.0, |v| v.time);
+        let dt = self.robot.dt();
+        let from = self.robot.recorded();
+        let mut forces = Vec::new();
+        for k in 1..=self.steps(duration) {
+            let along = tangential(path_at(&params.path, k as f64 * dt) - first, &normal);
+            // `p` is the pressed point at the path's start; the path is laid over it.
+            forces.push(self.regulate(&mut p, &baseline, &normal, target));
+            self.step(p + along, q);
+        }
+        let travelled = self.surface_length(from, &normal);
+        self.unload(&baseline, &normal, target);
+        let demonstrated = params
+            .path
+            .windows(2)
+            .map(|w| tangential(vector(w[1].position) - vector(w[0].position), &normal).norm())
+            .sum();
+        Goal::Slide {
+            target,
+            achieved: forces.iter().sum::<f64>() / forces.len().max(1) as f64,
+            travelled,
+            demonstrated,
+        }
+    }
+
+    /// Length along the surface with `normal` of the path recorded since sample `from`
+    /// (Douglas-Peucker simplified as the demonstrated path is).
+    fn surface_length(&self, from: usize, normal: &Vector3<f64>) -> f64 {
+        let samples = &self.robot.samples()[from.min(self.robot.recorded())..];
+        let keep = skillseg_skills::douglas_peucker(samples, skillseg_skills::VIA_POINT_TOLERANCE);
+        keep.windows(2)
+            .map(|w| tangential(samples[w[1]].position - samples[w[0]].position, normal).norm())
+            .sum()
+    }
+
+    fn contour(&mut self, params: &ContourParams) -> Goal {
+        let profile = &params.normal_force_profile;
+        let force_at = |t: f64| {
+            let i = params.path.iter().position(|v| v.time >= t).unwrap_or(0);
+            profile.get(i).copied().unwrap_or(0.0)
+        };
+        let (_, q) = self.robot.target();
+        let dt = self.robot.dt();
+        let duration = params.path.last().map_or(0.0, |v| v.time);
+        let baseline = self.force();
+        let (mut correction, mut direction) = (0.0, Vector3::zeros());
+        for k in 1..=self.steps(duration) {
+            let t = k as f64 * dt;
+            let contact = self.force() - baseline;
+            if let Some(d) = contact.try_normalize(1e-9)
+                && contact.norm() > CONTACT_FORCE
+            {
+                direction = d;
+            }
+            let error = force_at(t) - contact.norm();
+            correction += (FORCE_GAIN * error).clamp(-FORCE_SPEED_LIMIT, FORCE_SPEED_LIMIT) * dt;
+            self.step(path_at(&params.path, t) + direction * correction, q);
+        }
+        Goal::Pose
+    }
+
+    fn insert(&mut self, params: &PegInHoleParams) -> Goal {
+        let axis = vector(params.axis);
+        let force = params.insertion_force.max(3.0);
+        let Some(baseline) = self.approach(&axis) else {
+            return Goal::NoContact;
+        };
+        let (mut p, q) = self.robot.target();
+        let start = self.robot.samples().last().map_or(p, |s| s.position);
+        // Two axes across the insertion for the search spiral.
+        let across = axis
+            .cross(&Vector3::x())
+            .try_normalize(1e-6)
+            .unwrap_or_else(|| axis.cross(&Vector3::y()).normalize());
+        let across2 = axis.cross(&across);
+        let dt = self.robot.dt();
+        let limit = self.steps(INSERT_TIMEOUT);
+        let mut reached = 0.0f64;
+        for k in 1..=limit {
+            let t = k as f64 * dt;
+            let want = force * (t / FORCE_RAMP).min(1.0);
+            let mut axial = p;
+            self.regulate(&mut axial, &baseline, &axis, want);
+            p = axial;
+            let radius = params.search_amplitude * ((t % SEARCH_PERIOD) / SEARCH_PERIOD);
+            let angle = std::f64::consts::TAU * t / (SEARCH_PERIOD / 3.0);
+            let spiral = (across * angle.cos() + across2 * angle.sin()) * radius;
+            self.step(p + spiral, q);
+            if let Some(s) = self.robot.samples().last() {
+                reached = reached.max((s.position - start).dot(&axis));
+            }
+            if reached >= params.depth {
+                break;
+            }
+        }
+        self.unload(&baseline, &axis, force);
+        Goal::Depth {
+            target: params.depth,
+            reached,
+            force,
+        }
+    }
+
+    /// Holds the set point until the gripper has moved and reported (at most
+    /// [`GRIPPER_TIMEOUT`]).
+    fn wait_gripper(&mut self) {
+        let (p, q) = self.robot.target();
+        let mut moved = false;
+        for _ in 0..self.steps(GRIPPER_TIMEOUT) {
+            let state = self.robot.gripper_state();
+            moved |= state == GripperState::Moving;
+            if moved && state != GripperState::Moving {
+                break;
+            }
+            self.step(p, q);
+        }
+    }
+}
+
+/// `v` without its share along the unit `normal`.
+fn tangential(v: Vector3<f64>, normal: &Vector3<f64>) -> Vector3<f64> {
+    v - normal * v.dot(normal)
+}
