@@ -46,6 +46,9 @@ enum Command {
     InspectModel(commands::inspect_model::Args),
     /// Recognise the skills of a demonstration file and print the task representation.
     Segment(commands::segment::Args),
+    /// Run a task program on the simulated robot in its demonstration's scene: per-skill
+    /// outcomes, the robot's labelled recording, and with --check its recognition.
+    Execute(commands::execute::Args),
     /// Serve the live task representation in the browser: watch, check and correct.
     Serve(commands::serve::Args),
     /// Write simulated, labelled kinesthetic demonstrations and a manifest.json.
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
         Command::Adapt(args) => commands::adapt::run(args),
         Command::InspectModel(args) => commands::inspect_model::run(args),
         Command::Segment(args) => commands::segment::run(args),
+        Command::Execute(args) => commands::execute::run(args),
         Command::Serve(args) => commands::serve::run(args),
         #[cfg(feature = "ros2")]
         Command::Convert(args) => commands::convert::run(args),

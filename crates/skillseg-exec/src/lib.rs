@@ -17,8 +17,10 @@
 //! The execution is recorded as the robot's own demonstration, every sample labelled with the
 //! skill being executed, with a [`SkillOutcome`] per skill. Deterministic for a seed.
 
+mod check;
 mod trajectory;
 
+pub use check::{Check, check};
 pub use trajectory::MotionModel;
 
 use serde::Serialize;
@@ -84,6 +86,9 @@ pub enum ExecError {
         /// Why.
         reason: String,
     },
+    /// The recogniser rejected the execution's recording (a bug: the robot records valid
+    /// samples).
+    Recognition(String),
 }
 
 impl fmt::Display for ExecError {
@@ -101,6 +106,9 @@ impl fmt::Display for ExecError {
             ),
             ExecError::Motion { segment, reason } => {
                 write!(f, "segment {}: motion model: {reason}", segment + 1)
+            }
+            ExecError::Recognition(reason) => {
+                write!(f, "recognising the execution: {reason}")
             }
         }
     }

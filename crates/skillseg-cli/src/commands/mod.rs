@@ -7,6 +7,7 @@ pub mod convert;
 pub mod cv;
 pub mod demo;
 pub mod evaluate;
+pub mod execute;
 pub mod inspect;
 pub mod inspect_model;
 pub mod plot;
