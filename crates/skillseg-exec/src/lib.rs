@@ -18,9 +18,11 @@
 //! skill being executed, with a [`SkillOutcome`] per skill. Deterministic for a seed.
 
 mod check;
+mod scene;
 mod trajectory;
 
 pub use check::{Check, check};
+pub use scene::{MANIFEST_FILE, SceneError, scene_of};
 pub use trajectory::MotionModel;
 
 use serde::Serialize;

@@ -494,6 +494,46 @@ impl Manifest {
     }
 }
 
+/// Why a manifest gives no scene for a file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum SceneLookupError {
+    /// The manifest lists no file of that name.
+    NoEntry(String),
+    /// The file's entry was written before scenes were recorded.
+    NoScene(String),
+}
+
+impl std::fmt::Display for SceneLookupError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SceneLookupError::NoEntry(file) => write!(f, "no entry for {file}"),
+            SceneLookupError::NoScene(file) => write!(
+                f,
+                "the entry for {file} has no scene (written before scenes were recorded); \
+                 simulate it again"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SceneLookupError {}
+
+impl Manifest {
+    /// The scene and setup the file named `file` (as in [`ManifestEntry::file`]) was recorded
+    /// in, to set the same world up again for executing its program.
+    pub fn scene_of(&self, file: &str) -> Result<(&Scene, &SetupParams), SceneLookupError> {
+        let entry = self
+            .files
+            .iter()
+            .find(|entry| entry.file == file)
+            .ok_or_else(|| SceneLookupError::NoEntry(file.to_owned()))?;
+        match (&entry.scene, &entry.setup) {
+            (Some(scene), Some(setup)) => Ok((scene, setup)),
+            _ => Err(SceneLookupError::NoScene(file.to_owned())),
+        }
+    }
+}
+
 impl ManifestEntry {
     /// The entry of one recording written to `file`.
     pub fn new(demo: &SimulatedDemo, file: String) -> Self {

@@ -444,6 +444,24 @@ fn manifest_lists_files_with_sequences_and_round_trips_through_json() {
     assert!(json.contains("\"sequence\":[\"move\",\"pick\""), "{json}");
     let back: crate::Manifest = serde_json::from_str(&json).expect("round trip");
     assert_eq!(back, manifest);
+
+    let (scene, setup) = manifest.scene_of("user1-stamping.csv").expect("recorded");
+    assert_eq!(Some(scene), demos[0].scene.as_ref());
+    assert_eq!(setup, &demos[0].setup);
+    assert_eq!(
+        manifest.scene_of("user2-stamping.csv"),
+        Err(crate::SceneLookupError::NoEntry(
+            "user2-stamping.csv".into()
+        ))
+    );
+    let mut before_scenes = manifest.clone();
+    before_scenes.files[0].scene = None;
+    assert_eq!(
+        before_scenes.scene_of("user1-stamping.csv"),
+        Err(crate::SceneLookupError::NoScene(
+            "user1-stamping.csv".into()
+        ))
+    );
 }
 
 #[test]
