@@ -8,8 +8,8 @@
 //! Units and frames: seconds since the segment's first sample, metres and unit quaternions
 //! `[w, x, y, z]` of the sensor frame in the robot base frame (as in the CSV), forces in newtons
 //! in the base frame. A contact force is the sensor's force rotated into the base frame minus
-//! the force at the segment's first sample (a held object's weight, sensor bias): it points
-//! the way the tool pushes. Pure and deterministic; no I/O.
+//! the force at the segment's unloaded end (a held object's weight, sensor bias; see
+//! [`contact_forces`]): it points the way the tool pushes. Pure and deterministic; no I/O.
 
 use serde::{Deserialize, Serialize};
 use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
@@ -187,12 +187,25 @@ pub fn extract(skill: Skill, samples: &[Sample]) -> Option<SkillSpec> {
     Some(spec)
 }
 
-/// Contact force of each sample: base-frame force minus the force at the segment's first
-/// sample (a contact segment starts at first touch, so that is the weight and the bias).
+/// Contact force of each sample: base-frame force minus the force at the segment's unloaded
+/// end, that is the weight and the bias. A contact segment runs from first to last touch, but
+/// its first sample may already carry the impact of touching down (a sample period after
+/// first touch), so the end whose force lies farther from the segment's mean is taken.
 pub fn contact_forces(samples: &[Sample]) -> Vec<Vector3<f64>> {
-    let baseline = samples
-        .first()
-        .map_or_else(Vector3::zeros, Sample::force_in_base);
+    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+        return Vec::new();
+    };
+    let mean = samples
+        .iter()
+        .map(Sample::force_in_base)
+        .sum::<Vector3<f64>>()
+        / samples.len() as f64;
+    let (first, last) = (first.force_in_base(), last.force_in_base());
+    let baseline = if (last - mean).norm() > (first - mean).norm() {
+        last
+    } else {
+        first
+    };
     samples
         .iter()
         .map(|s| s.force_in_base() - baseline)
@@ -449,7 +462,31 @@ mod tests {
         );
         assert!((p.force_direction[2] + 1.0).abs() < 1e-9, "{p:?}");
         assert!(p.dwell_time > 0.25 && p.dwell_time < 0.55, "{p:?}");
-        assert_eq!(p.contact_point, [0.4, 0.1, 0.05]);
+        // The mean of the loaded positions, up to the rounding of summing them.
+        let expected = [0.4, 0.1, 0.05];
+        assert!(
+            (0..3).all(|i| (p.contact_point[i] - expected[i]).abs() < 1e-12),
+            "{p:?}"
+        );
+    }
+
+    #[test]
+    fn a_press_that_touches_down_loaded_is_measured_from_its_unloaded_end() {
+        // The first sample already carries the impact of touching down.
+        let profile = [9.0, 6.0, 12.0, 19.0, 20.0, 20.0, 19.5, 12.0, 3.0, 0.0];
+        let samples: Vec<Sample> = profile
+            .iter()
+            .enumerate()
+            .map(|(i, f)| sample(i as f64 * 0.1, Vector3::new(0.4, 0.1, 0.05), 2.0 + f))
+            .collect();
+        let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples) else {
+            panic!("a press has press parameters");
+        };
+        assert!(
+            (p.target_force - (20.0 + 20.0 + 19.5) / 3.0).abs() < 1e-9,
+            "{p:?}"
+        );
+        assert!((p.force_direction[2] + 1.0).abs() < 1e-9, "{p:?}");
     }
 
     #[test]
