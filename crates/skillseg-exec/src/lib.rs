@@ -52,6 +52,10 @@ const FORCE_SPEED_LIMIT: f64 = 0.05;
 const FORCE_RAMP: f64 = 0.3;
 /// Shortest dwell at a press's target force, s.
 const MIN_DWELL: f64 = 0.2;
+/// A press's force has settled once within this share of the target.
+const SETTLED_SHARE: f64 = 0.03;
+/// Longest a press waits for its force to settle before the dwell, s.
+const SETTLE_TIMEOUT: f64 = 2.0;
 /// Longest wait for the gripper, s.
 const GRIPPER_TIMEOUT: f64 = 4.0;
 /// Relative force tolerance of a press (the issue's ±15 %).
@@ -539,10 +543,23 @@ impl Executor {
         };
         let (mut p, q) = self.robot.target();
         let rise = self.steps(FORCE_RAMP);
-        let hold = self.steps(params.dwell_time.max(MIN_DWELL));
-        for k in 1..=rise + hold {
-            let want = target * (k as f64 / rise as f64).min(1.0);
+        for k in 1..=rise {
+            let want = target * k as f64 / rise as f64;
             self.regulate(&mut p, &baseline, &direction, want);
+            self.step(p, q);
+        }
+        // The dwell counts once the force has settled at the target: on a soft contact the
+        // force lags the ramp, and a dwell from the ramp's end would release it short.
+        let dwell = self.steps(params.dwell_time.max(MIN_DWELL));
+        let mut settled_for = 0;
+        for _ in 0..dwell + self.steps(SETTLE_TIMEOUT) {
+            if settled_for >= dwell {
+                break;
+            }
+            let measured = self.regulate(&mut p, &baseline, &direction, target);
+            if settled_for > 0 || (measured - target).abs() <= SETTLED_SHARE * target {
+                settled_for += 1;
+            }
             self.step(p, q);
         }
         self.unload(&baseline, &direction, target);

@@ -1,24 +1,24 @@
 //! Executing the ground-truth programs of simulated demonstrations: every skill meets its
-//! goal, the recording is labelled with the executed skills, and GMR reproduces the
-//! demonstrated free motions.
+//! goal, the recording is labelled with the executed skills, an edited press force is the
+//! executed peak, and GMR reproduces the demonstrated free motions.
 
 use skillseg_core::{Skill, label_runs};
 use skillseg_exec::{MotionModel, execute};
+use skillseg_frontend::plain_program;
 use skillseg_recognize::TaskProgram;
-use skillseg_recognize::task::{Stage, TASK_SCHEMA_VERSION, task_segments};
 use skillseg_sim::{
     AssemblyStrategy, Robot, SimParams, SimulatedDemo, StampingStrategy, simulate_assembly,
     simulate_stamping,
 };
+use skillseg_skills::SkillSpec;
 
 /// The program a perfect recogniser would find: the demonstration's own labels.
 fn truth_program(demo: &SimulatedDemo) -> TaskProgram {
     let d = &demo.demonstration;
-    let runs = label_runs(d.labels().expect("simulated demos are labelled"));
-    TaskProgram {
-        schema_version: TASK_SCHEMA_VERSION,
-        segments: task_segments(&runs, d.samples(), d.end_time(), Stage::Final),
-    }
+    plain_program(
+        &label_runs(d.labels().expect("simulated demos are labelled")),
+        d,
+    )
 }
 
 fn run(demo: &SimulatedDemo) -> skillseg_exec::Execution {
@@ -96,4 +96,53 @@ fn gmr_reproduces_demonstrated_free_motions_within_a_centimetre_rms() {
         checked += 1;
     }
     assert!(checked >= 3);
+}
+
+/// The largest contact force of the samples labelled `skill`'s `run`-th run, measured from the
+/// recording alone: the base-frame force minus the one at the run's start, each a mean of three
+/// samples against sensor spikes.
+fn recorded_peak(execution: &skillseg_exec::Execution, skill: Skill, run: usize) -> f64 {
+    let range = label_runs(&execution.labels)
+        .into_iter()
+        .filter(|r| r.label == skill)
+        .nth(run)
+        .expect("the run was executed")
+        .range;
+    let forces: Vec<_> = execution.samples[range]
+        .iter()
+        .map(|s| s.force_in_base())
+        .collect();
+    let baseline = forces[0];
+    forces
+        .windows(3)
+        .map(|w| ((w[0] + w[1] + w[2]) / 3.0 - baseline).norm())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn an_edited_press_force_is_the_executed_peak_within_15_percent() {
+    let params = SimParams::default();
+    let demo = simulate_stamping(&params, 5, None).unwrap();
+    let scene = demo.scene.as_ref().unwrap();
+    for force in [8.0, 30.0] {
+        let mut program = truth_program(&demo);
+        let mut edited = 0;
+        for segment in &mut program.segments {
+            if let Some(SkillSpec::Press(press)) = &mut segment.parameters.specific {
+                press.target_force = force;
+                edited += 1;
+            }
+        }
+        assert!(edited >= 2);
+        let robot = Robot::new(scene, &demo.setup, 3);
+        let execution = execute(&program, demo.demonstration.samples(), robot, 0).unwrap();
+        for run in 0..edited {
+            let peak = recorded_peak(&execution, Skill::Press, run);
+            eprintln!("press {run} edited to {force} N: executed peak {peak:.2} N");
+            assert!(
+                (peak - force).abs() <= 0.15 * force,
+                "press {run}: peak {peak} N for {force} N"
+            );
+        }
+    }
 }
