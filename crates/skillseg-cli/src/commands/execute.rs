@@ -4,13 +4,12 @@
 
 use crate::commands::segment::model_for;
 use crate::data;
-use anyhow::Context;
 use serde::Serialize;
 use skillseg_core::{DemoMeta, Demonstration};
-use skillseg_exec::{Check, SkillOutcome, check, execute};
+use skillseg_exec::{Check, SkillOutcome, check, execute, scene_of};
 use skillseg_recognize::TaskProgram;
-use skillseg_sim::{Manifest, Robot, Scene, SetupParams};
-use std::path::{Path, PathBuf};
+use skillseg_sim::Robot;
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Arguments of `skillseg execute`.
@@ -49,40 +48,12 @@ struct Report<'a> {
     check: Option<&'a Check>,
 }
 
-/// The scene and setup of `demo`, from the `manifest.json` in its directory (entry by file
-/// name).
-pub fn scene_of(demo: &Path) -> anyhow::Result<(Scene, SetupParams)> {
-    let dir = demo.parent().unwrap_or(Path::new("."));
-    let manifest_path = dir.join("manifest.json");
-    let manifest: Manifest = skillseg_io::read_json(&manifest_path).with_context(|| {
-        format!(
-            "--scene {}: the scene comes from the manifest.json that `skillseg simulate` \
-             writes beside its demonstrations",
-            demo.display()
-        )
-    })?;
-    let name = demo
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let entry = manifest
-        .files
-        .into_iter()
-        .find(|f| f.file == name)
-        .with_context(|| format!("{}: no entry for {name}", manifest_path.display()))?;
-    match (entry.scene, entry.setup) {
-        (Some(scene), Some(setup)) => Ok((scene, setup)),
-        _ => anyhow::bail!(
-            "{}: the entry for {name} has no scene (written before scenes were recorded); \
-             simulate it again",
-            manifest_path.display()
-        ),
-    }
-}
-
 /// Runs `skillseg execute`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let program: TaskProgram = skillseg_io::read_json(&args.program)?;
+    if program.segments.is_empty() {
+        anyhow::bail!("{}: the program has no segments", args.program.display());
+    }
     let (scene, setup) = scene_of(&args.scene)?;
     let demo = data::read_demonstration(&args.scene)?;
     let robot = Robot::new(&scene, &setup, args.seed);
@@ -131,9 +102,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.output.display()
     );
     if let Some(c) = &checked {
-        let names = |s: &[skillseg_core::Skill]| {
-            s.iter().map(|k| k.name()).collect::<Vec<_>>().join(" ")
-        };
+        let names =
+            |s: &[skillseg_core::Skill]| s.iter().map(|k| k.name()).collect::<Vec<_>>().join(" ");
         println!("program:    {}", names(&c.program));
         println!("recognised: {}", names(&c.recognised));
         println!(
