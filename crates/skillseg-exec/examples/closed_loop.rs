@@ -10,7 +10,7 @@
 //! * presses whose target force was edited to F: the share whose executed peak is F ± 15 %.
 //!
 //! ```text
-//! cargo run --release -p skillseg-exec --example closed_loop [-- --model MODEL.json]
+//! cargo run [--release] -p skillseg-exec --example closed_loop [-- --model MODEL.json]
 //! ```
 //! Without `--model`, the built-in default model (trained on users 1-3, cached).
 
