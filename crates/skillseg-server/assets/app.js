@@ -17,6 +17,9 @@ let douglasPeucker = null; // the last time-line fetched from the server: { take
 let douglasPeuckerLoading = false;
 let drawPending = false;
 let models = []; // the base model and the models directory's, with their lineage
+let exchangeable = []; // the skills that can stand in for each other
+let executing = false; // a run on the simulated robot was asked for and has not answered
+let executeError = null; // why the last run could not start or failed
 
 async function api(path, options = {}) {
   const response = await fetch(path, options);
@@ -77,6 +80,7 @@ async function openSession(id) {
   if (events) events.close();
   session = null;
   selected = null;
+  executeError = null;
   cursorTime = null;
   location.hash = id;
   $("export").href = `/api/sessions/${id}/program.json`;
@@ -96,6 +100,7 @@ async function start() {
   const info = await api("/api/info");
   skills = info.skills.map((s) => s.name);
   info.skills.forEach((s) => (colors[s.name] = s.color));
+  exchangeable = info.exchangeable;
   await refreshModels();
   const wanted = location.hash.slice(1);
   const list = await refreshSessionList();
@@ -195,6 +200,8 @@ function receive(message) {
     if (ended) refreshSessionList(session.id).catch(showError);
   } else if (message.type === "program") {
     Object.assign(session, message.state);
+  } else if (message.type === "execution") {
+    session.execution = message.execution;
   } else if (message.type === "adapt") {
     const finished = session.adapt && session.adapt.running && !message.adapt.running;
     session.adapt = message.adapt;
@@ -246,8 +253,10 @@ function draw() {
   const shown = shownTake();
   const range = timeRange(shown);
   drawTimeline(shown, range);
-  drawPlots(shown, range);
+  drawPlots($("plots"), shown ? shown.take.points : [], timelineSegments(shown), range, cursorTime);
   drawProgram();
+  drawSegmentPanel();
+  drawExecution();
   drawModel();
 }
 
@@ -387,8 +396,8 @@ function segmentationTimeline(segments) {
   return points;
 }
 
-function drawPlots(shown, [t0, t1]) {
-  const canvas = $("plots");
+/// Position z, force z and |f| of `points` over [t0, t1], on coloured bands of `bands`' skills.
+function drawPlots(canvas, points, bands, [t0, t1], cursor) {
   const ratio = window.devicePixelRatio || 1;
   const width = canvas.clientWidth || 800;
   const height = canvas.clientHeight || 300;
@@ -397,13 +406,11 @@ function drawPlots(shown, [t0, t1]) {
   const g = canvas.getContext("2d");
   g.scale(ratio, ratio);
   g.clearRect(0, 0, width, height);
-  const points = shown ? shown.take.points : [];
   const x = (t) => ((t - t0) / (t1 - t0)) * width;
   const panels = [
     { top: 0, height: height * 0.45, series: [[1, "#1f4e79", "position z [m]"]] },
     { top: height * 0.5, height: height * 0.5, series: [[2, "#c0392b", "force z [N]"], [3, "#555", "|f| [N]"]] },
   ];
-  const bands = timelineSegments(shown);
   for (const panel of panels) {
     for (const s of bands) {
       g.fillStyle = colors[s.label] || "#444";
@@ -441,11 +448,11 @@ function drawPlots(shown, [t0, t1]) {
   g.fillStyle = "#777";
   g.fillText(`${t0.toFixed(1)} s`, 4, height - 4);
   g.fillText(`${t1.toFixed(1)} s`, width - 40, height - 16);
-  if (cursorTime != null) {
+  if (cursor != null) {
     g.strokeStyle = "#c33";
     g.beginPath();
-    g.moveTo(x(cursorTime), 0);
-    g.lineTo(x(cursorTime), height);
+    g.moveTo(x(cursor), 0);
+    g.lineTo(x(cursor), height);
     g.stroke();
   }
 }
@@ -487,8 +494,9 @@ function drawProgram() {
     const next = program[position + 1];
     const canMerge = entry.editable && next && next.editable && next.take === entry.take;
     // Rows are rebuilt only when they change, so a relabel menu open during a recording stays.
+    const edited = entry.editable_parameters.some((p) => p.original != null);
     const key = JSON.stringify([entry.label, entry.stage, entry.start, entry.end, entry.take, entry.editable,
-      canMerge, position === selected, position === session.pending_replace, entry.uncertain]);
+      canMerge, position === selected, position === session.pending_replace, entry.uncertain, entry.demonstrated, edited]);
     const existing = body.rows[position];
     if (existing && existing.dataset.key === key) return;
     const row = document.createElement("tr");
@@ -499,6 +507,10 @@ function drawProgram() {
     row.dataset.stage = entry.stage;
     if (position === selected) row.classList.add("selected");
     if (position === session.pending_replace) row.classList.add("pending");
+    if (edited) {
+      row.classList.add("edited");
+      row.title = "parameters changed: select it to see them";
+    }
     // Beyond what the model was trained on: the label is a guess the teacher should check.
     if (entry.uncertain) {
       row.classList.add("uncertain");
@@ -523,6 +535,12 @@ function drawProgram() {
     swatch.style.background = colors[entry.label];
     const labelCell = cell(row, swatch);
     labelCell.append(label);
+    if (entry.demonstrated !== entry.label) {
+      const exchanged = document.createElement("span");
+      exchanged.className = "exchanged";
+      exchanged.textContent = ` ⇄ demonstrated ${entry.demonstrated}`;
+      labelCell.append(exchanged);
+    }
     cell(row, `${entry.start.toFixed(2)}–${entry.end.toFixed(2)}${entry.take ? ` (take ${entry.take})` : ""}`, "number");
     cell(row, p.duration.toFixed(2), "number");
     cell(row, p.peak_force.toFixed(1), "number");
@@ -554,6 +572,174 @@ function drawProgram() {
     else body.append(row);
   });
   while (body.rows.length > program.length) body.deleteRow(-1);
+}
+
+/// A number for an input: what the stored value reads as in the page's unit.
+function displayed(value, scale) {
+  return String(Number((value * scale).toPrecision(4)));
+}
+
+/// The selected skill's parameters: the editable ones as number inputs (a changed one marked,
+/// with what was demonstrated), the skills it can be exchanged for, the rest read-only.
+function drawSegmentPanel() {
+  const panel = $("segment-panel");
+  const entry = session && selected != null ? session.program[selected] : null;
+  panel.hidden = !entry || !entry.editable || representation !== "skills";
+  if (panel.hidden) {
+    panel.dataset.key = "";
+    return;
+  }
+  // Rebuilt only when the segment changes, so a value being typed stays.
+  const key = JSON.stringify([selected, entry.label, entry.start, entry.take, entry.editable_parameters]);
+  if (panel.dataset.key === key) return;
+  panel.dataset.key = key;
+  const position = selected;
+  $("segment-title").textContent = `skill ${position + 1}: ${entry.label}` +
+    (entry.demonstrated !== entry.label ? ` (demonstrated as ${entry.demonstrated})` : "");
+  const choices = exchangeable.includes(entry.label) ? exchangeable : [entry.label];
+  const exchange = $("exchange");
+  exchange.replaceChildren(...choices.map((name) => {
+    const option = document.createElement("option");
+    option.value = option.textContent = name;
+    return option;
+  }));
+  exchange.value = entry.label;
+  exchange.disabled = choices.length < 2;
+  exchange.onchange = () => edit({ op: "exchange", position, skill: exchange.value });
+  const rows = entry.editable_parameters.map((p) => {
+    const row = document.createElement("tr");
+    row.className = "parameter";
+    row.dataset.name = p.name;
+    if (p.original != null) row.classList.add("changed");
+    cell(row, p.name.replace(/_/g, " ")).title = p.meaning;
+    const input = document.createElement("input");
+    input.type = "number";
+    input.step = "any";
+    input.min = displayed(p.min, p.scale);
+    input.max = displayed(p.max, p.scale);
+    input.value = displayed(p.value, p.scale);
+    input.setAttribute("aria-label", `${p.name} [${p.unit}]`);
+    input.onchange = () => {
+      const value = Number(input.value);
+      if (input.value === "" || !Number.isFinite(value)) return showError(new Error(`${p.name}: not a number`));
+      edit({ op: "set_parameter", position, name: p.name, value: value / p.scale });
+    };
+    cell(row, input);
+    cell(row, p.unit);
+    cell(row, p.original != null ? displayed(p.original, p.scale) : "", "number");
+    const actions = cell(row, "");
+    if (p.original != null) {
+      actions.append(button("reset", "back to the demonstrated value", () =>
+        edit({ op: "set_parameter", position, name: p.name, value: p.original })));
+    }
+    return row;
+  });
+  $("parameters").hidden = !rows.length;
+  $("parameters").tBodies[0].replaceChildren(...rows);
+  $("specific").textContent = specificText(entry);
+}
+
+/// The skill's other parameters, read-only: numbers and short vectors as they are stored.
+function specificText(entry) {
+  const specific = entry.parameters.specific;
+  if (!specific) return "no skill parameters";
+  const editable = new Set(entry.editable_parameters.map((p) => p.name));
+  return Object.entries(specific)
+    .filter(([name]) => name !== "type" && !editable.has(name))
+    .map(([name, value]) => {
+      if (typeof value === "number") return `${name}: ${Number(value.toPrecision(4))}`;
+      if (Array.isArray(value) && value.every((v) => typeof v === "number")) {
+        return `${name}: [${value.map((v) => Number(v.toPrecision(3))).join(", ")}]`;
+      }
+      return `${name}: ${Array.isArray(value) ? value.length : 1} entries`;
+    })
+    .join("\n");
+}
+
+/// The run on the simulated robot: its state, the executed and recognised skills on the
+/// execution's clock, its signals and the per-skill outcomes.
+function drawExecution() {
+  const status = $("execute-status");
+  const execution = session && session.execution;
+  const running = executing || Boolean(execution && execution.running);
+  $("execute").disabled = !session || running || session.live_take != null;
+  let text = "";
+  let kind = "";
+  if (running) text = "running on the simulated robot…";
+  else if (executeError) [text, kind] = [executeError, "error"];
+  else if (execution && execution.error) [text, kind] = [`the run failed: ${execution.error}`, "error"];
+  else if (execution && execution.result) {
+    const r = execution.result;
+    const met = r.outcomes.filter((o) => o.success).length;
+    text = `${met} of ${r.outcomes.length} skills met their goals; recognised again: ${r.check.sequence_equal ? "the program's sequence" : "another sequence"}, C = ${r.check.accuracy.toFixed(3)}`;
+    if (session.execution_outdated) [text, kind] = [`${text} — the program has changed since this run`, "outdated"];
+  } else if (session && !session.simulated_scene) {
+    text = "this session's demonstration has no simulated scene";
+  }
+  status.textContent = text;
+  status.className = kind;
+  const result = execution && !running ? execution.result : null;
+  $("execution").hidden = !result;
+  if (!result) return;
+  const points = result.points;
+  const start = points.length ? points[0][0] : 0;
+  const range = [start, Math.max(start + 1, points.length ? points[points.length - 1][0] : 1)];
+  const box = $("execution-timeline");
+  const width = box.clientWidth || 800;
+  const height = box.clientHeight || 64;
+  const x = (t) => ((t - range[0]) / (range[1] - range[0])) * width;
+  const rows = [
+    ["executed", result.executed],
+    ["recognised", result.recognised.segments],
+  ];
+  const children = [];
+  rows.forEach(([name, spans], i) => {
+    const top = 2 + i * (height / 2);
+    for (const s of spans) {
+      const left = x(s.start);
+      const w = Math.max(1, x(s.end) - left);
+      const block = svg("rect", { x: left, y: top, width: w, height: height / 2 - 4, fill: colors[s.label] || "#444", class: `execution-block ${name}`, "data-label": s.label });
+      block.append(svg("title", {}, `${name}: ${s.label} ${s.start.toFixed(2)}-${s.end.toFixed(2)} s`));
+      children.push(block);
+      if (w > 40) children.push(svg("text", { x: left + 3, y: top + 13, fill: "#fff" }, s.label.replace(/_/g, " ")));
+    }
+    children.push(svg("text", { x: width - 70, y: top + 13 }, name));
+  });
+  box.setAttribute("viewBox", `0 0 ${width} ${height}`);
+  box.replaceChildren(...children);
+  drawPlots($("execution-plots"), points, result.executed, range, null);
+  const number = (v, digits) => (v == null ? "" : v.toFixed(digits));
+  $("outcomes").tBodies[0].replaceChildren(...result.outcomes.map((o) => {
+    const row = document.createElement("tr");
+    row.className = `outcome ${o.success ? "met" : "failed"}`;
+    row.dataset.skill = o.skill;
+    row.dataset.segment = o.segment;
+    if (o.achieved_force != null) row.dataset.achieved = o.achieved_force;
+    if (o.target_force != null) row.dataset.target = o.target_force;
+    cell(row, String(o.segment + 1));
+    cell(row, o.skill);
+    cell(row, o.success ? "ok" : "FAILED");
+    cell(row, number(o.target_force, 1), "number");
+    cell(row, number(o.achieved_force, 1), "number");
+    cell(row, number(o.final_pose_error * 1000, 1), "number");
+    cell(row, o.summary);
+    return row;
+  }));
+}
+
+async function execute() {
+  executing = true;
+  executeError = null;
+  scheduleDraw();
+  try {
+    const answer = await jsonPost(`/api/sessions/${session.id}/execute`, {});
+    session.execution = answer.execution;
+  } catch (err) {
+    executeError = String(err.message || err);
+  } finally {
+    executing = false;
+    scheduleDraw();
+  }
 }
 
 function drawTimelineList(table) {
@@ -639,6 +825,7 @@ $("switch-model").onclick = () =>
     Object.assign(session, await jsonPost(`/api/sessions/${session.id}/model`, { model }));
     scheduleDraw();
   });
+$("execute").onclick = execute;
 $("undo").onclick = () => edit({ op: "undo" });
 $("redo").onclick = () => edit({ op: "redo" });
 for (const radio of document.querySelectorAll("input[name=representation]")) {

@@ -96,7 +96,7 @@ try {
   await page.waitForSelector(`${row}[data-label="contour"]`);
   const exportJson = () => page.evaluate(async () => (await fetch(document.getElementById("export").href)).json());
   let exported = await exportJson();
-  assert.equal(exported.schema_version, 1);
+  assert.equal(exported.schema_version, 2);
   assert.equal(exported.segments[position].label, "contour", "relabel in the exported JSON");
   assert.equal(exported.segments.length, expected.length);
 

@@ -1,15 +1,18 @@
 //! Corrections of the recognised task (paper §4.1 debug phase, §4.6): relabel, delete, merge,
-//! split and replace, kept as a log so that they can be undone, redone and replayed after a
-//! restart.
+//! split and replace, and changes of the program itself: a skill parameter set, a skill
+//! exchanged for a compatible one. All are kept as one log so that they can be undone, redone
+//! and replayed after a restart.
 //!
 //! An edit names segments by the recording they come from and their first sample, never by
 //! their position in the list: the recogniser keeps appending final segments while the teacher
 //! corrects earlier ones, and positions would shift under the log.
 
+use crate::parameters;
 use serde::{Deserialize, Serialize};
 use skillseg_core::{LabelRun, Sample, Skill};
 use skillseg_recognize::task::{TASK_SCHEMA_VERSION, task_segments};
 use skillseg_recognize::{Stage, TaskProgram, TaskSegment};
+use std::collections::BTreeMap;
 use thiserror::Error;
 
 /// A segment of the edited program: which recording (take) it is from, and its first sample
@@ -27,7 +30,8 @@ pub struct SegmentRef {
 #[serde(tag = "op", rename_all = "snake_case")]
 pub enum Edit {
     /// Give a segment another skill label, or confirm an `uncertain` one with its own label;
-    /// either way it is no longer uncertain.
+    /// either way it is no longer uncertain. A new label is a correction of what the
+    /// demonstration shows: its parameters are extracted again for the new skill.
     Relabel {
         /// The segment.
         segment: SegmentRef,
@@ -60,6 +64,24 @@ pub enum Edit {
         /// The take that replaces it.
         take: usize,
     },
+    /// Set one editable number of a segment's skill parameters ([`parameters::EDITABLE`]).
+    SetParameter {
+        /// The segment.
+        segment: SegmentRef,
+        /// The parameter's field name, e.g. `target_force`.
+        name: String,
+        /// Its new value, in the units of `TASK_FORMAT.md` (N, s, m).
+        value: f64,
+    },
+    /// Carry a segment out as another, compatible skill ([`parameters::EXCHANGEABLE`]): the
+    /// program's skill changes and its parameters are extracted for it from the same samples;
+    /// what the demonstration shows (and adapting learns) does not change.
+    Exchange {
+        /// The segment.
+        segment: SegmentRef,
+        /// The skill to carry it out as.
+        skill: Skill,
+    },
 }
 
 /// Why an edit cannot be applied.
@@ -77,6 +99,39 @@ pub enum EditError {
     /// The replacing take does not exist or has no final segments.
     #[error("take {0} has no final segments to put in")]
     EmptyTake(usize),
+    /// The skill has no such editable parameter.
+    #[error("{name} is not an editable parameter of {}", .skill.name())]
+    NotEditable {
+        /// The segment's skill.
+        skill: Skill,
+        /// The parameter asked for.
+        name: String,
+    },
+    /// A parameter value outside its range (in the page's unit).
+    #[error("{name} {value} {unit} is outside {min}-{max} {unit}")]
+    OutOfRange {
+        /// The parameter.
+        name: String,
+        /// The value asked for.
+        value: f64,
+        /// Smallest value accepted.
+        min: f64,
+        /// Largest value accepted.
+        max: f64,
+        /// The unit of the three.
+        unit: &'static str,
+    },
+    /// The segment's skill has no parameters (`user`), or they do not read as the schema's.
+    #[error("{0}")]
+    Parameters(String),
+    /// The skills cannot stand in for each other.
+    #[error("{} cannot be exchanged for {} (only the contact skills press, slide, contour and peg_in_hole stand in for each other)", .from.name(), .to.name())]
+    NotExchangeable {
+        /// The segment's skill.
+        from: Skill,
+        /// The skill asked for.
+        to: Skill,
+    },
 }
 
 /// A segment of the edited program with the take it comes from.
@@ -84,11 +139,25 @@ pub enum EditError {
 pub struct ProgramSegment {
     /// The take the segment's indices and times refer to.
     pub take: usize,
-    /// The segment, on that take's clock.
+    /// The segment, on that take's clock; its label is the skill the program carries out.
     pub segment: TaskSegment,
+    /// The skill the demonstration shows there: the label, unless the skill was exchanged.
+    pub demonstrated: Skill,
+    /// The values extracted from the demonstration of the parameters edits have set, by name.
+    pub original: BTreeMap<String, f64>,
 }
 
 impl ProgramSegment {
+    /// A segment as recognised (or re-derived), before any parameter edit.
+    pub fn new(take: usize, segment: TaskSegment) -> ProgramSegment {
+        ProgramSegment {
+            take,
+            demonstrated: segment.label,
+            segment,
+            original: BTreeMap::new(),
+        }
+    }
+
     /// How edits refer to this segment.
     pub fn reference(&self) -> SegmentRef {
         SegmentRef {
@@ -114,23 +183,42 @@ fn find(program: &[ProgramSegment], segment: SegmentRef) -> Result<usize, EditEr
         .ok_or(EditError::NoSuchSegment(segment))
 }
 
-/// Re-derives a final segment over `range` of a take's samples, so that its parameters (peak
-/// force, path, ...) describe what it now covers. `end_time` closes the range if it reaches the
-/// end of the take.
+/// Re-derives a final segment of `like` (its take, skill and demonstrated skill) over `range`
+/// of the take's samples, so that its parameters (peak force, path, ...) describe what it now
+/// covers; edited parameter values do not carry over. `end_time` closes the range if it
+/// reaches the end of the take.
 fn rebuild(
     takes: &dyn Takes,
-    take: usize,
-    label: Skill,
+    like: &ProgramSegment,
     range: std::ops::Range<usize>,
     end_time: f64,
 ) -> ProgramSegment {
-    let samples = takes.samples(take);
-    let run = LabelRun { label, range };
+    let samples = takes.samples(like.take);
+    let run = LabelRun {
+        label: like.segment.label,
+        range,
+    };
     let mut segments = task_segments(&[run], samples, end_time, Stage::Final);
     ProgramSegment {
-        take,
-        segment: segments.remove(0),
+        demonstrated: like.demonstrated,
+        ..ProgramSegment::new(like.take, segments.remove(0))
     }
+}
+
+/// The samples a segment covers in its take.
+fn samples_of<'a>(segment: &ProgramSegment, takes: &'a dyn Takes) -> &'a [Sample] {
+    takes
+        .samples(segment.take)
+        .get(segment.segment.start_index..segment.segment.end_index)
+        .unwrap_or_default()
+}
+
+/// Gives `segment` the skill `label` with parameters extracted for it from its samples.
+fn reparameterise(segment: &mut ProgramSegment, label: Skill, takes: &dyn Takes) {
+    segment.segment.label = label;
+    segment.segment.parameters.specific =
+        skillseg_skills::extract(label, samples_of(segment, takes));
+    segment.original.clear();
 }
 
 /// Applies one edit to the program.
@@ -142,9 +230,13 @@ pub fn apply(
     match *edit {
         Edit::Relabel { segment, label } => {
             let position = find(program, segment)?;
+            let target = &mut program[position];
+            if target.segment.label != label {
+                reparameterise(target, label, takes);
+            }
+            target.demonstrated = label;
             // The teacher has decided: relabelling (to the same label, too) confirms it.
-            program[position].segment.label = label;
-            program[position].segment.uncertain = false;
+            target.segment.uncertain = false;
         }
         Edit::Delete { segment } => {
             let position = find(program, segment)?;
@@ -164,8 +256,7 @@ pub fn apply(
             }
             let merged = rebuild(
                 takes,
-                first.take,
-                first.segment.label,
+                first,
                 first.segment.start_index..second.segment.end_index,
                 second.segment.end,
             );
@@ -182,9 +273,9 @@ pub fn apply(
                 .map(|offset| range.start + offset)
                 .filter(|&cut| cut > range.start && cut < range.end)
                 .ok_or(EditError::SplitOutside(time))?;
-            let (take, label, end) = (original.take, original.segment.label, original.segment.end);
-            let first = rebuild(takes, take, label, range.start..cut, end);
-            let second = rebuild(takes, take, label, cut..range.end, end);
+            let end = original.segment.end;
+            let first = rebuild(takes, original, range.start..cut, end);
+            let second = rebuild(takes, original, cut..range.end, end);
             program.splice(position..position + 1, [first, second]);
         }
         Edit::Replace { segment, take } => {
@@ -192,12 +283,51 @@ pub fn apply(
             let replacement: Vec<ProgramSegment> = takes
                 .final_segments(take)
                 .into_iter()
-                .map(|segment| ProgramSegment { take, segment })
+                .map(|segment| ProgramSegment::new(take, segment))
                 .collect();
             if replacement.is_empty() {
                 return Err(EditError::EmptyTake(take));
             }
             program.splice(position..position + 1, replacement);
+        }
+        Edit::SetParameter {
+            segment,
+            ref name,
+            value,
+        } => {
+            let position = find(program, segment)?;
+            let target = &mut program[position];
+            let label = target.segment.label;
+            // Sessions recorded before schema 2 have tasks without parameters: extract them.
+            let spec = match &target.segment.parameters.specific {
+                Some(spec) => spec.clone(),
+                None => {
+                    skillseg_skills::extract(label, samples_of(target, takes)).ok_or_else(|| {
+                        EditError::Parameters(format!(
+                            "a {} segment has no skill parameters",
+                            label.name()
+                        ))
+                    })?
+                }
+            };
+            let before = parameters::value(&spec, name);
+            let changed = parameters::set(&spec, name, value)?;
+            if let Some(before) = before {
+                // The first edit of a parameter remembers what was demonstrated.
+                target.original.entry(name.clone()).or_insert(before);
+            }
+            target.segment.parameters.specific = Some(changed);
+        }
+        Edit::Exchange { segment, skill } => {
+            let position = find(program, segment)?;
+            let target = &mut program[position];
+            if !parameters::exchangeable(target.segment.label, skill) {
+                return Err(EditError::NotExchangeable {
+                    from: target.segment.label,
+                    to: skill,
+                });
+            }
+            reparameterise(target, skill, takes);
         }
     }
     Ok(())
@@ -210,7 +340,7 @@ pub fn edited_program(takes: &dyn Takes, edits: &[Edit]) -> Vec<ProgramSegment> 
     let mut program: Vec<ProgramSegment> = takes
         .final_segments(0)
         .into_iter()
-        .map(|segment| ProgramSegment { take: 0, segment })
+        .map(|segment| ProgramSegment::new(0, segment))
         .collect();
     for edit in edits {
         let _ = apply(&mut program, edit, takes);
@@ -353,6 +483,84 @@ mod tests {
         );
         assert_eq!(program[2].segment.end, 8.0);
         assert_eq!(program[3].segment.end, 10.0);
+    }
+
+    fn press_force(segment: &ProgramSegment) -> f64 {
+        match &segment.segment.parameters.specific {
+            Some(skillseg_skills::SkillSpec::Press(p)) => p.target_force,
+            other => panic!("not press parameters: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_parameter_edit_keeps_the_demonstrated_value_and_later_edits_reset_it() {
+        let takes = fixture();
+        let demonstrated = press_force(&edited_program(&takes, &[])[1]);
+        let set = |value| Edit::SetParameter {
+            segment: at(0, 3),
+            name: "target_force".to_owned(),
+            value,
+        };
+        let program = edited_program(&takes, &[set(25.0), set(30.0)]);
+        assert_eq!(press_force(&program[1]), 30.0);
+        assert_eq!(program[1].original["target_force"], demonstrated);
+        // A relabel or a split derives the parameters from the samples again.
+        let relabelled = Edit::Relabel {
+            segment: at(0, 3),
+            label: Skill::Contour,
+        };
+        let program = edited_program(&takes, &[set(25.0), relabelled]);
+        assert!(program[1].original.is_empty());
+        assert_eq!(program[1].demonstrated, Skill::Contour);
+        assert!(matches!(
+            program[1].segment.parameters.specific,
+            Some(skillseg_skills::SkillSpec::Contour(_))
+        ));
+        let split = Edit::Split {
+            segment: at(0, 3),
+            time: 4.5,
+        };
+        let program = edited_program(&takes, &[set(25.0), split]);
+        assert!(program[1].original.is_empty());
+        assert_ne!(press_force(&program[1]), 25.0);
+    }
+
+    #[test]
+    fn an_exchange_changes_the_skill_carried_out_not_the_one_demonstrated() {
+        let takes = fixture();
+        let mut program = edited_program(&takes, &[]);
+        let exchange = Edit::Exchange {
+            segment: at(0, 3),
+            skill: Skill::Slide,
+        };
+        apply(&mut program, &exchange, &takes).unwrap();
+        assert_eq!(program[1].segment.label, Skill::Slide);
+        assert_eq!(program[1].demonstrated, Skill::Press);
+        assert!(matches!(
+            program[1].segment.parameters.specific,
+            Some(skillseg_skills::SkillSpec::Slide(_))
+        ));
+        let not_a_contact = Edit::Exchange {
+            segment: at(0, 0),
+            skill: Skill::Press,
+        };
+        assert_eq!(
+            apply(&mut program, &not_a_contact, &takes),
+            Err(EditError::NotExchangeable {
+                from: Skill::Move,
+                to: Skill::Press
+            })
+        );
+        // The merged segment carries the exchanged skill on, and what was demonstrated.
+        let merge = Edit::Merge {
+            segment: at(0, 3),
+            next: at(0, 6),
+        };
+        apply(&mut program, &merge, &takes).unwrap();
+        assert_eq!(
+            (program[1].segment.label, program[1].demonstrated),
+            (Skill::Slide, Skill::Press)
+        );
     }
 
     #[test]

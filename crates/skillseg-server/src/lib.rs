@@ -4,7 +4,12 @@
 //!
 //! - [`session`]: sessions (recordings, recognition, corrections), saved atomically in their
 //!   own directories, so they survive a page reload and a server restart;
-//! - [`edit`]: the corrections (relabel, delete, merge, split, replace) as an undoable log;
+//! - [`edit`]: the corrections (relabel, delete, merge, split, replace) and the program's
+//!   changes (a skill parameter set, a skill exchanged) as one undoable log;
+//! - [`parameters`]: which skill parameters can be edited, in which units, and which skills
+//!   stand in for each other;
+//! - [`execution`]: running the edited program on the simulated robot, in the scene of a
+//!   simulated demonstration, and recognising the execution again;
 //! - [`runner`]: the recording thread around the synchronous recogniser, replay pacing and
 //!   the robot-driver protocol (`PROTOCOL.md`);
 //! - [`sources`]: recorded files and the built-in simulated live demonstration;
@@ -20,8 +25,10 @@
 
 pub mod adapt;
 pub mod edit;
+pub mod execution;
 pub mod guard;
 pub mod models;
+pub mod parameters;
 pub mod plot;
 pub mod routes;
 pub mod runner;

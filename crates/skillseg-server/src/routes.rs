@@ -3,6 +3,7 @@
 //! [`crate::session::validate_id`]).
 
 use crate::adapt::{self, AdaptRequest};
+use crate::execution::DEFAULT_SEED;
 use crate::guard::{self, Guard, IdleTimeout};
 use crate::models::ModelError;
 use crate::runner::{self, parse_wire_line};
@@ -55,6 +56,7 @@ impl From<SessionError> for ApiError {
             SessionError::Busy
             | SessionError::Adapting
             | SessionError::CannotAdapt(_)
+            | SessionError::CannotExecute(_)
             | SessionError::AlreadyRecorded
             | SessionError::NotFinal(_)
             | SessionError::NothingTo(_) => StatusCode::CONFLICT,
@@ -171,6 +173,10 @@ pub fn router(hub: Arc<Hub>, guard: Guard) -> Router {
         .route("/api/sessions/{id}/edit", post(edit))
         .route("/api/sessions/{id}/adapt", get(adapt_status).post(adapt))
         .route("/api/sessions/{id}/model", post(switch_model))
+        .route(
+            "/api/sessions/{id}/execute",
+            get(execution_status).post(execute),
+        )
         .route("/api/sessions/{id}/program.json", get(export))
         .route("/api/sessions/{id}/timeline", get(timeline))
         .layer(DefaultBodyLimit::max(MAX_REQUEST_BYTES))
@@ -191,7 +197,8 @@ async fn asset(content_type: &'static str, body: &'static str) -> impl IntoRespo
     )
 }
 
-/// The skills and their colours (the palette of `skillseg-plot`).
+/// The skills and their colours (the palette of `skillseg-plot`), the editable skill
+/// parameters and the skills that can be exchanged for each other.
 async fn info() -> impl IntoResponse {
     let skills: Vec<_> = Skill::CONCRETE
         .iter()
@@ -204,6 +211,8 @@ async fn info() -> impl IntoResponse {
         "version": env!("CARGO_PKG_VERSION"),
         "skills": skills,
         "max_speed": MAX_SPEED,
+        "parameters": crate::parameters::EDITABLE,
+        "exchangeable": crate::parameters::EXCHANGEABLE,
     }))
 }
 
@@ -307,6 +316,54 @@ async fn switch_model(
     Ok(Json(view))
 }
 
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct ExecuteRequest {
+    /// Seed of the robot's sensor noise and the trajectory models.
+    seed: Option<u64>,
+}
+
+/// Runs the edited program on the simulated robot and answers when it has run; the pages
+/// watching the session get `execution` events when it starts and ends.
+async fn execute(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+    body: Option<Json<ExecuteRequest>>,
+) -> ApiResult<impl IntoResponse> {
+    let seed = body
+        .and_then(|Json(request)| request.seed)
+        .unwrap_or(DEFAULT_SEED);
+    let handle = session(&hub, id).await?;
+    let plan = handle.lock().begin_execution(seed)?;
+    handle.broadcast_execution();
+    let model = Arc::clone(&handle.model().model);
+    let running = Arc::clone(&handle);
+    // A task of its own, so that a page leaving before the end does not drop the run half
+    // done: the session must learn how it ended.
+    tokio::spawn(async move {
+        let outcome = tokio::task::spawn_blocking(move || plan.run(&model, seed))
+            .await
+            .unwrap_or_else(|err| Err(format!("the run broke off: {err}")));
+        running.lock().end_execution(outcome);
+        running.broadcast_execution();
+        // The program view says whether the program changed since it ran.
+        running.broadcast_program();
+    })
+    .await
+    .map_err(|err| ApiError(StatusCode::INTERNAL_SERVER_ERROR, err.to_string()))?;
+    let status = handle.lock().execution.clone();
+    Ok(Json(serde_json::json!({"execution": status})))
+}
+
+async fn execution_status(
+    State(hub): State<Arc<Hub>>,
+    Path(id): Path<String>,
+) -> ApiResult<impl IntoResponse> {
+    let handle = session(&hub, id).await?;
+    let status = handle.lock().execution.clone();
+    Ok(Json(serde_json::json!({"execution": status})))
+}
+
 /// Looks a session up off the async runtime: the first access loads it from disk.
 async fn session(hub: &Arc<Hub>, id: String) -> ApiResult<Arc<SessionHandle>> {
     let hub = Arc::clone(hub);
@@ -379,6 +436,7 @@ async fn replay(
         source: "uploaded recording".to_owned(),
         samples,
         speed,
+        scene: None,
     };
     sources::start_replay(&handle, recording)?;
     Ok(StatusCode::ACCEPTED)

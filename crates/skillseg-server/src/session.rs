@@ -5,7 +5,9 @@
 
 use crate::adapt::AdaptStatus;
 use crate::edit::{self, Edit, EditError, ProgramSegment, SegmentRef, Takes};
+use crate::execution::{ExecutionStatus, SimulatedScene};
 use crate::models::{BASE_MODEL, LoadedModel, ModelError, Models};
+use crate::parameters::{self, ParameterView};
 use crate::plot::{Decimator, PlotPoint};
 use serde::{Deserialize, Serialize};
 use skillseg_core::{GripperState, Sample, Skill};
@@ -67,6 +69,9 @@ pub enum SessionError {
     /// The model asked for cannot be had.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The program cannot be run on the simulated robot (no scene, already running, ...).
+    #[error("{0}")]
+    CannotExecute(String),
 }
 
 /// Checks that `id` can only name a directory directly inside the sessions directory: letters,
@@ -101,6 +106,8 @@ pub struct Take {
     pub last_rejection: Option<String>,
     /// The decimated signals for the page.
     pub plot: Decimator,
+    /// The simulated scene it was recorded in, if it was simulated.
+    pub scene: Option<SimulatedScene>,
     /// Number of samples saved, in [`Take::chunks`] CSV files.
     saved_samples: usize,
     /// Number of CSV files holding the saved samples, in order.
@@ -143,6 +150,8 @@ pub struct Session {
     pub notice: Option<String>,
     /// The running or last adaptation, if any since the session was loaded.
     pub adapt: Option<AdaptStatus>,
+    /// The running or last run on the simulated robot, if any since the session was loaded.
+    pub execution: Option<ExecutionStatus>,
 }
 
 impl Takes for Session {
@@ -196,6 +205,22 @@ pub enum EditRequest {
         /// Position in the program.
         position: usize,
     },
+    /// Set the editable parameter `name` of segment `position` ([`parameters::EDITABLE`]).
+    SetParameter {
+        /// Position in the program.
+        position: usize,
+        /// The parameter, e.g. `target_force`.
+        name: String,
+        /// The new value, in the units of `TASK_FORMAT.md` (N, s, m).
+        value: f64,
+    },
+    /// Carry segment `position` out as `skill` ([`parameters::EXCHANGEABLE`]).
+    Exchange {
+        /// Position in the program.
+        position: usize,
+        /// The skill to carry it out as.
+        skill: Skill,
+    },
     /// Forget a pending replacement.
     CancelReplace,
     /// Undo the last edit.
@@ -211,9 +236,45 @@ pub struct ProgramEntry {
     pub take: usize,
     /// Whether corrections may address it (only final segments).
     pub editable: bool,
+    /// The skill the demonstration shows there: `label` unless the skill was exchanged.
+    pub demonstrated: Skill,
+    /// The parameters the teacher can change, with their values (and the demonstrated values
+    /// of those changed).
+    pub editable_parameters: Vec<ParameterView>,
     /// The segment.
     #[serde(flatten)]
     pub segment: TaskSegment,
+}
+
+impl ProgramEntry {
+    /// A segment of the edited program.
+    fn edited(segment: ProgramSegment) -> ProgramEntry {
+        let editable_parameters = segment
+            .segment
+            .parameters
+            .specific
+            .as_ref()
+            .map(|spec| parameters::views(spec, |name| segment.original.get(name).copied()))
+            .unwrap_or_default();
+        ProgramEntry {
+            take: segment.take,
+            editable: true,
+            demonstrated: segment.demonstrated,
+            editable_parameters,
+            segment: segment.segment,
+        }
+    }
+
+    /// A segment still being recognised: nothing about it can be edited yet.
+    fn recognising(segment: TaskSegment) -> ProgramEntry {
+        ProgramEntry {
+            take: 0,
+            editable: false,
+            demonstrated: segment.label,
+            editable_parameters: Vec::new(),
+            segment,
+        }
+    }
 }
 
 /// The recording part of a take as the page receives it.
@@ -253,6 +314,11 @@ pub struct SessionView {
     pub notice: Option<String>,
     /// The running or last adaptation.
     pub adapt: Option<AdaptStatus>,
+    /// Whether the main demonstration has a simulated scene, so the program can run on the
+    /// simulated robot.
+    pub simulated_scene: bool,
+    /// The running or last run on the simulated robot.
+    pub execution: Option<ExecutionStatus>,
 }
 
 /// The edited program with what can be done to it.
@@ -268,6 +334,9 @@ pub struct ProgramView {
     pub pending_replace: Option<usize>,
     /// The take being recorded.
     pub live_take: Option<usize>,
+    /// Whether the program has changed since it last ran on the simulated robot (`None`: it
+    /// has not run).
+    pub execution_outdated: Option<bool>,
 }
 
 /// The time-line representation of \[51\] of one take: Douglas-Peucker points of the
@@ -322,25 +391,19 @@ impl Session {
         let pending_replace = self
             .pending_replace
             .and_then(|r| edited.iter().position(|s| s.reference() == r));
-        let mut program: Vec<ProgramEntry> = edited
-            .into_iter()
-            .map(|s| ProgramEntry {
-                take: s.take,
-                editable: true,
-                segment: s.segment,
-            })
-            .collect();
+        let execution_outdated = self.execution.as_ref().and_then(|_| {
+            let segments: Vec<TaskSegment> = edited.iter().map(|s| s.segment.clone()).collect();
+            self.execution_outdated(&edit::export(&segments))
+        });
+        let mut program: Vec<ProgramEntry> = edited.into_iter().map(ProgramEntry::edited).collect();
         if let Some(main) = self.takes.first() {
             program.extend(
                 main.task
                     .segments
                     .iter()
                     .filter(|s| s.stage != Stage::Final)
-                    .map(|segment| ProgramEntry {
-                        take: 0,
-                        editable: false,
-                        segment: segment.clone(),
-                    }),
+                    .cloned()
+                    .map(ProgramEntry::recognising),
             );
         }
         ProgramView {
@@ -349,6 +412,7 @@ impl Session {
             can_redo: !self.undone.is_empty(),
             pending_replace,
             live_take: self.live_take,
+            execution_outdated,
         }
     }
 
@@ -374,6 +438,8 @@ impl Session {
             model: self.model.clone(),
             notice: self.notice.clone(),
             adapt: self.adapt.clone(),
+            simulated_scene: self.simulated_scene().is_some(),
+            execution: self.execution.clone(),
         }
     }
 
@@ -467,6 +533,19 @@ impl Session {
                 self.pending_replace = Some(segment_at(position)?);
                 return Ok(());
             }
+            EditRequest::SetParameter {
+                position,
+                name,
+                value,
+            } => Edit::SetParameter {
+                segment: segment_at(position)?,
+                name,
+                value,
+            },
+            EditRequest::Exchange { position, skill } => Edit::Exchange {
+                segment: segment_at(position)?,
+                skill,
+            },
             EditRequest::CancelReplace => {
                 self.pending_replace = None;
                 return Ok(());
@@ -593,6 +672,7 @@ impl Session {
                     last_rejection: take.last_rejection.clone(),
                     task: take.task.clone(),
                     chunks: take.chunks,
+                    scene: take.scene.clone(),
                 })
                 .collect(),
             done: self.done.clone(),
@@ -655,6 +735,7 @@ impl Session {
                 rejected: saved.rejected,
                 last_rejection: saved.last_rejection,
                 plot,
+                scene: saved.scene,
             });
         }
         let session = Session {
@@ -669,6 +750,7 @@ impl Session {
             model: file.model,
             notice: file.notice,
             adapt: None,
+            execution: None,
         };
         Ok((session, loaded))
     }
@@ -697,6 +779,9 @@ struct TakeFile {
     last_rejection: Option<String>,
     task: TaskProgram,
     chunks: usize,
+    /// The simulated scene of the take; absent for recordings and in older files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    scene: Option<SimulatedScene>,
 }
 
 /// `session.json`: everything but the samples, which are in CSV v1 chunks per take.
@@ -805,6 +890,12 @@ impl SessionHandle {
         if let Ok(text) = serde_json::to_string(message) {
             let _ = self.events.send(text.into());
         }
+    }
+
+    /// Sends the state of the run on the simulated robot to the watching pages.
+    pub fn broadcast_execution(&self) {
+        let status = self.lock().execution.clone();
+        self.broadcast(&serde_json::json!({"type": "execution", "execution": status}));
     }
 
     /// Sends the program and its edit state to the watching pages.
@@ -1000,6 +1091,7 @@ impl Hub {
             model: model.name.clone(),
             notice: None,
             adapt: None,
+            execution: None,
         };
         let directory = self.directory.join(&id);
         let handle = Arc::new(SessionHandle::new(directory, session, model));

@@ -1,6 +1,7 @@
 //! Where samples come from besides a robot driver: recorded files, the built-in simulated
 //! live demonstration, and recordings from elsewhere as they happen (live ROS 2 topics).
 
+use crate::execution::SimulatedScene;
 use crate::routes::MAX_SPEED;
 use crate::runner;
 use crate::runner::TaskObserver;
@@ -21,6 +22,8 @@ pub struct Replay {
     pub samples: Vec<Sample>,
     /// Times real time.
     pub speed: f64,
+    /// The simulated scene the samples were recorded in, so the program can run there.
+    pub scene: Option<SimulatedScene>,
 }
 
 impl Replay {
@@ -32,6 +35,7 @@ impl Replay {
             source: path.display().to_string(),
             samples: demo.into_parts().1,
             speed,
+            scene: None,
         })
     }
 }
@@ -124,6 +128,10 @@ impl SimulationRequest {
             ),
             samples: demo.demonstration.into_parts().1,
             speed,
+            scene: demo.scene.map(|scene| SimulatedScene {
+                scene,
+                setup: demo.setup,
+            }),
         })
     }
 }
@@ -131,6 +139,13 @@ impl SimulationRequest {
 /// Starts replaying `replay` into the session on the async runtime.
 pub fn start_replay(handle: &Arc<SessionHandle>, replay: Replay) -> Result<(), SessionError> {
     let feed = runner::start(handle, replay.source)?;
+    {
+        // The take just claimed; nothing else can claim one while it records.
+        let mut session = handle.lock();
+        if let Some(take) = session.live_take {
+            session.takes[take].scene = replay.scene;
+        }
+    }
     tokio::spawn(runner::replay(replay.samples, replay.speed, feed));
     Ok(())
 }

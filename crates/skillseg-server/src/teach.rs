@@ -10,8 +10,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 impl Session {
-    /// Every part of the recordings that the edited program covers, labelled with the
-    /// program's skills. A span no final segment covers (deleted, replaced by another take, or
+    /// Every part of the recordings that the edited program covers, labelled with the skills
+    /// the demonstration shows there (a relabel corrects them; an exchange changes only what
+    /// the program carries out, so it teaches nothing). A span no final segment covers (deleted, replaced by another take, or
     /// never finished) is no ground truth, so it splits its take: each demonstration returned
     /// is one contiguous labelled stretch of one take, named `SESSION/take-T[.P]`.
     pub fn labelled_demonstrations(&self) -> Vec<Demonstration> {
@@ -24,7 +25,7 @@ impl Session {
             if let Some(take) = labels.get_mut(entry.take) {
                 let end = entry.segment.end_index.min(take.len());
                 let start = entry.segment.start_index.min(end);
-                take[start..end].fill(Some(entry.segment.label));
+                take[start..end].fill(Some(entry.demonstrated));
             }
         }
         let mut demos = Vec::new();
@@ -151,6 +152,7 @@ mod tests {
             model: crate::models::BASE_MODEL.to_owned(),
             notice: None,
             adapt: None,
+            execution: None,
         };
         (session, labels)
     }
@@ -190,6 +192,47 @@ mod tests {
         assert_eq!(
             demos[0].len() + demos[1].len() + runs[deleted].range.len(),
             truth.len()
+        );
+    }
+
+    #[test]
+    fn an_exchange_or_a_parameter_edit_teaches_nothing() {
+        let (mut session, truth) = session();
+        let press = label_runs(&truth)
+            .iter()
+            .position(|r| r.label == Skill::Press)
+            .unwrap();
+        for request in [
+            EditRequest::Exchange {
+                position: press,
+                skill: Skill::Contour,
+            },
+            EditRequest::Exchange {
+                position: press,
+                skill: Skill::Press,
+            },
+            EditRequest::SetParameter {
+                position: press,
+                name: "target_force".to_owned(),
+                value: 30.0,
+            },
+        ] {
+            session.request(request).unwrap();
+        }
+        assert_eq!(session.edited()[press].segment.label, Skill::Press);
+        let demos = session.labelled_demonstrations();
+        assert_eq!(demos.len(), 1);
+        assert_eq!(demos[0].labels().unwrap(), truth.as_slice());
+        session
+            .request(EditRequest::Exchange {
+                position: press,
+                skill: Skill::Slide,
+            })
+            .unwrap();
+        assert_eq!(
+            session.labelled_demonstrations()[0].labels().unwrap(),
+            truth.as_slice(),
+            "the program slides where the teacher pressed: still a press to learn"
         );
     }
 }

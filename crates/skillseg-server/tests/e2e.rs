@@ -1,7 +1,8 @@
 //! End-to-end: the page in headless Chromium, driven by `e2e/live_ui.mjs` (playwright-core).
 //! The browser logs in through the URL the server prints; a page of another origin
 //! (`e2e/cross_origin.html`, served here on another port) then tries to record into, read and
-//! edit sessions, and must fail.
+//! edit sessions, and must fail. `e2e/execute.mjs` edits a press's force and runs the program
+//! on the simulated robot.
 //!
 //! Needs `/usr/bin/chromium`, `node` and `npm ci` run in `e2e/`; without them the test prints
 //! why and passes, unless `SKILLSEG_E2E=require` (as `.ci/run` sets) makes it fail.
@@ -34,8 +35,9 @@ fn missing_tools(e2e: &Path) -> Option<String> {
     None
 }
 
-#[test]
-fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
+/// The directory of the browser scripts, or `None` (the test skips) if the tools are missing
+/// and not required.
+fn browser_scripts() -> Option<std::path::PathBuf> {
     let e2e = Path::new(env!("CARGO_MANIFEST_DIR")).join("e2e");
     if let Some(why) = missing_tools(&e2e) {
         assert!(
@@ -43,8 +45,36 @@ fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
             "SKILLSEG_E2E=require but {why}"
         );
         eprintln!("skipping the browser test: {why}");
-        return;
+        return None;
     }
+    Some(e2e)
+}
+
+#[test]
+fn the_page_runs_an_edited_press_on_the_simulated_robot_at_the_new_force() {
+    let Some(e2e) = browser_scripts() else {
+        return;
+    };
+    let directory = scratch("e2e-execute");
+    let artifacts = Path::new(env!("CARGO_TARGET_TMPDIR")).join("e2e-artifacts");
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let (url, _stop, _served) = start_server(&runtime, &directory);
+    run_node(
+        &e2e,
+        "execute.mjs",
+        &[
+            ("SKILLSEG_URL", url.as_str()),
+            ("SKILLSEG_ARTIFACTS", path_text(&artifacts)),
+        ],
+    );
+    assert!(artifacts.join("executed.png").is_file());
+}
+
+#[test]
+fn the_page_shows_a_replayed_demo_live_and_keeps_a_relabel_across_a_reload() {
+    let Some(e2e) = browser_scripts() else {
+        return;
+    };
     let directory = scratch("e2e");
     let demo = held_out_stamping();
     let csv = directory.join("user3-stamping.csv");

@@ -122,6 +122,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             speed: skillseg_server::sources::check_speed(args.speed).map_err(anyhow::Error::msg)?,
             source: path.display().to_string(),
             samples: crate::data::read_demonstration(path)?.into_parts().1,
+            scene: None,
         })),
         Some(path) => Some(StartSource::Replay(
             Replay::from_file(path, args.speed).map_err(anyhow::Error::msg)?,
