@@ -27,15 +27,33 @@ pub struct Replay {
 }
 
 impl Replay {
-    /// Reads a CSV v1 file (`.csv` or `.csv.gz`).
+    /// Reads a CSV v1 file (`.csv` or `.csv.gz`), with its simulated scene if `skillseg
+    /// simulate` wrote it (the `manifest.json` beside it has its scene), so that its program
+    /// can run on the simulated robot. A manifest that is there but gives no scene is warned
+    /// about; the file replays all the same.
     pub fn from_file(path: &Path, speed: f64) -> Result<Replay, String> {
         let speed = check_speed(speed)?;
         let demo = skillseg_io::read_demonstration(path).map_err(|err| err.to_string())?;
+        let manifest = path
+            .parent()
+            .unwrap_or_else(|| Path::new("."))
+            .join(skillseg_exec::MANIFEST_FILE);
+        let scene = if manifest.is_file() {
+            match skillseg_exec::scene_of(path) {
+                Ok((scene, setup)) => Some(SimulatedScene { scene, setup }),
+                Err(err) => {
+                    eprintln!("warning: cannot run its program on the simulated robot: {err}");
+                    None
+                }
+            }
+        } else {
+            None
+        };
         Ok(Replay {
             source: path.display().to_string(),
             samples: demo.into_parts().1,
             speed,
-            scene: None,
+            scene,
         })
     }
 }

@@ -253,3 +253,63 @@ async fn info_lists_the_editable_parameters_and_exchangeable_skills() {
         json!(["press", "slide", "contour", "peg_in_hole"])
     );
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_replayed_simulated_file_runs_in_the_scene_of_the_manifest_beside_it() {
+    use skillseg_server::Replay;
+    use skillseg_server::sources::start_replay;
+    use skillseg_sim::{Manifest, SimParams, TaskKind};
+    let directory = scratch("execute-replay-file");
+    let params = SimParams {
+        users: 4,
+        seed: 7,
+        rate_hz: 50.0,
+        kinds: vec![TaskKind::Stamping],
+        ..SimParams::default()
+    };
+    let demo = skillseg_sim::simulate_stamping(&params, 4, None).unwrap();
+    let file = directory.join("user4-stamping.csv");
+    skillseg_io::write_demonstration(&file, &demo.demonstration).unwrap();
+    let other = directory.join("unlisted.csv");
+    skillseg_io::write_demonstration(&other, &demo.demonstration).unwrap();
+    let manifest = Manifest::new(&params, std::slice::from_ref(&demo), |_| {
+        "user4-stamping.csv".to_owned()
+    });
+    skillseg_io::write_json(directory.join("manifest.json"), &manifest).unwrap();
+
+    let replay = Replay::from_file(&file, 1000.0).unwrap();
+    assert!(replay.scene.is_some(), "the manifest gives the scene");
+    assert!(
+        Replay::from_file(&other, 1000.0).unwrap().scene.is_none(),
+        "a file the manifest does not list has no scene"
+    );
+
+    let sessions = hub(&directory.join("sessions"));
+    let handle = sessions.create(None, None).unwrap();
+    let id = handle.lock().id.clone();
+    start_replay(&handle, replay).unwrap();
+    drop(handle);
+    let app = guarded(sessions);
+    let view = until_idle(&app, &id).await;
+    assert_eq!(view["simulated_scene"], true);
+    let (status, answer) = execute(&app, &id).await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    let result = &answer["execution"]["result"];
+    let met = result["outcomes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["success"] == true)
+        .count();
+    eprintln!(
+        "replayed file: {met} of {} skills met, recognised {}",
+        result["outcomes"].as_array().unwrap().len(),
+        result["check"]["recognised"]
+    );
+    assert!(met > 0, "{result}");
+
+    // The scene is saved with the session: a restarted server can run it too.
+    let app = guarded(hub(&directory.join("sessions")));
+    let (_, view) = call(&app, "GET", &format!("/api/sessions/{id}"), Body::empty()).await;
+    assert_eq!(view["simulated_scene"], true);
+}
