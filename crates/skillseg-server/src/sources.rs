@@ -22,8 +22,9 @@ pub struct Replay {
     pub samples: Vec<Sample>,
     /// Times real time.
     pub speed: f64,
-    /// The simulated scene the samples were recorded in, so the program can run there.
-    pub scene: Option<SimulatedScene>,
+    /// The simulated scene the samples were recorded in, so the program can run there (boxed:
+    /// it is large, and most replays have none).
+    pub scene: Option<Box<SimulatedScene>>,
 }
 
 impl Replay {
@@ -40,7 +41,7 @@ impl Replay {
             .join(skillseg_exec::MANIFEST_FILE);
         let scene = if manifest.is_file() {
             match skillseg_exec::scene_of(path) {
-                Ok((scene, setup)) => Some(SimulatedScene { scene, setup }),
+                Ok((scene, setup)) => Some(Box::new(SimulatedScene { scene, setup })),
                 Err(err) => {
                     eprintln!("warning: cannot run its program on the simulated robot: {err}");
                     None
@@ -146,9 +147,11 @@ impl SimulationRequest {
             ),
             samples: demo.demonstration.into_parts().1,
             speed,
-            scene: demo.scene.map(|scene| SimulatedScene {
-                scene,
-                setup: demo.setup,
+            scene: demo.scene.map(|scene| {
+                Box::new(SimulatedScene {
+                    scene,
+                    setup: demo.setup,
+                })
             }),
         })
     }
@@ -161,7 +164,7 @@ pub fn start_replay(handle: &Arc<SessionHandle>, replay: Replay) -> Result<(), S
         // The take just claimed; nothing else can claim one while it records.
         let mut session = handle.lock();
         if let Some(take) = session.live_take {
-            session.takes[take].scene = replay.scene;
+            session.takes[take].scene = replay.scene.map(|scene| *scene);
         }
     }
     tokio::spawn(runner::replay(replay.samples, replay.speed, feed));
