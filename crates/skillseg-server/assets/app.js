@@ -178,6 +178,14 @@ function adaptText(adapt) {
 // ---- pushes ------------------------------------------------------------------------------
 
 function receive(message) {
+  const hadScene = Boolean(session && session.simulated_scene);
+  receiveInto(message);
+  // A recording with a scene answers why the last run could not start.
+  if (session && session.simulated_scene && !hadScene) executeError = null;
+  scheduleDraw();
+}
+
+function receiveInto(message) {
   if (message.type === "state") {
     session = message.state;
   } else if (!session) {
@@ -207,7 +215,6 @@ function receive(message) {
     session.adapt = message.adapt;
     if (finished) refreshModels().catch(showError);
   }
-  scheduleDraw();
 }
 
 function scheduleDraw() {

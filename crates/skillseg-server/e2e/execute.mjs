@@ -48,6 +48,8 @@ try {
     null,
     { timeout: 120_000 },
   );
+  // The recording brought the scene: the page no longer says there is none.
+  await page.waitForFunction(() => !document.getElementById("execute-status").textContent.includes("no simulated scene"));
   const labels = await page.$$eval("tr.segment", (all) => all.map((r) => r.dataset.label));
   step(`recognised: ${labels.join(" ")}`);
   const press = labels.indexOf("press");

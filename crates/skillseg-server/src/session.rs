@@ -314,9 +314,6 @@ pub struct SessionView {
     pub notice: Option<String>,
     /// The running or last adaptation.
     pub adapt: Option<AdaptStatus>,
-    /// Whether the main demonstration has a simulated scene, so the program can run on the
-    /// simulated robot.
-    pub simulated_scene: bool,
     /// The running or last run on the simulated robot.
     pub execution: Option<ExecutionStatus>,
 }
@@ -334,6 +331,9 @@ pub struct ProgramView {
     pub pending_replace: Option<usize>,
     /// The take being recorded.
     pub live_take: Option<usize>,
+    /// Whether the main demonstration has a simulated scene, so the program can run on the
+    /// simulated robot (here, as a recording that starts makes it so).
+    pub simulated_scene: bool,
     /// Whether the program has changed since it last ran on the simulated robot (`None`: it
     /// has not run).
     pub execution_outdated: Option<bool>,
@@ -412,6 +412,7 @@ impl Session {
             can_redo: !self.undone.is_empty(),
             pending_replace,
             live_take: self.live_take,
+            simulated_scene: self.simulated_scene().is_some(),
             execution_outdated,
         }
     }
@@ -438,7 +439,6 @@ impl Session {
             model: self.model.clone(),
             notice: self.notice.clone(),
             adapt: self.adapt.clone(),
-            simulated_scene: self.simulated_scene().is_some(),
             execution: self.execution.clone(),
         }
     }
