@@ -129,6 +129,28 @@ async fn an_edited_press_force_is_what_the_simulated_robot_presses_with() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_executed_press_follows_its_force_from_light_to_firm() {
+    let directory = scratch("execute-press-sweep");
+    let app = guarded(hub(&directory));
+    let (id, view) = simulated_stamping(&app).await;
+    let press = position_of(&view, "press");
+    for wanted in [3.0, 25.0, 50.0] {
+        let set = json!({"op": "set_parameter", "position": press, "name": "target_force", "value": wanted});
+        let (status, state) = edit(&app, &id, set).await;
+        assert_eq!(status, StatusCode::OK, "{state}");
+        let (status, answer) = execute(&app, &id).await;
+        assert_eq!(status, StatusCode::OK, "{answer}");
+        let outcome = &answer["execution"]["result"]["outcomes"][press];
+        let peak = outcome["achieved_force"].as_f64().unwrap();
+        eprintln!("press set to {wanted} N: executed peak {peak:.2} N");
+        assert!(
+            (peak - wanted).abs() <= 0.15 * wanted,
+            "executed press peaked at {peak} N for {wanted} N"
+        );
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn parameter_edits_and_exchanges_are_checked_undone_and_saved() {
     let directory = scratch("execute-edits");
     let app = guarded(hub(&directory));
