@@ -212,6 +212,16 @@ async fn parameter_edits_and_exchanges_are_checked_undone_and_saved() {
         exported["segments"][press]["parameters"]["specific"]["type"],
         "slide"
     );
+    // The robot slides there, with the normal force extracted for the slide.
+    let (status, answer) = execute(&app, &id).await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    let outcome = &answer["execution"]["result"]["outcomes"][press];
+    eprintln!("the press carried out as a slide: {outcome}");
+    assert_eq!(outcome["skill"], "slide");
+    assert_eq!(
+        outcome["target_force"],
+        parameter(exchanged, "normal_force")["value"]
+    );
 
     // A restart keeps the log; undo brings the press back with its own parameters.
     let app = guarded(hub(&directory));
