@@ -1,6 +1,7 @@
 //! Where samples come from besides a robot driver: recorded files, the built-in simulated
 //! live demonstration, and recordings from elsewhere as they happen (live ROS 2 topics).
 
+use crate::execution::SimulatedScene;
 use crate::routes::MAX_SPEED;
 use crate::runner;
 use crate::runner::TaskObserver;
@@ -10,6 +11,7 @@ use skillseg_core::Sample;
 use skillseg_io::{DemoReader, ReadErrorKind};
 use skillseg_sim::{SimParams, TaskKind};
 use skillseg_tabular::ColumnMap;
+use std::path::Path;
 use std::sync::Arc;
 
 /// A recording to replay into a session.
@@ -21,6 +23,29 @@ pub struct Replay {
     pub samples: Vec<Sample>,
     /// Times real time.
     pub speed: f64,
+    /// The simulated scene the samples were recorded in, so the program can run there (boxed:
+    /// it is large, and most replays have none).
+    pub scene: Option<Box<SimulatedScene>>,
+}
+
+/// The simulated scene a recording was made in, if `skillseg simulate` wrote it (the
+/// `manifest.json` beside `path` has its scene), so that its program can run on the simulated
+/// robot. A manifest that is there but gives no scene is warned about.
+pub fn scene_beside(path: &Path) -> Option<Box<SimulatedScene>> {
+    let manifest = path
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join(skillseg_exec::MANIFEST_FILE);
+    if !manifest.is_file() {
+        return None;
+    }
+    match skillseg_exec::scene_of(path) {
+        Ok((scene, setup)) => Some(Box::new(SimulatedScene { scene, setup })),
+        Err(err) => {
+            eprintln!("warning: cannot run its program on the simulated robot: {err}");
+            None
+        }
+    }
 }
 
 /// Checks a replay speed: positive and at most [`MAX_SPEED`].
@@ -126,6 +151,12 @@ impl SimulationRequest {
             ),
             samples: demo.demonstration.into_parts().1,
             speed,
+            scene: demo.scene.map(|scene| {
+                Box::new(SimulatedScene {
+                    scene,
+                    setup: demo.setup,
+                })
+            }),
         })
     }
 }
@@ -133,6 +164,13 @@ impl SimulationRequest {
 /// Starts replaying `replay` into the session on the async runtime.
 pub fn start_replay(handle: &Arc<SessionHandle>, replay: Replay) -> Result<(), SessionError> {
     let feed = runner::start(handle, replay.source)?;
+    {
+        // The take just claimed; nothing else can claim one while it records.
+        let mut session = handle.lock();
+        if let Some(take) = session.live_take {
+            session.takes[take].scene = replay.scene.map(|scene| *scene);
+        }
+    }
     tokio::spawn(runner::replay(replay.samples, replay.speed, feed));
     Ok(())
 }

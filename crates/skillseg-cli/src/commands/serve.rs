@@ -124,6 +124,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             speed: skillseg_server::sources::check_speed(args.speed).map_err(anyhow::Error::msg)?,
             source: path.display().to_string(),
             samples: crate::data::read_demonstration(path)?.into_parts().1,
+            scene: skillseg_server::sources::scene_beside(path),
         })),
         None if args.ros2.ros2 => Some(ros2_source(&args.ros2)?),
         None => None,
