@@ -1,15 +1,14 @@
 //! The built-in default model: trained on simulated demonstrations of 21 teachers (users 1-24
-//! but the held-out 4-6) and cached, so
-//! that `skillseg demo`, `skillseg segment` and `skillseg.Model.default()` work on a fresh
-//! machine without downloads, and share one cache.
+//! but the held-out 4-6) and cached, so that `skillseg demo`, `skillseg segment` and
+//! `skillseg.Model.default()` work on a fresh machine without downloads, and share one cache.
 
 use crate::{Progress, load_model_file, save_model_file, simulate_users, train};
 use skillseg_recognize::{
     HeldOutSimulation, Lineage, ModelFile, RecognizerModel, RecognizerParams, WeightedTrainingSet,
 };
-use skillseg_report::{
-    DEFAULT_MODEL_SIMULATED_USERS, HELD_OUT_USERS, default_model_training_users,
-};
+/// The simulated users held out from the default model (the same as the report's).
+pub use skillseg_report::HELD_OUT_USERS;
+use skillseg_report::{DEFAULT_MODEL_SIMULATED_USERS, default_model_training_users};
 use skillseg_sim::{SetupFamily, SimParams, TaskKind};
 use std::path::PathBuf;
 
