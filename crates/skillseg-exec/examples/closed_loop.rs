@@ -12,7 +12,8 @@
 //! ```text
 //! cargo run [--release] -p skillseg-exec --example closed_loop [-- --model MODEL.json]
 //! ```
-//! Without `--model`, the built-in default model (trained on users 1-3, cached).
+//! Without `--model`, the built-in default model (trained on 21 simulated teachers, never
+//! users 4-6; cached).
 
 use skillseg_core::{Skill, label_runs};
 use skillseg_exec::{Execution, PRESS_TOLERANCE, check, execute};
