@@ -206,11 +206,14 @@ pub fn execute(
                 end_index: segment.end_index,
                 samples: demonstration.len(),
             })?;
-        let spec = segment
-            .parameters
-            .specific
-            .clone()
-            .or_else(|| skillseg_skills::extract(segment.label, samples));
+        let spec = segment.parameters.specific.clone().or_else(|| {
+            let before = segment.start_index.checked_sub(1);
+            skillseg_skills::extract(
+                segment.label,
+                samples,
+                before.and_then(|i| demonstration.get(i)),
+            )
+        });
         let end_pose = samples.last().map(|s| s.position);
         let start = exec.robot.recorded();
         exec.label = if segment.label == Skill::User {
@@ -353,8 +356,13 @@ impl Goal {
                 };
             }
             Goal::Force { target } => {
-                let samples = &exec.robot.samples()[start..end];
-                let peak = match skillseg_skills::extract(Skill::Press, samples) {
+                let recorded = exec.robot.samples();
+                let reference = start.checked_sub(1).map(|i| &recorded[i]);
+                let peak = match skillseg_skills::extract(
+                    Skill::Press,
+                    &recorded[start..end],
+                    reference,
+                ) {
                     Some(SkillSpec::Press(p)) => p.target_force,
                     _ => 0.0,
                 };

@@ -212,8 +212,11 @@ pub(crate) fn task_segments(
                 scores,
                 novelty,
                 uncertain: novelty.is_some_and(|n| n > 1.0),
-                parameters: skill_parameters(&samples[local.clone()], end)
-                    .with_specific(run.label, &samples[local]),
+                parameters: skill_parameters(&samples[local.clone()], end).with_specific(
+                    run.label,
+                    &samples[local.clone()],
+                    local.start.checked_sub(1).map(|i| &samples[i]),
+                ),
             }
         })
         .collect()

@@ -62,9 +62,16 @@ pub struct SkillParameters {
 }
 
 impl SkillParameters {
-    /// These parameters with those of `label`'s skill type taken from the same samples.
-    pub fn with_specific(mut self, label: Skill, samples: &[Sample]) -> Self {
-        self.specific = skillseg_skills::extract(label, samples);
+    /// These parameters with those of `label`'s skill type taken from the same samples;
+    /// `reference` is the sample just before them, if any, from which contact forces are
+    /// measured ([`skillseg_skills::contact_forces`]).
+    pub fn with_specific(
+        mut self,
+        label: Skill,
+        samples: &[Sample],
+        reference: Option<&Sample>,
+    ) -> Self {
+        self.specific = skillseg_skills::extract(label, samples, reference);
         self
     }
 }
@@ -182,8 +189,11 @@ pub fn task_segments(
                 scores: Vec::new(),
                 novelty: None,
                 uncertain: false,
-                parameters: skill_parameters(&samples[run.range.clone()], end)
-                    .with_specific(run.label, &samples[run.range.clone()]),
+                parameters: skill_parameters(&samples[run.range.clone()], end).with_specific(
+                    run.label,
+                    &samples[run.range.clone()],
+                    run.range.start.checked_sub(1).map(|i| &samples[i]),
+                ),
             }
         })
         .collect()

@@ -8,8 +8,9 @@
 //! Units and frames: seconds since the segment's first sample, metres and unit quaternions
 //! `[w, x, y, z]` of the sensor frame in the robot base frame (as in the CSV), forces in newtons
 //! in the base frame. A contact force is the sensor's force rotated into the base frame minus
-//! the force at the segment's unloaded end (a held object's weight, sensor bias; see
-//! [`contact_forces`]): it points the way the tool pushes. Pure and deterministic; no I/O.
+//! an unloaded reference force (a held object's weight, sensor bias): that of the sample just
+//! before the segment where there is one, else of the segment's unloaded end (see
+//! [`contact_forces`]). It points the way the tool pushes. Pure and deterministic; no I/O.
 
 use serde::{Deserialize, Serialize};
 use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
@@ -157,23 +158,25 @@ impl SkillSpec {
 }
 
 /// The parameters of `skill` from a segment's samples; `None` for `user`, `contact` and an
-/// empty segment. Exchanging a skill type is extracting again with the other skill.
-pub fn extract(skill: Skill, samples: &[Sample]) -> Option<SkillSpec> {
+/// empty segment. `reference` is the sample just before the segment, if any: contact forces
+/// are measured from it (see [`contact_forces`]). Exchanging a skill type is extracting again
+/// with the other skill.
+pub fn extract(skill: Skill, samples: &[Sample], reference: Option<&Sample>) -> Option<SkillSpec> {
     let first = samples.first()?;
     let last = samples.last()?;
     let spec = match skill {
         Skill::Move => SkillSpec::Move(move_params(samples)),
-        Skill::Press => SkillSpec::Press(press_params(samples)),
-        Skill::Slide => SkillSpec::Slide(slide_params(samples)),
+        Skill::Press => SkillSpec::Press(press_params(samples, reference)),
+        Skill::Slide => SkillSpec::Slide(slide_params(samples, reference)),
         Skill::Contour => {
-            let forces = smoothed_magnitudes(&contact_forces(samples));
+            let forces = smoothed_magnitudes(&contact_forces(samples, reference));
             let keep = douglas_peucker(samples, VIA_POINT_TOLERANCE);
             SkillSpec::Contour(ContourParams {
                 path: via_points(samples, &keep),
                 normal_force_profile: keep.iter().map(|&i| forces[i]).collect(),
             })
         }
-        Skill::PegInHole => SkillSpec::PegInHole(peg_params(samples)),
+        Skill::PegInHole => SkillSpec::PegInHole(peg_params(samples, reference)),
         Skill::Pick => SkillSpec::Pick(grasp(first, last.gripper_width)),
         Skill::Place => SkillSpec::Place(grasp(first, first.gripper_width)),
         Skill::OpenGripper => SkillSpec::OpenGripper(GripperParams {
@@ -187,24 +190,32 @@ pub fn extract(skill: Skill, samples: &[Sample]) -> Option<SkillSpec> {
     Some(spec)
 }
 
-/// Contact force of each sample: base-frame force minus the force at the segment's unloaded
-/// end, that is the weight and the bias. A contact segment runs from first to last touch, but
-/// its first sample may already carry the impact of touching down (a sample period after
-/// first touch), so the end whose force lies farther from the segment's mean is taken.
-pub fn contact_forces(samples: &[Sample]) -> Vec<Vector3<f64>> {
+/// Contact force of each sample: base-frame force minus an unloaded one, that is the weight
+/// and the bias. The unloaded force is the `reference` sample's, the one just before the
+/// segment: the free motion that led into the contact. A contact segment runs from first to
+/// last touch, so both its ends may be loaded: its first sample may carry the impact of
+/// touching down, its last one a force not yet released, and measured from either a
+/// demonstrated force comes out too low. Without a reference (a segment at the start of a
+/// recording) the end whose force lies farther from the segment's mean is taken.
+pub fn contact_forces(samples: &[Sample], reference: Option<&Sample>) -> Vec<Vector3<f64>> {
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         return Vec::new();
     };
-    let mean = samples
-        .iter()
-        .map(Sample::force_in_base)
-        .sum::<Vector3<f64>>()
-        / samples.len() as f64;
-    let (first, last) = (first.force_in_base(), last.force_in_base());
-    let baseline = if (last - mean).norm() > (first - mean).norm() {
-        last
-    } else {
-        first
+    let baseline = match reference {
+        Some(reference) => reference.force_in_base(),
+        None => {
+            let mean = samples
+                .iter()
+                .map(Sample::force_in_base)
+                .sum::<Vector3<f64>>()
+                / samples.len() as f64;
+            let (first, last) = (first.force_in_base(), last.force_in_base());
+            if (last - mean).norm() > (first - mean).norm() {
+                last
+            } else {
+                first
+            }
+        }
     };
     samples
         .iter()
@@ -264,8 +275,8 @@ fn move_params(samples: &[Sample]) -> MoveParams {
     }
 }
 
-fn press_params(samples: &[Sample]) -> PressParams {
-    let forces = contact_forces(samples);
+fn press_params(samples: &[Sample], reference: Option<&Sample>) -> PressParams {
+    let forces = contact_forces(samples, reference);
     let magnitudes = smoothed_magnitudes(&forces);
     let (loaded, peak) = loaded(&magnitudes);
     let direction = unit_or(
@@ -286,8 +297,8 @@ fn press_params(samples: &[Sample]) -> PressParams {
     }
 }
 
-fn slide_params(samples: &[Sample]) -> SlideParams {
-    let forces = contact_forces(samples);
+fn slide_params(samples: &[Sample], reference: Option<&Sample>) -> SlideParams {
+    let forces = contact_forces(samples, reference);
     let (loaded, _) = loaded(&smoothed_magnitudes(&forces));
     let mean: Vector3<f64> = loaded.iter().map(|&i| forces[i]).sum();
     // The tool pushes into the surface and along its motion (against friction); what is left
@@ -308,8 +319,8 @@ fn slide_params(samples: &[Sample]) -> SlideParams {
     }
 }
 
-fn peg_params(samples: &[Sample]) -> PegInHoleParams {
-    let forces = contact_forces(samples);
+fn peg_params(samples: &[Sample], reference: Option<&Sample>) -> PegInHoleParams {
+    let forces = contact_forces(samples, reference);
     let (loaded, _) = loaded(&smoothed_magnitudes(&forces));
     let axis = unit_or(loaded.iter().map(|&i| forces[i]).sum(), -Vector3::z());
     let start = samples[0].position;
@@ -435,7 +446,7 @@ mod tests {
             ));
         }
         assert_eq!(douglas_peucker(&samples, 0.001), vec![0, 10, 20]);
-        let Some(SkillSpec::Move(m)) = extract(Skill::Move, &samples) else {
+        let Some(SkillSpec::Move(m)) = extract(Skill::Move, &samples, None) else {
             panic!("a move has move parameters");
         };
         assert_eq!(m.via_points.len(), 3);
@@ -452,7 +463,7 @@ mod tests {
             .enumerate()
             .map(|(i, f)| sample(i as f64 * 0.1, Vector3::new(0.4, 0.1, 0.05), 2.0 + f))
             .collect();
-        let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples) else {
+        let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples, None) else {
             panic!("a press has press parameters");
         };
         // The held weight is the baseline; the peak is a 3-sample mean.
@@ -479,7 +490,7 @@ mod tests {
             .enumerate()
             .map(|(i, f)| sample(i as f64 * 0.1, Vector3::new(0.4, 0.1, 0.05), 2.0 + f))
             .collect();
-        let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples) else {
+        let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples, None) else {
             panic!("a press has press parameters");
         };
         assert!(
@@ -487,6 +498,42 @@ mod tests {
             "{p:?}"
         );
         assert!((p.force_direction[2] + 1.0).abs() < 1e-9, "{p:?}");
+    }
+
+    #[test]
+    fn a_slide_loaded_at_both_ends_is_measured_from_the_free_motion_before_it() {
+        // 1 N of held weight; the slide touches down with an impact and ends before release,
+        // so neither of its ends is unloaded.
+        let weight = 1.0;
+        let profile = [3.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0, 4.0];
+        let samples: Vec<Sample> = profile
+            .iter()
+            .enumerate()
+            .map(|(i, f)| {
+                let position = Vector3::new(0.4 + 0.01 * i as f64, 0.1, 0.05);
+                sample(0.1 * (i + 1) as f64, position, weight + f)
+            })
+            .collect();
+        let before = sample(0.0, Vector3::new(0.4, 0.1, 0.06), weight);
+        let Some(SkillSpec::Slide(measured)) = extract(Skill::Slide, &samples, Some(&before))
+        else {
+            panic!("a slide has slide parameters");
+        };
+        // The mean over the loaded samples (above half the peak): all of them here.
+        let loaded_mean = profile.iter().sum::<f64>() / profile.len() as f64;
+        assert!(
+            (measured.normal_force - loaded_mean).abs() < 1e-9,
+            "{measured:?}"
+        );
+        assert!((measured.normal[2] + 1.0).abs() < 1e-9, "{measured:?}");
+        // Without the reference the touchdown's 3 N is the baseline: under half the force.
+        let Some(SkillSpec::Slide(unreferenced)) = extract(Skill::Slide, &samples, None) else {
+            panic!("a slide has slide parameters");
+        };
+        assert!(
+            unreferenced.normal_force < 0.5 * loaded_mean,
+            "{unreferenced:?}"
+        );
     }
 
     #[test]
@@ -503,7 +550,7 @@ mod tests {
                 sample(t, Vector3::new(0.5 + lateral, 0.0, 0.1 - down), 5.0)
             })
             .collect();
-        let Some(SkillSpec::PegInHole(p)) = extract(Skill::PegInHole, &samples) else {
+        let Some(SkillSpec::PegInHole(p)) = extract(Skill::PegInHole, &samples, None) else {
             panic!("peg parameters");
         };
         assert!((p.depth - 0.01).abs() < 1e-9, "{p:?}");
@@ -513,9 +560,9 @@ mod tests {
     #[test]
     fn user_and_empty_segments_have_no_parameters_and_json_is_tagged() {
         let samples = [sample(0.0, Vector3::zeros(), 0.0)];
-        assert_eq!(extract(Skill::User, &samples), None);
-        assert_eq!(extract(Skill::Move, &[]), None);
-        let spec = extract(Skill::Pick, &samples).unwrap();
+        assert_eq!(extract(Skill::User, &samples, None), None);
+        assert_eq!(extract(Skill::Move, &[], None), None);
+        let spec = extract(Skill::Pick, &samples, None).unwrap();
         let json = serde_json::to_value(&spec).unwrap();
         assert_eq!(json["type"], "pick");
         assert_eq!(json["grasp_width"], 0.04);
