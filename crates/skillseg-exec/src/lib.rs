@@ -207,11 +207,14 @@ pub fn execute(
                 samples: demonstration.len(),
             })?;
         let spec = segment.parameters.specific.clone().or_else(|| {
-            let before = segment.start_index.checked_sub(1);
+            let preceding = program.segments[..index]
+                .iter()
+                .map(|s| (s.label, s.start_index));
+            let reference = skillseg_skills::reference_index(segment.start_index, preceding);
             skillseg_skills::extract(
                 segment.label,
                 samples,
-                before.and_then(|i| demonstration.get(i)),
+                reference.and_then(|i| demonstration.get(i)),
             )
         });
         let end_pose = samples.last().map(|s| s.position);

@@ -32,6 +32,8 @@ pub(crate) struct RegionBuffers {
     /// Buffered samples from the region's start: the region, then the few samples after it
     /// that were buffered when it was cut (the region's end time reads the first of them).
     pub samples: Vec<Sample>,
+    /// The unloaded reference sample of the region's start, if any (see [`task_segments`]).
+    pub before: Option<Sample>,
     pub derived: Vec<DerivedSample>,
     pub contact_levels: Vec<f32>,
     /// Symbolic runs ending inside the region.
@@ -46,6 +48,7 @@ impl RegionBuffers {
     /// Empties every buffer, keeping its capacity.
     pub fn clear(&mut self) {
         self.samples.clear();
+        self.before = None;
         self.derived.clear();
         self.contact_levels.clear();
         self.symbolic.clear();
@@ -129,7 +132,7 @@ impl Combination {
                     &self.model,
                     workspace,
                     stretch,
-                    &buffers.samples,
+                    (&buffers.samples, buffers.before.as_ref()),
                     &combined,
                     Stage::Final,
                 )

@@ -11,9 +11,12 @@ use crate::combination::{Combination, RegionBuffers, Work};
 use crate::combine::{ClassifierScorer, Stretch, combine_region};
 use crate::model::RecognizerModel;
 use crate::pool::free_regions;
-use crate::task::{Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, skill_parameters};
+use crate::task::{
+    Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, preceding, skill_parameters,
+};
 use skillseg_core::{LabelRun, Sample, Skill, label_runs};
 use skillseg_features::{DerivedSample, KinematicsTracker, SamplePeriod, SlidingWindow};
+use skillseg_skills::reference_index;
 use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer};
 use std::collections::VecDeque;
 use std::ops::Range;
@@ -177,12 +180,13 @@ fn reserve_like<T>(spare: &mut Vec<T>, current: &Vec<T>) {
     spare.reserve(current.capacity());
 }
 
-/// Task segments for runs over a stretch, with scores for the classified ones.
+/// Task segments for runs over a stretch, with scores for the classified ones. `before` is
+/// the unloaded reference of the stretch's start, if known ([`reference_index`]).
 pub(crate) fn task_segments(
     model: &RecognizerModel,
     workspace: &mut ClassifierWorkspace,
     stretch: Stretch<'_>,
-    samples: &[Sample],
+    (samples, before): (&[Sample], Option<&Sample>),
     runs: &[LabelRun],
     stage: Stage,
 ) -> Vec<TaskSegment> {
@@ -194,7 +198,8 @@ pub(crate) fn task_segments(
         kind,
     };
     runs.iter()
-        .map(|run| {
+        .enumerate()
+        .map(|(k, run)| {
             let local = run.range.start - stretch.base..run.range.end - stretch.base;
             let end = stretch.time(run.range.end);
             let (scores, novelty) = if run.label.is_gripper() {
@@ -215,7 +220,13 @@ pub(crate) fn task_segments(
                 parameters: skill_parameters(&samples[local.clone()], end).with_specific(
                     run.label,
                     &samples[local.clone()],
-                    local.start.checked_sub(1).map(|i| &samples[i]),
+                    reference_index(run.range.start, preceding(runs, k)).and_then(|i| {
+                        match i.checked_sub(stretch.base) {
+                            Some(local) => samples.get(local),
+                            // Before the stretch: the reference of the stretch's start.
+                            None => before,
+                        }
+                    }),
                 ),
             }
         })
@@ -235,7 +246,7 @@ pub(crate) fn preliminary_segments(
         model,
         workspace,
         stretch,
-        samples,
+        (samples, None),
         std::slice::from_ref(run),
         Stage::Preliminary,
     );
@@ -486,6 +497,9 @@ pub struct OnlineRecognizer {
     /// Absolute index of the first buffered sample: everything before is final.
     base: usize,
     samples: Vec<Sample>,
+    /// The unloaded reference of the next region's start ([`reference_index`]): the last
+    /// sample of the latest final region before the gripper skills it ends with.
+    last_final: Option<Sample>,
     derived: Vec<DerivedSample>,
     contact_levels: Vec<f32>,
     window: Vec<LabelRun>,
@@ -562,6 +576,7 @@ impl OnlineRecognizer {
             window: Vec::new(),
             symbolic: Vec::new(),
             last_end_time: 0.0,
+            last_final: None,
             quiet_since: None,
             open_contact: None,
             preliminary: Vec::new(),
@@ -1072,6 +1087,14 @@ impl OnlineRecognizer {
         buffers
             .contact_levels
             .extend_from_slice(&self.contact_levels[drop..]);
+        // The reference of the next region: the last sample before the gripper skills this
+        // one ends with, or, where they reach back into an earlier region, that one's.
+        buffers.before = self.last_final;
+        let ending = self.symbolic.iter().filter(|run| run.range.end <= end);
+        let reference = reference_index(end, ending.map(|run| (run.label, run.range.start)));
+        if let Some(i) = reference.and_then(|i| i.checked_sub(self.base)) {
+            self.last_final = Some(self.samples[i]);
+        }
         std::mem::swap(&mut buffers.samples, &mut self.samples);
         std::mem::swap(&mut buffers.derived, &mut self.derived);
         std::mem::swap(&mut buffers.contact_levels, &mut self.contact_levels);

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 use skillseg_core::{LabelRun, Sample, Skill};
 pub use skillseg_skills::SkillSpec;
+use skillseg_skills::reference_index;
 
 /// Version of the task JSON; bumped on any incompatible change. Version 2 added the per-skill
 /// parameters (`parameters.specific`); version-1 files read as programs without them.
@@ -167,6 +168,14 @@ pub fn skill_parameters(samples: &[Sample], end_time: f64) -> SkillParameters {
     }
 }
 
+/// The label and start index of the runs before run `k`, for [`reference_index`].
+pub(crate) fn preceding(
+    runs: &[LabelRun],
+    k: usize,
+) -> impl DoubleEndedIterator<Item = (Skill, usize)> + '_ {
+    runs[..k].iter().map(|run| (run.label, run.range.start))
+}
+
 /// Builds task segments for runs over `samples`; `end_time` closes the last run.
 pub fn task_segments(
     runs: &[LabelRun],
@@ -175,7 +184,8 @@ pub fn task_segments(
     stage: Stage,
 ) -> Vec<TaskSegment> {
     runs.iter()
-        .map(|run| {
+        .enumerate()
+        .map(|(k, run)| {
             let end = samples
                 .get(run.range.end)
                 .map_or(end_time, |sample| sample.time);
@@ -192,7 +202,7 @@ pub fn task_segments(
                 parameters: skill_parameters(&samples[run.range.clone()], end).with_specific(
                     run.label,
                     &samples[run.range.clone()],
-                    run.range.start.checked_sub(1).map(|i| &samples[i]),
+                    reference_index(run.range.start, preceding(runs, k)).map(|i| &samples[i]),
                 ),
             }
         })

@@ -158,8 +158,8 @@ impl SkillSpec {
 }
 
 /// The parameters of `skill` from a segment's samples; `None` for `user`, `contact` and an
-/// empty segment. `reference` is the sample just before the segment, if any: contact forces
-/// are measured from it (see [`contact_forces`]). Exchanging a skill type is extracting again
+/// empty segment. `reference` is the unloaded sample before the segment, if any (see
+/// [`reference_index`]): contact forces are measured from it ([`contact_forces`]). Exchanging a skill type is extracting again
 /// with the other skill.
 pub fn extract(skill: Skill, samples: &[Sample], reference: Option<&Sample>) -> Option<SkillSpec> {
     let first = samples.first()?;
@@ -190,9 +190,29 @@ pub fn extract(skill: Skill, samples: &[Sample], reference: Option<&Sample>) -> 
     Some(spec)
 }
 
+/// Index of the sample a segment starting at sample `start` measures its contact forces from
+/// (the `reference` of [`extract`]): the one just before it, or, where gripper skills lead
+/// into it, the one before them. A gripper may close onto a part while pushing it down, so the
+/// sample before a press that follows the closing is already loaded; the free motion before
+/// the closing is not. `preceding` are the label and start index of the segments before it,
+/// in recording order and contiguous; `None` at a recording's start.
+pub fn reference_index(
+    start: usize,
+    preceding: impl DoubleEndedIterator<Item = (Skill, usize)>,
+) -> Option<usize> {
+    let mut first = start;
+    for (label, begin) in preceding.rev() {
+        if !label.is_gripper() {
+            break;
+        }
+        first = begin;
+    }
+    first.checked_sub(1)
+}
+
 /// Contact force of each sample: base-frame force minus an unloaded one, that is the weight
-/// and the bias. The unloaded force is the `reference` sample's, the one just before the
-/// segment: the free motion that led into the contact. A contact segment runs from first to
+/// and the bias. The unloaded force is the `reference` sample's ([`reference_index`]): the
+/// free motion that led into the contact. A contact segment runs from first to
 /// last touch, so both its ends may be loaded: its first sample may carry the impact of
 /// touching down, its last one a force not yet released, and measured from either a
 /// demonstrated force comes out too low. Without a reference (a segment at the start of a
@@ -534,6 +554,25 @@ mod tests {
             unreferenced.normal_force < 0.5 * loaded_mean,
             "{unreferenced:?}"
         );
+    }
+
+    #[test]
+    fn the_reference_skips_back_over_the_gripper_skills_leading_into_a_segment() {
+        let runs = [
+            (Skill::Move, 0),
+            (Skill::Slide, 10),
+            (Skill::CloseGripper, 20),
+            (Skill::Pick, 25),
+        ];
+        // A press after closing and picking: the slide's last sample, before the gripper.
+        assert_eq!(reference_index(30, runs.into_iter()), Some(19));
+        // A segment after a contact skill: the sample just before it.
+        assert_eq!(reference_index(20, runs[..2].iter().copied()), Some(19));
+        assert_eq!(reference_index(10, runs[..1].iter().copied()), Some(9));
+        // Gripper skills back to the recording's start leave no reference.
+        let from_start = [(Skill::CloseGripper, 0)];
+        assert_eq!(reference_index(5, from_start.into_iter()), None);
+        assert_eq!(reference_index(0, std::iter::empty()), None);
     }
 
     #[test]
