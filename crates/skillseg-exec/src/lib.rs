@@ -256,7 +256,7 @@ pub fn execute(
             }
             Some(SkillSpec::CloseGripper(_)) => {
                 let object = exec.robot.close_gripper();
-                exec.wait_gripper();
+                exec.close_along(samples);
                 Goal::Grasp(object).empty()
             }
         }
@@ -699,6 +699,38 @@ impl Executor {
 
     /// Holds the set point until the gripper has moved and reported (at most
     /// [`GRIPPER_TIMEOUT`]).
+    /// Waits for the closing fingers while the tool moves as it did in the demonstration
+    /// (`demonstrated`, offsets from its first sample, at its pace) until it touches: a
+    /// teacher may close the gripper while lowering it onto the part, and a press that follows
+    /// starts there; left for the press's approach, that descent re-recognises as a move.
+    fn close_along(&mut self, demonstrated: &[Sample]) {
+        let Some(first) = demonstrated.first() else {
+            return self.wait_gripper();
+        };
+        let (p, q) = self.robot.target();
+        let baseline = self.force();
+        let dt = self.robot.dt();
+        let (mut offset, mut touched, mut moved) = (Vector3::zeros(), false, false);
+        let duration = demonstrated.last().map_or(0.0, |s| s.time - first.time);
+        for k in 1..=self.steps(GRIPPER_TIMEOUT.max(duration)) {
+            let state = self.robot.gripper_state();
+            moved |= state == GripperState::Moving;
+            let t = k as f64 * dt;
+            if moved && state != GripperState::Moving && t >= duration {
+                break;
+            }
+            touched |= (self.force() - baseline).norm() > CONTACT_FORCE;
+            if !touched {
+                let at = demonstrated
+                    .iter()
+                    .find(|s| s.time - first.time >= t)
+                    .unwrap_or(&demonstrated[demonstrated.len() - 1]);
+                offset = at.position - first.position;
+            }
+            self.step(p + offset, q);
+        }
+    }
+
     fn wait_gripper(&mut self) {
         let (p, q) = self.robot.target();
         let mut moved = false;
