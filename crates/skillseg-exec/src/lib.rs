@@ -206,11 +206,17 @@ pub fn execute(
                 end_index: segment.end_index,
                 samples: demonstration.len(),
             })?;
-        let spec = segment
-            .parameters
-            .specific
-            .clone()
-            .or_else(|| skillseg_skills::extract(segment.label, samples));
+        let spec = segment.parameters.specific.clone().or_else(|| {
+            let preceding = program.segments[..index]
+                .iter()
+                .map(|s| (s.label, s.start_index));
+            let reference = skillseg_skills::reference_index(segment.start_index, preceding);
+            skillseg_skills::extract(
+                segment.label,
+                samples,
+                reference.and_then(|i| demonstration.get(i)),
+            )
+        });
         let end_pose = samples.last().map(|s| s.position);
         let start = exec.robot.recorded();
         exec.label = if segment.label == Skill::User {
@@ -250,7 +256,7 @@ pub fn execute(
             }
             Some(SkillSpec::CloseGripper(_)) => {
                 let object = exec.robot.close_gripper();
-                exec.wait_gripper();
+                exec.close_along(samples);
                 Goal::Grasp(object).empty()
             }
         }
@@ -353,8 +359,13 @@ impl Goal {
                 };
             }
             Goal::Force { target } => {
-                let samples = &exec.robot.samples()[start..end];
-                let peak = match skillseg_skills::extract(Skill::Press, samples) {
+                let recorded = exec.robot.samples();
+                let reference = start.checked_sub(1).map(|i| &recorded[i]);
+                let peak = match skillseg_skills::extract(
+                    Skill::Press,
+                    &recorded[start..end],
+                    reference,
+                ) {
                     Some(SkillSpec::Press(p)) => p.target_force,
                     _ => 0.0,
                 };
@@ -688,6 +699,38 @@ impl Executor {
 
     /// Holds the set point until the gripper has moved and reported (at most
     /// [`GRIPPER_TIMEOUT`]).
+    /// Waits for the closing fingers while the tool moves as it did in the demonstration
+    /// (`demonstrated`, offsets from its first sample, at its pace) until it touches: a
+    /// teacher may close the gripper while lowering it onto the part, and a press that follows
+    /// starts there; left for the press's approach, that descent re-recognises as a move.
+    fn close_along(&mut self, demonstrated: &[Sample]) {
+        let Some(first) = demonstrated.first() else {
+            return self.wait_gripper();
+        };
+        let (p, q) = self.robot.target();
+        let baseline = self.force();
+        let dt = self.robot.dt();
+        let (mut offset, mut touched, mut moved) = (Vector3::zeros(), false, false);
+        let duration = demonstrated.last().map_or(0.0, |s| s.time - first.time);
+        for k in 1..=self.steps(GRIPPER_TIMEOUT.max(duration)) {
+            let state = self.robot.gripper_state();
+            moved |= state == GripperState::Moving;
+            let t = k as f64 * dt;
+            if moved && state != GripperState::Moving && t >= duration {
+                break;
+            }
+            touched |= (self.force() - baseline).norm() > CONTACT_FORCE;
+            if !touched {
+                let at = demonstrated
+                    .iter()
+                    .find(|s| s.time - first.time >= t)
+                    .unwrap_or(&demonstrated[demonstrated.len() - 1]);
+                offset = at.position - first.position;
+            }
+            self.step(p + offset, q);
+        }
+    }
+
     fn wait_gripper(&mut self) {
         let (p, q) = self.robot.target();
         let mut moved = false;

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 use skillseg_core::{LabelRun, Sample, Skill};
 pub use skillseg_skills::SkillSpec;
+use skillseg_skills::reference_index;
 
 /// Version of the task JSON; bumped on any incompatible change. Version 2 added the per-skill
 /// parameters (`parameters.specific`); version-1 files read as programs without them.
@@ -62,9 +63,16 @@ pub struct SkillParameters {
 }
 
 impl SkillParameters {
-    /// These parameters with those of `label`'s skill type taken from the same samples.
-    pub fn with_specific(mut self, label: Skill, samples: &[Sample]) -> Self {
-        self.specific = skillseg_skills::extract(label, samples);
+    /// These parameters with those of `label`'s skill type taken from the same samples;
+    /// `reference` is the sample just before them, if any, from which contact forces are
+    /// measured ([`skillseg_skills::contact_forces`]).
+    pub fn with_specific(
+        mut self,
+        label: Skill,
+        samples: &[Sample],
+        reference: Option<&Sample>,
+    ) -> Self {
+        self.specific = skillseg_skills::extract(label, samples, reference);
         self
     }
 }
@@ -160,6 +168,14 @@ pub fn skill_parameters(samples: &[Sample], end_time: f64) -> SkillParameters {
     }
 }
 
+/// The label and start index of the runs before run `k`, for [`reference_index`].
+pub(crate) fn preceding(
+    runs: &[LabelRun],
+    k: usize,
+) -> impl DoubleEndedIterator<Item = (Skill, usize)> + '_ {
+    runs[..k].iter().map(|run| (run.label, run.range.start))
+}
+
 /// Builds task segments for runs over `samples`; `end_time` closes the last run.
 pub fn task_segments(
     runs: &[LabelRun],
@@ -168,7 +184,8 @@ pub fn task_segments(
     stage: Stage,
 ) -> Vec<TaskSegment> {
     runs.iter()
-        .map(|run| {
+        .enumerate()
+        .map(|(k, run)| {
             let end = samples
                 .get(run.range.end)
                 .map_or(end_time, |sample| sample.time);
@@ -182,8 +199,11 @@ pub fn task_segments(
                 scores: Vec::new(),
                 novelty: None,
                 uncertain: false,
-                parameters: skill_parameters(&samples[run.range.clone()], end)
-                    .with_specific(run.label, &samples[run.range.clone()]),
+                parameters: skill_parameters(&samples[run.range.clone()], end).with_specific(
+                    run.label,
+                    &samples[run.range.clone()],
+                    reference_index(run.range.start, preceding(runs, k)).map(|i| &samples[i]),
+                ),
             }
         })
         .collect()
