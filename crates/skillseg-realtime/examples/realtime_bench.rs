@@ -1,26 +1,43 @@
 //! Push latency of a long session at 1 kHz, printed as figures (not a timed test): every push
 //! of an hour (by default) of simulated stamping and assembly demonstrations back to back,
 //! through [`RealtimeRecognizer`] (region combination on the worker thread) and, for
-//! comparison, through the ordinary [`OnlineRecognizer`], which combines inside `push`.
+//! comparison, through the ordinary [`OnlineRecognizer`], which combines inside `push` (that
+//! reference run always pushes back to back under the normal policy; the options below are for
+//! the real-time runs).
 //!
 //! For each run it prints:
 //! * the push latency (p50, p99, p99.9, p99.99, max; pushes over 50 and 200 µs), over all
 //!   pushes and over those during which the operating system did not switch the thread out
 //!   (getrusage), so that other processes' share of this machine can be told from ours;
-//! * the pushes that took over 100 µs of processor time, by what they reported, and the
-//!   longest ones (processor time is the thread's own work);
+//! * the same by what a push did: `quiet` (nothing but the symbolic recogniser and the
+//!   kinematics), `grid step` (the sliding window and its SVM, every 20th sample at 1 kHz),
+//!   `event` (a contact or a gripper skill starts), `hand-out` (a region cut, or a finished
+//!   run copied out, and handed over) and `drain` (results taken back: `Finalized`,
+//!   `Preliminary`), with the processor time of the slowest;
 //! * the delay from a gripper skill's end to the push that cuts its region (stream time), and
 //!   from that push to the one that reports its `Finalized` (wall clock and pushes; the
-//!   samples are pushed as fast as possible, or at 1 kHz with `--paced`);
-//! * the allocations on the pushing thread after one warm-up pass, and the load average.
+//!   samples are pushed as fast as possible, at 1 kHz with `--paced`, or at `--speed X` times
+//!   that, e.g. 20 kHz for `--speed 20`, which gives the worker time to keep up as in a real
+//!   loop while an hour takes 3 minutes);
+//! * the allocations and frees on the pushing thread after one warm-up pass, and the load
+//!   average.
 //!
 //! Timings on a shared machine vary, so the real-time recogniser runs `--runs` times (3) and
 //! the run with the smallest max is printed again at the end. Every run's final segments are
 //! checked against the ordinary recogniser's.
 //!
 //! ```sh
-//! nice -n -5 cargo run --release -p skillseg-realtime --example realtime_bench -- [--hours 1] [--runs 3]
+//! cargo run --release -p skillseg-realtime --example realtime_bench -- [--hours 1] [--runs 3] \
+//!     [--paced | --speed X] [--mlock] [--fifo PRIORITY] [--cpu N]
 //! ```
+//!
+//! * `--mlock`: `mlockall` (every page resident, as a real-time process would have it; needs
+//!   `CAP_IPC_LOCK` or a large enough `ulimit -l`);
+//! * `--fifo PRIORITY`: the pushing thread under `SCHED_FIFO` at that priority (1-99; needs
+//!   root or `CAP_SYS_NICE`, or an `rtprio` limit). The recogniser's worker demotes itself to
+//!   the time-sharing batch policy. Pushing back to back, the thread then keeps one core busy for the run
+//!   (the kernel's real-time throttling leaves others 5 %); `--paced` and `--speed` do not;
+//! * `--cpu N`: pins the pushing thread to processor N (the worker may run anywhere).
 
 #[path = "../../skillseg-recognize/tests/common/mod.rs"]
 mod common;
@@ -38,8 +55,10 @@ use std::time::{Duration, Instant};
 const RATE_HZ: f64 = 1000.0;
 
 thread_local! {
-    /// Allocations made by this thread: the pushing thread's, not the worker's.
+    /// Allocations (and reallocations) and frees made by this thread: the pushing thread's,
+    /// not the worker's.
     static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+    static FREES: Cell<usize> = const { Cell::new(0) };
 }
 
 struct CountingAllocator;
@@ -51,6 +70,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
     }
 
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        FREES.with(|count| count.set(count.get() + 1));
         unsafe { System.dealloc(ptr, layout) }
     }
 
@@ -63,8 +83,9 @@ unsafe impl GlobalAlloc for CountingAllocator {
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
+/// Calls into the allocator by this thread so far: allocations and frees.
+fn allocator_calls() -> (usize, usize) {
+    (ALLOCATIONS.with(Cell::get), FREES.with(Cell::get))
 }
 
 /// The 1, 5 and 15 minute load averages.
@@ -93,8 +114,6 @@ impl Recognizer {
         }
     }
 
-    /// The last final segment, if it is a gripper skill (which then closes the region just
-    /// reported final).
     fn reserve(&mut self, samples: usize) {
         match self {
             Recognizer::Realtime(r) => r.reserve(samples),
@@ -109,6 +128,8 @@ impl Recognizer {
         }
     }
 
+    /// The last final segment, if it is a gripper skill (which then closes the region just
+    /// reported final).
     fn last_gripper(&self) -> Option<&TaskSegment> {
         let finalized = match self {
             Recognizer::Realtime(r) => r.finalized(),
@@ -154,6 +175,9 @@ fn thread_cpu_us() -> f64 {
     now.tv_sec as f64 * 1e6 + now.tv_nsec as f64 / 1e3
 }
 
+/// What a push did, by its costliest part (see the module docs).
+const KINDS: [&str; 5] = ["quiet", "grid step", "event", "hand-out", "drain"];
+
 /// What one run measured.
 struct Run {
     /// Push latencies, µs, sorted: every push, and those the operating system did not take
@@ -163,52 +187,54 @@ struct Run {
     undisturbed: Vec<f64>,
     preempted: usize,
     blocked: usize,
+    /// Latencies by [`KINDS`], sorted, and each kind's largest processor time, µs.
+    by_kind: [Vec<f64>; KINDS.len()],
+    max_cpu: [f64; KINDS.len()],
     /// Wall-clock ms from the push that cut a region closed by a gripper skill to the push
     /// that reports its `Finalized`, and the same in pushes.
     final_ms: Vec<f64>,
     final_pushes: Vec<f64>,
     /// Stream seconds from a region's closing gripper skill's end to its cut.
     gripper_to_cut_s: Vec<f64>,
-    /// Allocations on the pushing thread after the warm-up pass.
-    quiet_pushes: usize,
-    quiet_allocations: usize,
-    event_pushes: usize,
-    event_allocations: usize,
+    /// Pushes after the warm-up pass, and the allocations and frees in them.
+    counted_pushes: usize,
+    allocations: usize,
+    frees: usize,
     segments: Vec<TaskSegment>,
-    /// Pushes over [`SLOW_US`] of processor time, by [`event_kind`].
-    slow: [usize; EVENT_KINDS.len()],
-    /// The pushes that took the most processor time: wall µs, processor µs, [`event_kind`].
-    slowest: Vec<(f64, f64, usize)>,
     load_before: String,
     load_after: String,
 }
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
     sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
 /// Pushes `total` samples of `pieces` back to back (shifted to one time line), as fast as
-/// possible or, with `paced`, at the rate the samples were recorded at. `warm_up` samples go
-/// by before allocations are counted.
+/// possible or, with `speed`, at that many times the rate the samples were recorded at. `warm_up` samples go
+/// by before allocations are counted. `on_grid` says whether the recogniser's kinematics put
+/// a sample on the feature grid.
 fn run(
     mut recognizer: Recognizer,
+    on_grid: &mut dyn FnMut(&Sample) -> bool,
     pieces: &[Vec<Sample>],
     total: usize,
     warm_up: usize,
-    paced: bool,
+    speed: Option<f64>,
 ) -> Run {
     let load_before = load();
     let mut latencies = Vec::with_capacity(total);
     let mut undisturbed = Vec::with_capacity(total);
+    let mut by_kind: [Vec<f64>; KINDS.len()] = Default::default();
+    let mut max_cpu = [0.0; KINDS.len()];
     let (mut preempted, mut blocked) = (0, 0);
     // When each push began, s after the session's start.
     let mut push_started = Vec::with_capacity(total);
     let (mut final_ms, mut final_pushes, mut gripper_to_cut_s) =
         (Vec::new(), Vec::new(), Vec::new());
-    let (mut quiet_pushes, mut quiet_allocations) = (0, 0);
-    let (mut event_pushes, mut event_allocations) = (0, 0);
-    let mut slow = [0; EVENT_KINDS.len()];
-    let mut slowest = Vec::new();
+    let (mut counted_pushes, mut allocations, mut frees) = (0, 0, 0);
     let mut segments = Vec::new();
     let mut offset = 0.0;
     let mut pushed = 0;
@@ -224,124 +250,105 @@ fn run(
                     time: sample.time - start + offset,
                     ..*sample
                 };
-                if paced {
-                    let due = Duration::from_secs_f64(pushed as f64 / RATE_HZ);
+                let on_grid = on_grid(&shifted);
+                if let Some(speed) = speed {
+                    let due = Duration::from_secs_f64(pushed as f64 / (speed * RATE_HZ));
                     if let Some(wait) = due.checked_sub(session_start.elapsed()) {
                         std::thread::sleep(wait);
                     }
                 }
                 push_started.push(session_start.elapsed().as_secs_f64());
+                let combining = recognizer.combining();
                 let (involuntary, voluntary) = context_switches();
-                let allocated = allocations();
+                let (allocated, freed) = allocator_calls();
                 let cpu = thread_cpu_us();
                 let began = Instant::now();
                 let events = recognizer.push(&shifted);
                 let took = began.elapsed().as_secs_f64() * 1e6;
-                let allocated = allocations() - allocated;
-                let reported = !events.is_empty();
+                let cpu = thread_cpu_us() - cpu;
+                let (allocated_after, freed_after) = allocator_calls();
+                let switches = context_switches();
                 let finals = events
                     .iter()
                     .filter(|event| matches!(event, OnlineEvent::Finalized { .. }))
                     .count();
-                let kind = events.iter().map(event_kind).max().unwrap_or(0);
-                // A push reporting nothing while combinations are out (the worker busy).
-                let kind = if kind == 0 && recognizer.combining() > 0 {
-                    EVENT_KINDS.len() - 1
+                let drained = events.iter().any(|event| {
+                    matches!(
+                        event,
+                        OnlineEvent::Finalized { .. } | OnlineEvent::Preliminary { .. }
+                    )
+                });
+                let reported = !events.is_empty();
+                let kind = if drained {
+                    4
+                } else if recognizer.combining() > combining {
+                    3
+                } else if reported {
+                    2
                 } else {
-                    kind
+                    usize::from(on_grid)
                 };
-                let switches = context_switches();
-                let cpu = thread_cpu_us() - cpu;
                 latencies.push(took);
-                // Processor time is this thread's work, whatever else the machine ran.
-                if cpu > SLOW_US {
-                    slow[kind] += 1;
-                    slowest.push((took, cpu, kind));
-                }
+                by_kind[kind].push(took);
+                max_cpu[kind] = f64::max(max_cpu[kind], cpu);
                 match (switches.0 > involuntary, switches.1 > voluntary) {
                     (false, false) => undisturbed.push(took),
                     (true, _) => preempted += 1,
                     (false, true) => blocked += 1,
                 }
                 if pushed >= warm_up {
-                    if reported {
-                        event_pushes += 1;
-                        event_allocations += allocated;
-                    } else {
-                        quiet_pushes += 1;
-                        quiet_allocations += allocated;
-                    }
+                    counted_pushes += 1;
+                    allocations += allocated_after - allocated;
+                    frees += freed_after - freed;
                 }
                 // A region closed by a gripper skill ends with it; the symbolic recogniser
                 // confirms the gripper skill, and the region is cut, at the push of the
                 // sample after it (`gripper skill end -> cut`, stream time, measured on the
                 // inline recogniser, which reports it there), so the delay to `Finalized`
                 // counts from that push.
-                if finals > 0
-                    && let Some(gripper) = recognizer.last_gripper()
-                {
-                    if matches!(recognizer, Recognizer::Inline(_)) {
-                        gripper_to_cut_s.push(shifted.time - gripper.end);
+                if finals > 0 {
+                    if let Some(gripper) = recognizer.last_gripper() {
+                        if matches!(recognizer, Recognizer::Inline(_)) {
+                            gripper_to_cut_s.push(shifted.time - gripper.end);
+                        }
+                        let cut = gripper.end_index.min(pushed);
+                        final_pushes.push((pushed - cut) as f64);
+                        final_ms.push(
+                            (session_start.elapsed().as_secs_f64() - push_started[cut]) * 1e3,
+                        );
                     }
-                    let cut = gripper.end_index.min(pushed);
-                    final_pushes.push((pushed - cut) as f64);
-                    final_ms
-                        .push((session_start.elapsed().as_secs_f64() - push_started[cut]) * 1e3);
+                    // A live session hands final segments on as they come (outside the
+                    // timed push; the vector is freed here, not in a push).
+                    segments.extend(recognizer.take_finalized());
                 }
                 pushed += 1;
             }
             offset += piece.last().unwrap().time - start + 1.0 / RATE_HZ;
-            // A live session hands final segments on and does not keep them.
-            segments.extend(recognizer.take_finalized());
         }
     }
     recognizer.finish();
     segments.extend(recognizer.take_finalized());
     latencies.sort_by(f64::total_cmp);
     undisturbed.sort_by(f64::total_cmp);
-    slowest.sort_by(|a: &(f64, f64, usize), b| b.1.total_cmp(&a.1));
-    slowest.truncate(8);
+    for latencies in &mut by_kind {
+        latencies.sort_by(f64::total_cmp);
+    }
     Run {
         latencies,
         undisturbed,
         preempted,
         blocked,
+        by_kind,
+        max_cpu,
         final_ms,
         final_pushes,
         gripper_to_cut_s,
-        quiet_pushes,
-        quiet_allocations,
-        event_pushes,
-        event_allocations,
+        counted_pushes,
+        allocations,
+        frees,
         segments,
-        slow,
-        slowest,
         load_before,
         load_after: load(),
-    }
-}
-
-/// Pushes that took more processor time than this, µs, are counted by what they reported.
-const SLOW_US: f64 = 100.0;
-
-/// What a push reported, by the event that costs the most.
-const EVENT_KINDS: [&str; 7] = [
-    "nothing",
-    "dropout/rejected",
-    "gripper moving",
-    "predicting",
-    "preliminary",
-    "finalized",
-    "nothing, with combinations out",
-];
-
-fn event_kind(event: &OnlineEvent) -> usize {
-    match event {
-        OnlineEvent::Rejected { .. } | OnlineEvent::Dropout { .. } => 1,
-        OnlineEvent::GripperMoving { .. } => 2,
-        OnlineEvent::Predicting { .. } => 3,
-        OnlineEvent::Preliminary { .. } => 4,
-        OnlineEvent::Finalized { .. } => 5,
     }
 }
 
@@ -355,7 +362,7 @@ fn latency_line(l: &[f64]) -> String {
         percentile(l, 0.99),
         percentile(l, 0.999),
         percentile(l, 0.9999),
-        l.last().unwrap(),
+        l.last().copied().unwrap_or(f64::NAN),
         over(50.0),
         over(200.0),
     )
@@ -365,41 +372,19 @@ fn print(name: &str, run: &Run) {
     let max_of = |values: &[f64]| values.iter().copied().fold(0.0, f64::max);
     let mean_of = |values: &[f64]| values.iter().sum::<f64>() / values.len().max(1) as f64;
     println!("{name} (load {} -> {}):", run.load_before, run.load_after);
-    println!("    all        {}", latency_line(&run.latencies));
+    println!("    all         {}", latency_line(&run.latencies));
     println!(
         "    undisturbed {} ({} pushes preempted by the OS, {} waited)",
         latency_line(&run.undisturbed),
         run.preempted,
         run.blocked
     );
-    let slow: Vec<String> = EVENT_KINDS
-        .iter()
-        .zip(run.slow)
-        .filter(|(_, count)| *count > 0)
-        .map(|(kind, count)| format!("{count} reporting {kind}"))
-        .collect();
-    println!(
-        "    pushes over {SLOW_US} µs of processor time: {}",
-        if slow.is_empty() {
-            "none".into()
-        } else {
-            slow.join(", ")
-        },
-    );
-    let slowest: Vec<String> = run
-        .slowest
-        .iter()
-        .map(|(wall, cpu, kind)| {
-            format!(
-                "{wall:.0} ({cpu:.0} on the processor, {})",
-                EVENT_KINDS[*kind]
-            )
-        })
-        .collect();
-    println!(
-        "    most processor time in a push, µs: {}",
-        slowest.join(", ")
-    );
+    for ((kind, latencies), cpu) in KINDS.iter().zip(&run.by_kind).zip(run.max_cpu) {
+        println!(
+            "    {kind:<11} {}; most processor time {cpu:.0} µs",
+            latency_line(latencies)
+        );
+    }
     println!(
         "    {} regions final: gripper skill end -> cut mean {:.1} / max {:.1} ms of stream time; \
          cut -> Finalized mean {:.2} / max {:.2} ms wall clock, mean {:.1} / max {:.0} pushes",
@@ -412,27 +397,74 @@ fn print(name: &str, run: &Run) {
         max_of(&run.final_pushes),
     );
     println!(
-        "    allocations on the pushing thread after warm-up: {} in {} pushes without events, {} in {} pushes with events",
-        run.quiet_allocations, run.quiet_pushes, run.event_allocations, run.event_pushes
+        "    on the pushing thread after warm-up: {} allocations and {} frees in {} pushes",
+        run.allocations, run.frees, run.counted_pushes
     );
+}
+
+/// Puts the calling thread under `SCHED_FIFO` at `priority`; says why not if it cannot.
+fn set_fifo(priority: i32) -> Result<(), std::io::Error> {
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: a plain system call on the calling thread with a valid argument.
+    match unsafe { libc::pthread_setschedparam(libc::pthread_self(), libc::SCHED_FIFO, &param) } {
+        0 => Ok(()),
+        code => Err(std::io::Error::from_raw_os_error(code)),
+    }
+}
+
+/// Pins the calling thread to processor `cpu`.
+fn pin(cpu: usize) -> Result<(), std::io::Error> {
+    // SAFETY: an all-zero cpu_set_t is the empty set; CPU_SET and sched_setaffinity get
+    // valid pointers.
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0 {
+            Ok(())
+        } else {
+            Err(std::io::Error::last_os_error())
+        }
+    }
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let option = |name: &str, default: f64| {
+    let option = |name: &str| {
         args.iter()
             .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(default)
+            .map(|i| args.get(i + 1).and_then(|v| v.parse::<f64>().ok()))
     };
-    let hours = option("--hours", 1.0);
-    let runs = option("--runs", 3.0) as usize;
-    let paced = args.iter().any(|a| a == "--paced");
-    // As a real-time process would (libfranka asks for it too): every page resident from its
-    // allocation on, so that the first touch of a reserved buffer is no page fault in a push.
-    // SAFETY: mlockall has no memory-safety preconditions.
-    let locked = unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0;
+    let number = |name: &str, default: f64| match option(name) {
+        None => default,
+        Some(Some(value)) => value,
+        Some(None) => {
+            eprintln!("realtime_bench: {name} takes a number");
+            std::process::exit(2);
+        }
+    };
+    let hours = number("--hours", 1.0);
+    let runs = number("--runs", 3.0) as usize;
+    // Samples pushed at this many times their rate (`--paced`: 1), or back to back.
+    let speed = if args.iter().any(|a| a == "--paced") {
+        Some(1.0)
+    } else {
+        option("--speed").map(|_| number("--speed", 1.0))
+    };
+    let mut setup = Vec::new();
+    if args.iter().any(|a| a == "--mlock") {
+        // Every page resident from its allocation on, so that no push page-faults.
+        // SAFETY: mlockall has no memory-safety preconditions.
+        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+            setup.push("memory locked (mlockall)".to_string());
+        } else {
+            setup.push(format!(
+                "mlockall refused: {}",
+                std::io::Error::last_os_error()
+            ));
+        }
+    }
 
     let started = Instant::now();
     // Trained as bench_recognizer's: every task kind of three simulated teachers at 50 Hz.
@@ -453,43 +485,79 @@ fn main() {
     let total = (hours * 3600.0 * RATE_HZ) as usize;
     println!(
         "model trained in {:.1} s (window SVM {} SVs, segment SVM {} SVs); streaming {hours} h at \
-         {RATE_HZ} Hz from {} simulated stamping and assembly demonstrations repeated; {} cores; \
-         memory {}",
+         {RATE_HZ} Hz from {} simulated stamping and assembly demonstrations repeated{}; {} cores; {}",
         started.elapsed().as_secs_f64(),
         model.window.support_vectors(),
         model.segment.support_vectors(),
         pieces.len(),
+        match speed {
+            Some(speed) => format!(", paced at {speed}x"),
+            None => " back to back".into(),
+        },
         std::thread::available_parallelism().map_or(0, usize::from),
-        if locked {
-            "locked (mlockall)"
+        if setup.is_empty() {
+            "no mlockall".to_string()
         } else {
-            "not locked (mlockall refused)"
+            setup.join(", ")
         },
     );
 
     // One pass through the demonstrations grows every buffer to its longest region.
     let warm_up: usize = pieces.iter().map(Vec::len).sum();
-    let measure = |mut recognizer: Recognizer| {
+    let measure = |mut recognizer: Recognizer, speed: Option<f64>| {
         // Regions of up to a minute (the forced cut's horizon) never grow a buffer in a push.
         recognizer.reserve((60.0 * RATE_HZ) as usize);
-        run(recognizer, &pieces, total, warm_up, paced)
+        // The recogniser's own grid, followed on a copy of its kinematics.
+        let mut kinematics = model.params.kinematics();
+        let mut on_grid = |sample: &Sample| kinematics.push(sample).on_grid;
+        run(recognizer, &mut on_grid, &pieces, total, warm_up, speed)
     };
-    let inline = measure(Recognizer::Inline(OnlineRecognizer::new(Arc::clone(
-        &model,
-    ))));
+    // The reference (its segments, and what combining inside a push costs) runs back to back
+    // under the normal policy even when the real-time runs are paced or `SCHED_FIFO`: pacing
+    // would double the bench's duration, and a `SCHED_FIFO` thread pushing back to back would
+    // take a core from everything else on the machine for the whole run.
+    let inline = measure(
+        Recognizer::Inline(OnlineRecognizer::new(Arc::clone(&model))),
+        None,
+    );
     println!(
         "regions end every {:.1} s on average (a gripper skill each); allocations counted after \
          the first {:.0} s (one pass through the demonstrations)",
         hours * 3600.0 / inline.final_ms.len().max(1) as f64,
         warm_up as f64 / RATE_HZ
     );
-    print("OnlineRecognizer (combines in push)", &inline);
+    print("OnlineRecognizer (combines in push; back to back)", &inline);
+
+    let mut scheduling = Vec::new();
+    if option("--fifo").is_some() {
+        let priority = number("--fifo", 0.0) as i32;
+        scheduling.push(match set_fifo(priority) {
+            Ok(()) => format!("pushing thread SCHED_FIFO {priority}"),
+            Err(err) => format!("SCHED_FIFO {priority} refused: {err}"),
+        });
+    }
+    if option("--cpu").is_some() {
+        let cpu = number("--cpu", 0.0) as usize;
+        scheduling.push(match pin(cpu) {
+            Ok(()) => format!("pushing thread pinned to processor {cpu}"),
+            Err(err) => format!("pinning to processor {cpu} refused: {err}"),
+        });
+    }
+    println!(
+        "real-time runs: {}",
+        if scheduling.is_empty() {
+            "normal scheduling".to_string()
+        } else {
+            scheduling.join(", ")
+        }
+    );
 
     let mut best: Option<Run> = None;
     for index in 1..=runs {
-        let realtime = measure(Recognizer::Realtime(RealtimeRecognizer::new(Arc::clone(
-            &model,
-        ))));
+        let realtime = measure(
+            Recognizer::Realtime(RealtimeRecognizer::new(Arc::clone(&model))),
+            speed,
+        );
         print(&format!("RealtimeRecognizer run {index}/{runs}"), &realtime);
         assert!(
             realtime.segments == inline.segments,

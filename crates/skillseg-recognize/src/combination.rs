@@ -40,16 +40,36 @@ pub(crate) struct RegionBuffers {
     pub window: Vec<LabelRun>,
     /// Scratch memory of the segment classifier, made on first use.
     pub workspace: Option<ClassifierWorkspace>,
+    /// Segments the recogniser is done with (preliminary ones a region's final segments
+    /// replaced), and the emptied vector a combination's segments came in: left here for
+    /// [`Combination::run`] to free, so that a deferred recogniser's pushes never free memory
+    /// the worker allocated (a `free` into another thread's arena takes that arena's lock).
+    pub discard: Vec<TaskSegment>,
+    pub spent: Vec<TaskSegment>,
 }
 
+/// Final segments of later regions a region's segment vector has room for (see
+/// [`Combination::run`]).
+const FINAL_ROOM: usize = 64;
+
+/// Preliminary segments [`RegionBuffers::discard`] holds without growing.
+pub(crate) const DISCARD_CAPACITY: usize = 64;
+
 impl RegionBuffers {
-    /// Empties every buffer, keeping its capacity.
+    /// Empties every sample buffer, keeping its capacity (and the discarded segments, for
+    /// [`RegionBuffers::release`]).
     pub fn clear(&mut self) {
         self.samples.clear();
         self.derived.clear();
         self.contact_levels.clear();
         self.symbolic.clear();
         self.window.clear();
+    }
+
+    /// Frees what the recogniser discarded into these buffers, keeping `discard`'s capacity.
+    fn release(&mut self) {
+        self.discard.clear();
+        self.spent = Vec::new();
     }
 }
 
@@ -106,6 +126,7 @@ impl Combination {
             return;
         }
         let buffers = &mut self.buffers;
+        buffers.release();
         let workspace = buffers
             .workspace
             .get_or_insert_with(|| self.model.segment.workspace());
@@ -125,14 +146,19 @@ impl Combination {
                     &buffers.symbolic,
                     &buffers.window,
                 );
-                task_segments(
+                let mut segments = task_segments(
                     &self.model,
                     workspace,
                     stretch,
                     &buffers.samples,
                     &combined,
                     Stage::Final,
-                )
+                );
+                // This vector becomes the recogniser's final segments when it has none: room
+                // for later regions' segments, so that appending them in a push does not
+                // grow it before the caller takes them.
+                segments.reserve(FINAL_ROOM);
+                segments
             }
             Work::Preliminary(run) => {
                 preliminary_segments(&self.model, workspace, stretch, &buffers.samples, run)

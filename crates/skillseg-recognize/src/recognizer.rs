@@ -7,7 +7,7 @@
 //! recogniser, so the two cannot disagree.
 
 use crate::classifier::ClassifierWorkspace;
-use crate::combination::{Combination, RegionBuffers, Work};
+use crate::combination::{Combination, DISCARD_CAPACITY, RegionBuffers, Work};
 use crate::combine::{ClassifierScorer, Stretch, combine_region};
 use crate::model::RecognizerModel;
 use crate::pool::free_regions;
@@ -170,6 +170,35 @@ fn extend_runs(runs: &mut Vec<LabelRun>, start: usize, until: usize, label: Skil
             range: from..until,
         }),
     }
+}
+
+/// Label runs (symbolic, window, preliminary segments) [`OnlineRecognizer::reserve`] makes
+/// room for per buffer: more than a minute-long region between gripper skills holds.
+const RESERVED_RUNS: usize = 256;
+
+/// Makes room for `samples` samples in a region's sample buffers and touches the room.
+fn reserve_samples(
+    samples_buffer: &mut Vec<Sample>,
+    derived: &mut Vec<DerivedSample>,
+    contact_levels: &mut Vec<f32>,
+    samples: usize,
+) {
+    reserve_touched(samples_buffer, samples);
+    reserve_touched(derived, samples);
+    reserve_touched(contact_levels, samples);
+}
+
+/// Makes room for `total` elements in `buffer` and writes to every page of the spare room, so
+/// that it is mapped before a push appends into it.
+fn reserve_touched<T>(buffer: &mut Vec<T>, total: usize) {
+    buffer.reserve(total.saturating_sub(buffer.len()));
+    let stride = (4096 / std::mem::size_of::<T>().max(1)).max(1);
+    let spare = buffer.spare_capacity_mut();
+    for slot in spare.iter_mut().step_by(stride) {
+        *slot = std::mem::MaybeUninit::zeroed();
+    }
+    // The writes are the point: keep the compiler from dropping them as dead.
+    std::hint::black_box(spare);
 }
 
 /// Makes room in the empty `spare` for as many elements as `current` has room for.
@@ -658,28 +687,35 @@ impl OnlineRecognizer {
     /// for the combinations of a [`OnlineRecognizer::deferred`] recogniser that are usually
     /// out at once, so that the first regions of a session do not grow them inside a push.
     /// Without it the buffers grow as regions come, until the longest has been seen.
+    ///
+    /// It also touches every page of the room made, so that the operating system maps it now
+    /// rather than at a page fault inside a later push (unless it swaps the pages out again:
+    /// a real-time process locks its memory, e.g. with `mlockall`).
     pub fn reserve(&mut self, samples: usize) {
         if self.deferred {
             while self.spares.len() < SPARE_BUFFERS {
                 self.spares.push(RegionBuffers::default());
             }
         }
-        let buffers = std::iter::once((
+        self.preliminary.reserve(RESERVED_RUNS);
+        self.symbolic.reserve(RESERVED_RUNS);
+        self.window.reserve(RESERVED_RUNS);
+        reserve_samples(
             &mut self.samples,
             &mut self.derived,
             &mut self.contact_levels,
-        ))
-        .chain(self.spares.iter_mut().map(|spare| {
-            (
+            samples,
+        );
+        for spare in &mut self.spares {
+            reserve_samples(
                 &mut spare.samples,
                 &mut spare.derived,
                 &mut spare.contact_levels,
-            )
-        }));
-        for (samples_buffer, derived, contact_levels) in buffers {
-            samples_buffer.reserve(samples.saturating_sub(samples_buffer.len()));
-            derived.reserve(samples.saturating_sub(derived.len()));
-            contact_levels.reserve(samples.saturating_sub(contact_levels.len()));
+                samples,
+            );
+            spare.symbolic.reserve(RESERVED_RUNS);
+            spare.window.reserve(RESERVED_RUNS);
+            spare.discard.reserve(DISCARD_CAPACITY);
         }
     }
 
@@ -742,25 +778,42 @@ impl OnlineRecognizer {
     /// Applies a run combination (final segments of a region, or a run's preliminary one) and
     /// keeps its buffers for the next cut or copy.
     fn apply(&mut self, mut combination: Combination) {
-        let segments = combination.segments.take().unwrap_or_default();
+        let mut segments = combination.segments.take().unwrap_or_default();
         self.next_apply += 1;
+        let mut buffers = combination.buffers;
+        buffers.clear();
         match combination.work {
-            Work::Region => self.apply_final(segments, combination.range.end),
-            Work::Preliminary(_) => self.report_preliminary(segments),
+            Work::Region => {
+                self.apply_final(&mut segments, combination.range.end, &mut buffers.discard)
+            }
+            Work::Preliminary(_) => self.report_preliminary(&mut segments),
         }
-        combination.buffers.clear();
-        self.spares.push(combination.buffers);
+        // Freed where these buffers' next combination runs (the `spent` replaced is empty:
+        // `Combination::run` released it).
+        buffers.spent = segments;
+        self.spares.push(buffers);
     }
 
-    /// Makes a region's final segments final, in place of the preliminary ones before `end`.
-    fn apply_final(&mut self, mut segments: Vec<TaskSegment>, end: usize) {
+    /// Makes a region's final segments final, in place of the preliminary ones before `end`,
+    /// which go to `discard`; leaves `segments` empty.
+    fn apply_final(
+        &mut self,
+        segments: &mut Vec<TaskSegment>,
+        end: usize,
+        discard: &mut Vec<TaskSegment>,
+    ) {
         let first = self.finalized.len();
         let count = segments.len();
-        self.finalized.append(&mut segments);
+        if self.finalized.is_empty() {
+            // A caller that takes the final segments as they come never makes this grow.
+            std::mem::swap(&mut self.finalized, segments);
+        } else {
+            self.finalized.append(segments);
+        }
         let replaced = self
             .preliminary
             .partition_point(|segment| segment.end_index <= end);
-        self.preliminary.drain(..replaced);
+        discard.extend(self.preliminary.drain(..replaced));
         self.events.push(OnlineEvent::Finalized { first, count });
     }
 
@@ -982,14 +1035,14 @@ impl OnlineRecognizer {
             contact_levels: &self.contact_levels,
             end_time,
         };
-        let segments = preliminary_segments(
+        let mut segments = preliminary_segments(
             &model,
             &mut self.segment_workspace,
             stretch,
             &self.samples,
             &run,
         );
-        self.report_preliminary(segments);
+        self.report_preliminary(&mut segments);
     }
 
     /// Copies up to [`PRELIMINARY_COPY_PER_PUSH`] samples of the finished runs waiting for
@@ -1031,8 +1084,9 @@ impl OnlineRecognizer {
         }
     }
 
-    /// Reports a preliminary segment and shows it until its region is final.
-    fn report_preliminary(&mut self, mut segments: Vec<TaskSegment>) {
+    /// Reports a preliminary segment and shows it until its region is final; leaves
+    /// `segments` empty.
+    fn report_preliminary(&mut self, segments: &mut Vec<TaskSegment>) {
         let segment = &segments[0];
         self.events.push(OnlineEvent::Preliminary {
             label: segment.label,
@@ -1041,7 +1095,7 @@ impl OnlineRecognizer {
             start_time: segment.start,
             end_time: segment.end,
         });
-        self.preliminary.append(&mut segments);
+        self.preliminary.append(segments);
     }
 
     /// Makes everything buffered before `end` (absolute) final: cuts it out of the buffers as
