@@ -28,9 +28,13 @@
 //!
 //! ```sh
 //! cargo run --release -p skillseg-realtime --example realtime_bench -- [--hours 1] [--runs 3] \
-//!     [--paced | --speed X] [--mlock] [--fifo PRIORITY] [--cpu N]
+//!     [--paced | --speed X] [--spin] [--mlock] [--fifo PRIORITY] [--cpu N]
 //! ```
 //!
+//! * `--spin` (with `--paced` or `--speed`): the pushing thread busy-waits for the next
+//!   sample instead of sleeping, as a loop on a core of its own may; a sleeping thread lets
+//!   the processor go idle (on a VM, to other guests), and the next pushes find the caches
+//!   cold. With `--fifo` this keeps a core busy for the run;
 //! * `--mlock`: `mlockall` (every page resident, as a real-time process would have it; needs
 //!   `CAP_IPC_LOCK` or a large enough `ulimit -l`);
 //! * `--fifo PRIORITY`: the pushing thread under `SCHED_FIFO` at that priority (1-99; needs
@@ -175,6 +179,15 @@ fn thread_cpu_us() -> f64 {
     now.tv_sec as f64 * 1e6 + now.tv_nsec as f64 / 1e3
 }
 
+/// At what rate samples are pushed, and how the pushing thread waits for the next one.
+#[derive(Clone, Copy)]
+struct Pacing {
+    /// Times the rate the samples were recorded at.
+    speed: f64,
+    /// Busy-waits instead of sleeping, so that the processor never goes idle between pushes.
+    spin: bool,
+}
+
 /// What a push did, by its costliest part (see the module docs).
 const KINDS: [&str; 5] = ["quiet", "grid step", "event", "hand-out", "drain"];
 
@@ -213,7 +226,7 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// Pushes `total` samples of `pieces` back to back (shifted to one time line), as fast as
-/// possible or, with `speed`, at that many times the rate the samples were recorded at. `warm_up` samples go
+/// possible or as `pacing` says. `warm_up` samples go
 /// by before allocations are counted. `on_grid` says whether the recogniser's kinematics put
 /// a sample on the feature grid.
 fn run(
@@ -222,7 +235,7 @@ fn run(
     pieces: &[Vec<Sample>],
     total: usize,
     warm_up: usize,
-    speed: Option<f64>,
+    pacing: Option<Pacing>,
 ) -> Run {
     let load_before = load();
     let mut latencies = Vec::with_capacity(total);
@@ -251,9 +264,13 @@ fn run(
                     ..*sample
                 };
                 let on_grid = on_grid(&shifted);
-                if let Some(speed) = speed {
-                    let due = Duration::from_secs_f64(pushed as f64 / (speed * RATE_HZ));
-                    if let Some(wait) = due.checked_sub(session_start.elapsed()) {
+                if let Some(pacing) = &pacing {
+                    let due = Duration::from_secs_f64(pushed as f64 / (pacing.speed * RATE_HZ));
+                    if pacing.spin {
+                        while session_start.elapsed() < due {
+                            std::hint::spin_loop();
+                        }
+                    } else if let Some(wait) = due.checked_sub(session_start.elapsed()) {
                         std::thread::sleep(wait);
                     }
                 }
@@ -452,6 +469,8 @@ fn main() {
     } else {
         option("--speed").map(|_| number("--speed", 1.0))
     };
+    let spin = args.iter().any(|a| a == "--spin");
+    let pacing = speed.map(|speed| Pacing { speed, spin });
     let mut setup = Vec::new();
     if args.iter().any(|a| a == "--mlock") {
         // Every page resident from its allocation on, so that no push page-faults.
@@ -491,6 +510,7 @@ fn main() {
         model.segment.support_vectors(),
         pieces.len(),
         match speed {
+            Some(speed) if spin => format!(", paced at {speed}x (spinning)"),
             Some(speed) => format!(", paced at {speed}x"),
             None => " back to back".into(),
         },
@@ -504,13 +524,13 @@ fn main() {
 
     // One pass through the demonstrations grows every buffer to its longest region.
     let warm_up: usize = pieces.iter().map(Vec::len).sum();
-    let measure = |mut recognizer: Recognizer, speed: Option<f64>| {
+    let measure = |mut recognizer: Recognizer, pacing: Option<Pacing>| {
         // Regions of up to a minute (the forced cut's horizon) never grow a buffer in a push.
         recognizer.reserve((60.0 * RATE_HZ) as usize);
         // The recogniser's own grid, followed on a copy of its kinematics.
         let mut kinematics = model.params.kinematics();
         let mut on_grid = |sample: &Sample| kinematics.push(sample).on_grid;
-        run(recognizer, &mut on_grid, &pieces, total, warm_up, speed)
+        run(recognizer, &mut on_grid, &pieces, total, warm_up, pacing)
     };
     // The reference (its segments, and what combining inside a push costs) runs back to back
     // under the normal policy even when the real-time runs are paced or `SCHED_FIFO`: pacing
@@ -556,7 +576,7 @@ fn main() {
     for index in 1..=runs {
         let realtime = measure(
             Recognizer::Realtime(RealtimeRecognizer::new(Arc::clone(&model))),
-            speed,
+            pacing,
         );
         print(&format!("RealtimeRecognizer run {index}/{runs}"), &realtime);
         assert!(
