@@ -213,11 +213,47 @@ fn samples_of<'a>(segment: &ProgramSegment, takes: &'a dyn Takes) -> &'a [Sample
         .unwrap_or_default()
 }
 
-/// Gives `segment` the skill `label` with parameters extracted for it from its samples.
-fn reparameterise(segment: &mut ProgramSegment, label: Skill, takes: &dyn Takes) {
+/// The unloaded sample the segment at `position` measures its contact forces from
+/// ([`skillseg_skills::reference_index`]): before it in its take, past the gripper skills of
+/// that take that lead into it.
+fn reference_of<'a>(
+    program: &[ProgramSegment],
+    position: usize,
+    takes: &'a dyn Takes,
+) -> Option<&'a Sample> {
+    let target = &program[position];
+    let start = target.segment.start_index;
+    let preceding = program[..position]
+        .iter()
+        .filter(|other| other.take == target.take && other.segment.end_index <= start)
+        .map(|other| (other.segment.label, other.segment.start_index));
+    let index = skillseg_skills::reference_index(start, preceding)?;
+    takes.samples(target.take).get(index)
+}
+
+/// The parameters of skill `label` for the segment at `position`, from its samples.
+fn extract_at(
+    program: &[ProgramSegment],
+    position: usize,
+    label: Skill,
+    takes: &dyn Takes,
+) -> Option<skillseg_skills::SkillSpec> {
+    let samples = samples_of(&program[position], takes);
+    skillseg_skills::extract(label, samples, reference_of(program, position, takes))
+}
+
+/// Gives the segment at `position` the skill `label` with parameters extracted for it from
+/// its samples.
+fn reparameterise(
+    program: &mut [ProgramSegment],
+    position: usize,
+    label: Skill,
+    takes: &dyn Takes,
+) {
+    let specific = extract_at(program, position, label, takes);
+    let segment = &mut program[position];
     segment.segment.label = label;
-    segment.segment.parameters.specific =
-        skillseg_skills::extract(label, samples_of(segment, takes));
+    segment.segment.parameters.specific = specific;
     segment.original.clear();
 }
 
@@ -230,10 +266,10 @@ pub fn apply(
     match *edit {
         Edit::Relabel { segment, label } => {
             let position = find(program, segment)?;
-            let target = &mut program[position];
-            if target.segment.label != label {
-                reparameterise(target, label, takes);
+            if program[position].segment.label != label {
+                reparameterise(program, position, label, takes);
             }
+            let target = &mut program[position];
             target.demonstrated = label;
             // The teacher has decided: relabelling (to the same label, too) confirms it.
             target.segment.uncertain = false;
@@ -296,20 +332,18 @@ pub fn apply(
             value,
         } => {
             let position = find(program, segment)?;
-            let target = &mut program[position];
-            let label = target.segment.label;
+            let label = program[position].segment.label;
             // Sessions recorded before schema 2 have tasks without parameters: extract them.
-            let spec = match &target.segment.parameters.specific {
+            let spec = match &program[position].segment.parameters.specific {
                 Some(spec) => spec.clone(),
-                None => {
-                    skillseg_skills::extract(label, samples_of(target, takes)).ok_or_else(|| {
-                        EditError::Parameters(format!(
-                            "a {} segment has no skill parameters",
-                            label.name()
-                        ))
-                    })?
-                }
+                None => extract_at(program, position, label, takes).ok_or_else(|| {
+                    EditError::Parameters(format!(
+                        "a {} segment has no skill parameters",
+                        label.name()
+                    ))
+                })?,
             };
+            let target = &mut program[position];
             let before = parameters::value(&spec, name);
             let changed = parameters::set(&spec, name, value)?;
             if let Some(before) = before {
@@ -320,14 +354,11 @@ pub fn apply(
         }
         Edit::Exchange { segment, skill } => {
             let position = find(program, segment)?;
-            let target = &mut program[position];
-            if !parameters::exchangeable(target.segment.label, skill) {
-                return Err(EditError::NotExchangeable {
-                    from: target.segment.label,
-                    to: skill,
-                });
+            let from = program[position].segment.label;
+            if !parameters::exchangeable(from, skill) {
+                return Err(EditError::NotExchangeable { from, to: skill });
             }
-            reparameterise(target, skill, takes);
+            reparameterise(program, position, skill, takes);
         }
     }
     Ok(())

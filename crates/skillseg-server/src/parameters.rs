@@ -224,7 +224,7 @@ mod tests {
             })
             .collect();
         for parameter in EDITABLE {
-            let spec = skillseg_skills::extract(parameter.skill, &samples).unwrap();
+            let spec = skillseg_skills::extract(parameter.skill, &samples, None).unwrap();
             assert!(
                 value(&spec, parameter.name).is_some(),
                 "{} has no {}",
