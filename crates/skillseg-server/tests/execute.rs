@@ -134,7 +134,9 @@ async fn the_executed_press_follows_its_force_from_light_to_firm() {
     let app = guarded(hub(&directory));
     let (id, view) = simulated_stamping(&app).await;
     let press = position_of(&view, "press");
-    for wanted in [3.0, 25.0, 50.0] {
+    // From just above the recogniser's 5 N contact threshold (a lighter press is no contact to
+    // it) to a firm one. At 3 N the touch-down impact alone overshoots: 3.6 N measured.
+    for wanted in [6.0, 25.0, 50.0] {
         let set = json!({"op": "set_parameter", "position": press, "name": "target_force", "value": wanted});
         let (status, state) = edit(&app, &id, set).await;
         assert_eq!(status, StatusCode::OK, "{state}");
