@@ -95,19 +95,28 @@ fn a_demonstration_without_a_manifest_is_a_clear_error() {
     std::fs::remove_file(out.join("manifest.json")).unwrap();
     let program = out.join("program.json");
     skillseg_io::write_json(&program, &truth_program(&demo)).unwrap();
-    let result = skillseg(&[
-        "execute",
-        path(&program),
-        "--scene",
-        path(&demo),
-        "-o",
-        path(&out.join("exec.csv")),
-    ]);
-    assert!(!result.status.success());
-    let error = text(&result.stderr);
+    let error = execute_fails(&program, &demo, &out.join("exec.csv"));
     assert!(error.contains("user1-stamping.csv"), "{error}");
     assert!(error.contains("manifest.json"), "{error}");
     assert!(!out.join("exec.csv").exists());
+}
+
+/// Runs `skillseg execute PROGRAM --scene DEMO -o OUTPUT`, which must fail; its error message.
+fn execute_fails(
+    program: &std::path::Path,
+    demo: &std::path::Path,
+    output: &std::path::Path,
+) -> String {
+    let result = skillseg(&[
+        "execute",
+        path(program),
+        "--scene",
+        path(demo),
+        "-o",
+        path(output),
+    ]);
+    assert!(!result.status.success());
+    text(&result.stderr)
 }
 
 /// The program a perfect recogniser would find in `demo`: its own labels.
@@ -127,16 +136,7 @@ fn a_program_of_another_demonstration_names_the_segment_that_does_not_fit() {
     let beyond = longer.segments[last].end_index.to_string();
     let program = out.join("program.json");
     skillseg_io::write_json(&program, &longer).unwrap();
-    let result = skillseg(&[
-        "execute",
-        path(&program),
-        "--scene",
-        path(&demo),
-        "-o",
-        path(&out.join("exec.csv")),
-    ]);
-    assert!(!result.status.success());
-    let error = text(&result.stderr);
+    let error = execute_fails(&program, &demo, &out.join("exec.csv"));
     assert!(error.contains("program.json"), "{error}");
     assert!(error.contains(&format!("segment {}", last + 1)), "{error}");
     assert!(error.contains(&beyond), "{error}");
@@ -149,16 +149,7 @@ fn a_program_without_segments_is_a_clear_error() {
     let demo = common::simulate_one_stamping(&out);
     let program = out.join("program.json");
     std::fs::write(&program, r#"{"schema_version": 2, "segments": []}"#).unwrap();
-    let result = skillseg(&[
-        "execute",
-        path(&program),
-        "--scene",
-        path(&demo),
-        "-o",
-        path(&out.join("exec.csv")),
-    ]);
-    assert!(!result.status.success());
-    let error = text(&result.stderr);
+    let error = execute_fails(&program, &demo, &out.join("exec.csv"));
     assert!(
         error.contains("program.json") && error.contains("no segments"),
         "{error}"

@@ -474,10 +474,9 @@ mod tests {
         assert!(m.speed_profile.iter().all(|v| (v - 0.1).abs() < 1e-9));
     }
 
-    #[test]
-    fn press_reports_the_held_peak_its_direction_and_dwell() {
-        // Weight of a held object (2 N) throughout; the press adds up to 20 N on top.
-        let profile = [0.0, 5.0, 12.0, 19.0, 20.0, 20.0, 19.5, 12.0, 3.0, 0.0];
+    /// The press parameters of a press at one point, 10 Hz, pushing down with `profile` N on
+    /// top of a held object's 2 N weight, without a reference sample.
+    fn press_of(profile: &[f64]) -> PressParams {
         let samples: Vec<Sample> = profile
             .iter()
             .enumerate()
@@ -486,6 +485,13 @@ mod tests {
         let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples, None) else {
             panic!("a press has press parameters");
         };
+        p
+    }
+
+    #[test]
+    fn press_reports_the_held_peak_its_direction_and_dwell() {
+        // Weight of a held object (2 N) throughout; the press adds up to 20 N on top.
+        let p = press_of(&[0.0, 5.0, 12.0, 19.0, 20.0, 20.0, 19.5, 12.0, 3.0, 0.0]);
         // The held weight is the baseline; the peak is a 3-sample mean.
         assert!(
             (p.target_force - (20.0 + 20.0 + 19.5) / 3.0).abs() < 1e-9,
@@ -504,15 +510,7 @@ mod tests {
     #[test]
     fn a_press_that_touches_down_loaded_is_measured_from_its_unloaded_end() {
         // The first sample already carries the impact of touching down.
-        let profile = [9.0, 6.0, 12.0, 19.0, 20.0, 20.0, 19.5, 12.0, 3.0, 0.0];
-        let samples: Vec<Sample> = profile
-            .iter()
-            .enumerate()
-            .map(|(i, f)| sample(i as f64 * 0.1, Vector3::new(0.4, 0.1, 0.05), 2.0 + f))
-            .collect();
-        let Some(SkillSpec::Press(p)) = extract(Skill::Press, &samples, None) else {
-            panic!("a press has press parameters");
-        };
+        let p = press_of(&[9.0, 6.0, 12.0, 19.0, 20.0, 20.0, 19.5, 12.0, 3.0, 0.0]);
         assert!(
             (p.target_force - (20.0 + 20.0 + 19.5) / 3.0).abs() < 1e-9,
             "{p:?}"
