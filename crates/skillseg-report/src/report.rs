@@ -1112,7 +1112,8 @@ const TRANSFER_SEEDS: [u64; 5] = [42, 11, 1, 2, 3];
 /// whether the real HIRO snap insertions (`shared/data/real/hiro-snap`) came out as
 /// `peg_in_hole` depended on the simulation seed (seed 11: 0 of 10 files; 42: 10 of 10);
 /// trained on 21, each of the seeds 42, 11, 1, 2 and 3 gives 10 of 10, and C on the held-out
-/// users of seed 42 rises from 0.969 to 0.977, for about a minute's training on 2 cores.
+/// users of seed 42 rises from 0.969 to 0.977, for under 2 minutes of simulation and training
+/// on 2 cores (measured under load).
 pub const DEFAULT_MODEL_SIMULATED_USERS: u32 = 24;
 
 /// The simulated users held out from the built-in default model and from the report's
