@@ -22,7 +22,7 @@ mod scene;
 mod trajectory;
 
 pub use check::{Check, check};
-pub use scene::{MANIFEST_FILE, SceneError, scene_of};
+pub use scene::{MANIFEST_FILE, SceneError, manifest_beside, scene_of};
 pub use trajectory::MotionModel;
 
 use serde::Serialize;

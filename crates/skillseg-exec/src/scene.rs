@@ -54,13 +54,17 @@ impl std::error::Error for SceneError {
     }
 }
 
+/// Where the [`MANIFEST_FILE`] that gives `demo`'s scene is: in its directory.
+pub fn manifest_beside(demo: &Path) -> PathBuf {
+    demo.parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join(MANIFEST_FILE)
+}
+
 /// The scene and setup `demo` was recorded in, from the [`MANIFEST_FILE`] in its directory
 /// (its entry found by file name).
 pub fn scene_of(demo: &Path) -> Result<(Scene, SetupParams), SceneError> {
-    let manifest_path = demo
-        .parent()
-        .unwrap_or_else(|| Path::new("."))
-        .join(MANIFEST_FILE);
+    let manifest_path = manifest_beside(demo);
     let manifest: Manifest =
         skillseg_io::read_json(&manifest_path).map_err(|source| SceneError::Manifest {
             demo: demo.to_owned(),

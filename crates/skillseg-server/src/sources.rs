@@ -32,11 +32,7 @@ pub struct Replay {
 /// `manifest.json` beside `path` has its scene), so that its program can run on the simulated
 /// robot. A manifest that is there but gives no scene is warned about.
 pub fn scene_beside(path: &Path) -> Option<Box<SimulatedScene>> {
-    let manifest = path
-        .parent()
-        .unwrap_or_else(|| Path::new("."))
-        .join(skillseg_exec::MANIFEST_FILE);
-    if !manifest.is_file() {
+    if !skillseg_exec::manifest_beside(path).is_file() {
         return None;
     }
     match skillseg_exec::scene_of(path) {
