@@ -9,6 +9,9 @@ use std::str::FromStr;
 /// The column of `normal_direction_spread`, added after the logarithms.
 const NORMAL_DIRECTION_SPREAD: usize = 52;
 
+/// The column of `normal_motion_share`, added after `normal_direction_spread`.
+const NORMAL_MOTION_SHARE: usize = 53;
+
 /// A group of features with one physical meaning, the unit of the feature ablation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -95,7 +98,7 @@ impl FeatureGroup {
             FeatureGroup::Table1 => vec![28, 29, 30, 31, 34],
             FeatureGroup::Extent => vec![32, 33],
             FeatureGroup::Direction => (PAPER_FEATURE_COUNT..PAPER_FEATURE_COUNT + 5)
-                .chain([NORMAL_DIRECTION_SPREAD])
+                .chain([NORMAL_DIRECTION_SPREAD, NORMAL_MOTION_SHARE])
                 .collect(),
             FeatureGroup::ForceProfile => {
                 (PAPER_FEATURE_COUNT + 5..PAPER_FEATURE_COUNT + 8).collect()

@@ -10,7 +10,7 @@ use skillseg_core::nalgebra::Vector3;
 
 /// Number of features computed per window or segment: the paper's [`PAPER_FEATURE_COUNT`]
 /// followed by the transfer descriptors. A classifier uses a subset ([`crate::FeatureSet`]).
-pub const FEATURE_COUNT: usize = 53;
+pub const FEATURE_COUNT: usize = 54;
 
 /// The paper's features (28 tsfresh statistics and the seven of Table 1) come first.
 pub const PAPER_FEATURE_COUNT: usize = 35;
@@ -90,6 +90,7 @@ pub const FEATURE_NAMES: [&str; FEATURE_COUNT] = [
     "log_mean_speed",
     "log_mean_angular_speed",
     "normal_direction_spread",
+    "normal_motion_share",
 ];
 
 /// Reference scales of the logarithmic features, `ln(1 + x / scale)`: each about the smallest
@@ -145,6 +146,10 @@ pub(crate) struct DirectionalTerms {
     pub normal: Vector3<f64>,
     /// `|f∥n|`, N.
     pub normal_norm: f64,
+    /// `v vᵀ / |v|` (xx, yy, zz, xy, xz, yz; 0 at rest), m/s: with it the speed-weighted
+    /// motion along any direction known only at the end (the mean normal) is a sum, and its
+    /// trace is `|v|`.
+    pub velocity_moments: [f64; 6],
 }
 
 impl DirectionalTerms {
@@ -174,6 +179,19 @@ impl DirectionalTerms {
             lateral_norm: lateral.norm(),
             normal,
             normal_norm: normal.norm(),
+            velocity_moments: if sample.speed > 0.0 {
+                let unit = velocity / sample.speed;
+                [
+                    velocity.x * unit.x,
+                    velocity.y * unit.y,
+                    velocity.z * unit.z,
+                    velocity.x * unit.y,
+                    velocity.x * unit.z,
+                    velocity.y * unit.z,
+                ]
+            } else {
+                [0.0; 6]
+            },
         }
     }
 }
@@ -182,7 +200,7 @@ impl DirectionalTerms {
 /// the same terms for hours does not drift.
 #[derive(Clone, Copy, Debug, Default)]
 pub(crate) struct DirectionalSums {
-    sums: [CompensatedSum; 16],
+    sums: [CompensatedSum; 22],
 }
 
 impl DirectionalSums {
@@ -205,6 +223,12 @@ impl DirectionalSums {
             terms.normal.y,
             terms.normal.z,
             terms.normal_norm,
+            terms.velocity_moments[0],
+            terms.velocity_moments[1],
+            terms.velocity_moments[2],
+            terms.velocity_moments[3],
+            terms.velocity_moments[4],
+            terms.velocity_moments[5],
         ];
         for (sum, value) in self.sums.iter_mut().zip(values) {
             sum.add(sign * value);
@@ -223,6 +247,14 @@ impl DirectionalSums {
             lateral_norm: v(11).max(0.0),
             normal: Vector3::new(v(12), v(13), v(14)),
             normal_norm: v(15).max(0.0),
+            velocity_moments: [
+                v(16).max(0.0),
+                v(17).max(0.0),
+                v(18).max(0.0),
+                v(19),
+                v(20),
+                v(21),
+            ],
         }
     }
 }
@@ -381,9 +413,27 @@ impl Summary {
             log_feature(speed.clean_mean(), log_scale::SPEED),
             log_feature(self.channels[1].clean_mean(), log_scale::ANGULAR_SPEED),
             (1.0 - ratio(terms.normal.norm(), terms.normal_norm)).clamp(0.0, 1.0),
+            normal_motion_share(terms),
         ];
         out[PAPER_FEATURE_COUNT..].copy_from_slice(&transfer);
     }
+}
+
+/// How much of the motion runs along the mean surface normal `n̂` (the direction of `Σf∥n`):
+/// `sqrt(Σ |v| cos²θ / Σ |v|)` with `θ` the angle between `v` and `n̂`, the speed-weighted
+/// root-mean-square cosine. A slide or a wipe travels across the normal (near 0, on any
+/// robot and at any length or force); an insertion into the part and a contour around it move
+/// along it. 0 without motion or without a normal; a straight push along the force has none
+/// of its own (`f∥n` is 0 while the motion runs along the force), so a press or an insertion
+/// counts by its samples at rest and where its motion turns (a search).
+fn normal_motion_share(terms: &DirectionalTerms) -> f64 {
+    let [xx, yy, zz, xy, xz, yz] = terms.velocity_moments;
+    let Some(normal) = terms.normal.try_normalize(0.0) else {
+        return 0.0;
+    };
+    let (x, y, z) = (normal.x, normal.y, normal.z);
+    let along = x * x * xx + y * y * yy + z * z * zz + 2.0 * (x * y * xy + x * z * xz + y * z * yz);
+    ratio(along.max(0.0), xx + yy + zz).min(1.0).sqrt()
 }
 
 /// Change per second from `from` to `to` over `interval` seconds; 0 over no interval.

@@ -103,6 +103,7 @@
 //! | 43–51 | `log_duration`, `log_distance`, `log_path_length`, `log_peak_force`, `log_mean_force`, `log_force_deviation`, `log_peak_torque`, `log_mean_speed`, `log_mean_angular_speed` | `ln(1 + x / s)` with `s` = 1 s, 1 mm, 1 mm, 1 N, 1 N, 1 N, 0.1 Nm, 1 mm/s, 0.01 rad/s | a robot's force scale or a teacher's pace becomes a shift, and a long skill stays near the short ones |
 //!
 //! | 52 | `normal_direction_spread` | `1 − \|Σf∥n\| / Σ\|f∥n\|`, `f∥n = f − (f·v̂) v̂` | the force without its share along the motion (friction) points along the surface normal: it holds still on a flat wipe, however the wipe circles, and turns around a contour |
+//! | 53 | `normal_motion_share` | `sqrt(Σ\|v\| cos²θ / Σ\|v\|)`, `θ` the angle of `v` to `n̂ = Σf∥n / \|Σf∥n\|` | how much of the motion runs along the surface normal: near 0 for a slide or wipe on any setup and at any length, about 0.5 for insertions and contours, which move into or around the part (measured on simulated demonstrations: slides 0.03–0.14 at the 10th–90th percentile in every setup family, insertions 0.36–0.74, the real HIRO snap insertions 0.44–0.51) |
 //!
 //! The path length is `mean\|v\| · duration`. Every ratio is 0 when its denominator is 0.
 //! [`FeatureGroup`] names the groups of the ablation; [`FeatureSet::Transfer`] is the paper's

@@ -256,6 +256,53 @@ fn a_press_moves_along_the_force_and_a_slide_across_it() {
 }
 
 #[test]
+fn a_slide_moves_across_the_surface_normal_whatever_its_friction_and_an_insertion_along_it() {
+    let share = index("normal_motion_share");
+    // Friction leans the force against the travel; without its share along the motion the
+    // force is the normal, and the slide runs wholly across it, at any friction.
+    for friction in [0.0, 1.5, 8.0] {
+        let slide = features(&motion(|_| {
+            (
+                Vector3::new(0.05, 0.0, 0.0),
+                Vector3::new(-friction, 0.0, 10.0),
+            )
+        }));
+        assert!(slide[share] < 1e-9, "friction {friction}: {}", slide[share]);
+    }
+    // An insertion: down along the force, a lateral search at 2 Hz.
+    let insertion = features(&motion(|t| {
+        let lateral = 0.01 * (std::f64::consts::TAU * 2.0 * t).cos();
+        (
+            Vector3::new(lateral, 0.0, -0.01),
+            Vector3::new(0.0, 0.0, 20.0),
+        )
+    }));
+    // Speed-weighted: Σ|v| cos²θ / Σ|v| with cos θ = v_z / |v|.
+    let expected = {
+        let (along, speed) = (0..100).fold((0.0, 0.0), |(along, speed), k| {
+            let t = k as f64 / 50.0;
+            let v = Vector3::new(0.01 * (std::f64::consts::TAU * 2.0 * t).cos(), 0.0, -0.01);
+            (along + v.z * v.z / v.norm(), speed + v.norm())
+        });
+        (along / speed).sqrt()
+    };
+    assert_close(insertion[share], expected, "insertion");
+    assert!(insertion[share] > 0.7);
+    // A straight push along the force leaves no normal (all of it is along the motion), as
+    // no motion or no force does: 0.
+    let push = features(&motion(|_| {
+        (Vector3::new(0.0, 0.0, -0.01), Vector3::new(0.0, 0.0, 5.0))
+    }));
+    assert_eq!(push[share], 0.0);
+    let still = features(&motion(|_| (Vector3::zeros(), Vector3::new(0.0, 0.0, 5.0))));
+    assert_eq!(still[share], 0.0);
+    let free = features(&motion(|_| {
+        (Vector3::new(0.05, 0.0, 0.0), Vector3::zeros())
+    }));
+    assert_eq!(free[share], 0.0);
+}
+
+#[test]
 fn a_contour_turns_its_force_and_a_search_reverses_laterally() {
     // Around a cylinder: the normal force turns with the path, half a turn in 2 s.
     let contour = features(&motion(|t| {

@@ -51,6 +51,8 @@ pub fn cache_path(params: &RecognizerParams) -> PathBuf {
         "simulation": training_simulation(),
         "training_users": default_model_training_users(),
         "params": params,
+        // A feature added to a named set changes what the set means, not its name.
+        "feature_columns": params.features.names(),
         // Cached files from before model files kept their training set cannot be adapted.
         "contents": "training set and lineage",
     });

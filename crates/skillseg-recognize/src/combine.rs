@@ -176,6 +176,21 @@ impl SymbolicEvidence {
     }
 }
 
+/// What a boundary between segments labelled `from` and `to` costs the exact search: nothing
+/// unless both are contact skills and the boundary lies `inside` one unbroken symbolic
+/// contact; there, `change` if the skill changes without a release of contact, and `split` if
+/// it does not (the output would join the two pieces into one segment anyway).
+fn contact_boundary_cost(from: Skill, to: Skill, inside: bool, change: f64, split: f64) -> f64 {
+    let both_contact = from != Skill::Move && to != Skill::Move;
+    if !both_contact || !inside {
+        0.0
+    } else if from != to {
+        change
+    } else {
+        split
+    }
+}
+
 /// Recognises the classified skills of one region free of gripper skills from the symbolic
 /// and window runs that cover it: builds the pool, scores it, searches it, and folds segments
 /// shorter than the minimum length. The result tiles the region.
@@ -206,13 +221,18 @@ pub fn combine_region(
         symbolic,
         model.params.symbolic.onset_level,
     );
-    let (disagreement, contact_change) = match mode {
+    let (disagreement, contact_change, contact_split) = match mode {
         SearchMode::Exact {
             symbolic_disagreement,
             contact_change_penalty,
+            contact_split_penalty,
             ..
-        } => (symbolic_disagreement, contact_change_penalty),
-        SearchMode::Paper => (0.0, 0.0),
+        } => (
+            symbolic_disagreement,
+            contact_change_penalty,
+            contact_split_penalty,
+        ),
+        SearchMode::Paper => (0.0, 0.0, 0.0),
     };
     // Free motion counts against a contact skill as far as the wrench sat at its baseline: a
     // wrench between the onset band and the threshold may be a light contact.
@@ -227,14 +247,9 @@ pub fn combine_region(
             -disagreement * against
         })
     };
-    // One contact skill turning into another without a release of contact.
     let transition = |from: Skill, to: Skill, boundary: usize| {
-        let both_contact = from != Skill::Move && to != Skill::Move;
-        if both_contact && from != to && evidence.inside_contact(boundary) {
-            contact_change
-        } else {
-            0.0
-        }
+        let inside = evidence.inside_contact(boundary);
+        contact_boundary_cost(from, to, inside, contact_change, contact_split)
     };
     let scored = score_candidates(&pool, &mut scorer, &value, &duration, &log_prior);
     let chosen = match mode {
@@ -300,6 +315,41 @@ mod tests {
         assert!(close(evidence.seconds(104..106), [0.0, 0.0]));
         assert!(close(evidence.seconds(106..110), [0.4, 0.0]));
         assert!(close(evidence.seconds(100..110), [0.4, 0.3]));
+    }
+
+    #[test]
+    fn inside_a_contact_a_split_costs_like_a_change_so_the_whole_is_judged_as_a_whole() {
+        use crate::search::{ExactSearch, ScoredCandidate};
+        use Skill::{Move, PegInHole, Slide};
+        let cost = |from, to, inside| contact_boundary_cost(from, to, inside, 50.0, 40.0);
+        assert_eq!(cost(Slide, PegInHole, true), 50.0);
+        assert_eq!(cost(Slide, Slide, true), 40.0);
+        assert_eq!(
+            cost(Slide, Slide, false),
+            0.0,
+            "a release of contact between them"
+        );
+        assert_eq!(cost(Move, Slide, true), 0.0);
+        // Two halves that each look like a slide, a whole that looks like an insertion.
+        let scored = |start, end, label, value| ScoredCandidate {
+            range: start..end,
+            label,
+            value,
+        };
+        let pool = [
+            scored(0, 10, PegInHole, -21.0),
+            scored(0, 5, Slide, -1.0),
+            scored(5, 10, Slide, -1.0),
+        ];
+        let free = ExactSearch.select_with_transitions(0..10, &pool, &|_, _, _| 0.0);
+        assert_eq!(
+            free,
+            vec![1, 2],
+            "the halves win, and the output joins them as a slide"
+        );
+        let judged =
+            ExactSearch.select_with_transitions(0..10, &pool, &|from, to, _| cost(from, to, true));
+        assert_eq!(judged, vec![0]);
     }
 
     #[test]

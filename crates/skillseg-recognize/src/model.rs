@@ -44,6 +44,14 @@ pub enum SearchMode {
         /// duration-weighted evidence. Model files written before it existed load with 0.
         #[serde(default)]
         contact_change_penalty: f64,
+        /// Cost, in nats, of a boundary between two pieces of the same contact skill inside one
+        /// unbroken symbolic contact. The output joins such pieces into one segment, so the
+        /// tiling the search values must be the one it reports: without the cost, pieces that
+        /// each look like a slide outvote the whole contact, which the classifier sees as an
+        /// insertion (a long real snap insertion went to `slide` for one training seed in
+        /// five). Model files written before it existed load with 0.
+        #[serde(default)]
+        contact_split_penalty: f64,
     },
 }
 
@@ -54,6 +62,7 @@ impl SearchMode {
         symbolic_disagreement: 2.0,
         max_concatenated: 4,
         contact_change_penalty: 50.0,
+        contact_split_penalty: 50.0,
     };
 
     /// The pool construction this mode uses.
@@ -302,10 +311,14 @@ impl RecognizerParams {
             symbolic_disagreement,
             max_concatenated,
             contact_change_penalty,
+            contact_split_penalty,
         } = self.mode
         {
             if !(contact_change_penalty >= 0.0 && contact_change_penalty.is_finite()) {
                 return bad(format!("contact_change_penalty = {contact_change_penalty}"));
+            }
+            if !(contact_split_penalty >= 0.0 && contact_split_penalty.is_finite()) {
+                return bad(format!("contact_split_penalty = {contact_split_penalty}"));
             }
             if !(segment_penalty >= 0.0 && segment_penalty.is_finite()) {
                 return bad(format!("segment_penalty = {segment_penalty}"));
