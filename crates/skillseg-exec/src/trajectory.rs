@@ -7,10 +7,13 @@ use skillseg_core::Sample;
 use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
 use skillseg_gmm::{Gmm, GmmError, GmmParams};
 
-/// Seconds of motion per mixture component: enough for the bends of a hand-guided move.
-const SECONDS_PER_COMPONENT: f64 = 0.35;
-/// Most components of one motion.
-const MAX_COMPONENTS: usize = 12;
+/// Seconds of motion per mixture component. Short: where a rest turns into a lift-off, GMR
+/// blends the rest's component with the lift's line extended back in time, and with 0.35 s
+/// components that dipped 3 mm below the rest, pushing a just-grasped part into the table (a
+/// contact the demonstration never had, re-recognised as a press).
+const SECONDS_PER_COMPONENT: f64 = 0.12;
+/// Most components of one motion (a 6 s move still gets one per 0.125 s).
+const MAX_COMPONENTS: usize = 48;
 /// Fewest samples per component, so every covariance is estimated from enough data.
 const SAMPLES_PER_COMPONENT: usize = 8;
 
@@ -113,4 +116,49 @@ impl MotionModel {
 
 fn span(samples: &[Sample]) -> f64 {
     samples.last().map_or(0.0, |l| l.time) - samples.first().map_or(0.0, |f| f.time)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use skillseg_core::GripperState;
+    use skillseg_core::nalgebra::Quaternion;
+
+    /// A move after a grasp at 50 Hz: the tool rests 0.4 s with the part on the table, then
+    /// lifts 10 cm (minimum jerk over 1.5 s) and carries it 30 cm sideways.
+    fn rest_then_lift() -> Vec<Sample> {
+        (0..150)
+            .map(|k| {
+                let t = k as f64 / 50.0;
+                let s = ((t - 0.4) / 1.5).clamp(0.0, 1.0);
+                let s = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+                Sample {
+                    time: t,
+                    position: Vector3::new(0.3 + 0.3 * s, 0.1, 0.2 + 0.1 * s),
+                    orientation: Quaternion::identity(),
+                    force: Vector3::zeros(),
+                    torque: Vector3::zeros(),
+                    gripper_width: 0.02,
+                    gripper_state: GripperState::Holding,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_lift_off_after_a_rest_is_not_regressed_into_the_table() {
+        let motion = rest_then_lift();
+        let model = MotionModel::fit(&[&motion], 0).unwrap();
+        // Anything below the rest height pushes the held part into the table: a contact the
+        // demonstration never had.
+        let lowest = (0..=150)
+            .map(|k| model.at(k as f64 / 50.0).0.z)
+            .fold(f64::INFINITY, f64::min);
+        assert!(lowest > 0.2 - 0.0005, "GMR dips to {lowest}");
+        let worst = motion
+            .iter()
+            .map(|s| (model.at(s.time).0 - s.position).norm())
+            .fold(0.0, f64::max);
+        assert!(worst < 0.002, "largest GMR error {worst} m");
+    }
 }
