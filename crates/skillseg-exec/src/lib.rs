@@ -56,6 +56,9 @@ const MIN_DWELL: f64 = 0.2;
 const SETTLED_SHARE: f64 = 0.03;
 /// Longest a press waits for its force to settle before the dwell, s.
 const SETTLE_TIMEOUT: f64 = 2.0;
+/// How far apart in time an executed and a demonstrated force may be and still be the same
+/// event, s: the impedance controller's lag behind the demonstrated motion, with margin.
+const TOUCH_WINDOW: f64 = 0.1;
 /// Longest wait for the gripper, s.
 const GRIPPER_TIMEOUT: f64 = 4.0;
 /// Relative force tolerance of a press (the issue's ±15 %).
@@ -697,18 +700,35 @@ impl Executor {
         }
     }
 
-    /// Holds the set point until the gripper has moved and reported (at most
-    /// [`GRIPPER_TIMEOUT`]).
     /// Waits for the closing fingers while the tool moves as it did in the demonstration
     /// (`demonstrated`, offsets from its first sample, at its pace) until it touches: a
     /// teacher may close the gripper while lowering it onto the part, and a press that follows
     /// starts there; left for the press's approach, that descent re-recognises as a move.
+    ///
+    /// It touches where its contact force exceeds the largest the demonstration had within
+    /// [`TOUCH_WINDOW`] of the same moment by [`CONTACT_FORCE`]: the sensor also reads the
+    /// tool's own inertia (a quick descent reads like a push of a newton or two, with the
+    /// opposite sign as it stops), which the demonstration had as well, shifted in time by the
+    /// impedance controller's lag.
     fn close_along(&mut self, demonstrated: &[Sample]) {
         let Some(first) = demonstrated.first() else {
             return self.wait_gripper();
         };
         let (p, q) = self.robot.target();
         let baseline = self.force();
+        let demonstrated_contact: Vec<f64> = demonstrated
+            .iter()
+            .map(|s| (s.force_in_base() - first.force_in_base()).norm())
+            .collect();
+        // The most the demonstration pushed within the window around `t` seconds in.
+        let demonstrated_peak = |t: f64| {
+            demonstrated
+                .iter()
+                .zip(&demonstrated_contact)
+                .filter(|(s, _)| (s.time - first.time - t).abs() <= TOUCH_WINDOW)
+                .map(|(_, f)| *f)
+                .fold(0.0, f64::max)
+        };
         let dt = self.robot.dt();
         let (mut offset, mut touched, mut moved) = (Vector3::zeros(), false, false);
         let duration = demonstrated.last().map_or(0.0, |s| s.time - first.time);
@@ -719,7 +739,17 @@ impl Executor {
             if moved && state != GripperState::Moving && t >= duration {
                 break;
             }
-            touched |= (self.force() - baseline).norm() > CONTACT_FORCE;
+            // The latest measurement is of the step before this one.
+            if !touched
+                && (self.force() - baseline).norm() > demonstrated_peak(t - dt) + CONTACT_FORCE
+            {
+                touched = true;
+                // The set point leads the tool by the controller's lag: held there, it would
+                // push on with the spring's force; it stays where the tool touched instead.
+                if let Some(at) = self.robot.samples().last() {
+                    offset = at.position - p;
+                }
+            }
             if !touched {
                 let at = demonstrated
                     .iter()
@@ -731,6 +761,8 @@ impl Executor {
         }
     }
 
+    /// Holds the set point until the gripper has moved and reported (at most
+    /// [`GRIPPER_TIMEOUT`]).
     fn wait_gripper(&mut self) {
         let (p, q) = self.robot.target();
         let mut moved = false;

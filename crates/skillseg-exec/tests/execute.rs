@@ -146,3 +146,77 @@ fn an_edited_press_force_is_the_executed_peak_within_15_percent() {
         }
     }
 }
+
+/// The demonstration where user 4 closes the gripper while lowering it onto the part and
+/// presses from there, its ground-truth program, and the close_gripper run's samples.
+fn closing_onto_the_part() -> (SimulatedDemo, TaskProgram, std::ops::Range<usize>) {
+    let params = SimParams::default();
+    let demo =
+        simulate_assembly(&params, 4, Some(AssemblyStrategy::TwoSlidesCloseOntoPress)).unwrap();
+    let program = truth_program(&demo);
+    let closing = program
+        .segments
+        .iter()
+        .find(|s| s.label == Skill::CloseGripper)
+        .map(|s| s.start_index..s.end_index)
+        .expect("the strategy closes the gripper onto the part");
+    (demo, program, closing)
+}
+
+/// The executed close_gripper run's samples.
+fn executed_closing(execution: &skillseg_exec::Execution) -> &[skillseg_core::Sample] {
+    let run = label_runs(&execution.labels)
+        .into_iter()
+        .find(|r| r.label == Skill::CloseGripper)
+        .expect("close_gripper was executed");
+    &execution.samples[run.range]
+}
+
+#[test]
+fn closing_the_gripper_lowers_the_tool_onto_the_part_as_demonstrated() {
+    let (demo, program, closing) = closing_onto_the_part();
+    let demonstrated = &demo.demonstration.samples()[closing];
+    let descent = demonstrated[0].position.z - demonstrated[demonstrated.len() - 1].position.z;
+    // The fingers close during a quick descent of about a centimetre onto the part.
+    assert!(descent > 0.008, "demonstrated descent {descent} m");
+    let robot = Robot::new(demo.scene.as_ref().unwrap(), &demo.setup, 7);
+    let execution = execute(&program, demo.demonstration.samples(), robot, 0).unwrap();
+    let executed = executed_closing(&execution);
+    let end = executed[executed.len() - 1].position;
+    let want = demonstrated[demonstrated.len() - 1].position;
+    // The descent's own inertia is no contact: the tool goes all the way down.
+    assert!(
+        (end - want).norm() < 0.002,
+        "closing ended {:.1} mm from the demonstrated pose",
+        (end - want).norm() * 1000.0
+    );
+}
+
+#[test]
+fn closing_the_gripper_stops_at_a_contact_the_demonstration_did_not_make() {
+    let (demo, program, closing) = closing_onto_the_part();
+    // The same closing, but with a descent three times as deep: 2-3 cm into the part.
+    let mut samples = demo.demonstration.samples().to_vec();
+    let top = samples[closing.start].position.z;
+    for sample in &mut samples[closing.clone()] {
+        sample.position.z = top - 3.0 * (top - sample.position.z);
+    }
+    let robot = Robot::new(demo.scene.as_ref().unwrap(), &demo.setup, 7);
+    let execution = execute(&program, &samples, robot, 0).unwrap();
+    let executed = executed_closing(&execution);
+    // The force the closing is left with (its last 0.2 s; the touchdown's impact is physics).
+    let settled = |run: &[skillseg_core::Sample]| {
+        let last = &run[run.len() - 10..];
+        last.iter()
+            .map(|s| (s.force_in_base() - run[0].force_in_base()).norm())
+            .sum::<f64>()
+            / last.len() as f64
+    };
+    let demonstrated = settled(&demo.demonstration.samples()[closing]);
+    let pushed = settled(executed);
+    // Followed to the end, the deeper descent would push with some 50 N (2.5 kN/m × 2 cm).
+    assert!(
+        pushed < demonstrated,
+        "closing left pushing {pushed:.1} N (demonstrated {demonstrated:.1} N)"
+    );
+}
