@@ -12,7 +12,8 @@
 //!   on the surface; `contour` follows the path and the normal-force profile; `peg_in_hole`
 //!   pushes along the axis with the insertion force while spiralling with the search
 //!   amplitude until the depth is reached.
-//! * gripper skills actuate the simulated gripper and wait for its report.
+//! * gripper skills actuate the simulated gripper and wait for its report; while the fingers
+//!   close (`pick`, `close_gripper`) the tool moves as it did in the demonstration.
 //!
 //! The execution is recorded as the robot's own demonstration, every sample labelled with the
 //! skill being executed, with a [`SkillOutcome`] per skill. Deterministic for a seed.
@@ -243,7 +244,7 @@ pub fn execute(
             Some(SkillSpec::PegInHole(p)) => exec.insert(&p),
             Some(SkillSpec::Pick(_)) => {
                 exec.robot.close_gripper();
-                exec.wait_gripper();
+                exec.close_along(samples);
                 Goal::Grasp(true)
             }
             Some(SkillSpec::Place(_)) => {
@@ -701,9 +702,12 @@ impl Executor {
     }
 
     /// Waits for the closing fingers while the tool moves as it did in the demonstration
-    /// (`demonstrated`, offsets from its first sample, at its pace) until it touches: a
+    /// (`demonstrated`, offsets from its first sample, at its pace) until it touches. A
     /// teacher may close the gripper while lowering it onto the part, and a press that follows
-    /// starts there; left for the press's approach, that descent re-recognises as a move.
+    /// starts there; left for the press's approach, that descent re-recognises as a move. And
+    /// the height a part is gripped at is where the tool is when the fingers meet it: held
+    /// still while the teacher's hand moved on, the part sits lower in the fingers and is set
+    /// down early, then dragged over the table (a slide that was never demonstrated).
     ///
     /// It touches where its contact force exceeds the largest the demonstration had within
     /// [`TOUCH_WINDOW`] of the same moment by [`CONTACT_FORCE`]: the sensor also reads the

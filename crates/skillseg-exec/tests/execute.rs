@@ -220,3 +220,38 @@ fn closing_the_gripper_stops_at_a_contact_the_demonstration_did_not_make() {
         "closing left pushing {pushed:.1} N (demonstrated {demonstrated:.1} N)"
     );
 }
+
+/// The largest contact force of a free motion `run`, N, measured from its middle sample
+/// (in the air, carrying the held part's weight: its ends may still or already be loaded).
+fn largest_contact(run: &[skillseg_core::Sample]) -> f64 {
+    let in_the_air = run[run.len() / 2].force_in_base();
+    run.iter()
+        .map(|s| (s.force_in_base() - in_the_air).norm())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn picking_follows_the_demonstrated_motion_so_the_part_is_set_down_as_demonstrated() {
+    let params = SimParams::default();
+    // User 5 moves the tool by about 3 mm while the fingers close on the stamp.
+    let demo = simulate_stamping(&params, 5, Some(StampingStrategy::Instructed)).unwrap();
+    let execution = run(&demo);
+    let demonstrated = demo.demonstration.samples();
+    // The move that sets the stamp down for the place.
+    let runs = |labels: &[Skill]| {
+        let runs = label_runs(labels);
+        let place = runs.iter().position(|r| r.label == Skill::Place).unwrap();
+        runs[place - 1].range.clone()
+    };
+    let into_place = runs(demo.demonstration.labels().unwrap());
+    let executed_into_place = runs(&execution.labels);
+    // Grasped where the demonstration grasped it, the stamp touches the table where the
+    // demonstrated one did. Gripped 2 mm lower (the tool held still while the fingers closed),
+    // it landed early and was dragged 4 mm over the table: 8.6 N.
+    let pushed = largest_contact(&execution.samples[executed_into_place]);
+    let demonstrated_push = largest_contact(&demonstrated[into_place]);
+    assert!(
+        pushed < demonstrated_push + 2.0,
+        "the move into the place pushed {pushed:.1} N (demonstrated {demonstrated_push:.1} N)"
+    );
+}
