@@ -599,11 +599,18 @@ impl Executor {
             .first()
             .map_or_else(Vector3::zeros, |v| vector(v.position));
         let duration = params.path.last().map_or(0.0, |v| v.time);
+        // The demonstrated segment's time includes its own loading and unloading; here they
+        // take a force ramp each, so the path is travelled in the time left and the slide
+        // lasts as long as demonstrated. Travelled over the whole time, it was 0.6 s longer
+        // and slower than demonstrated, and at times re-recognised as a contour. A short
+        // slide keeps at least half its time: its speed at most doubles.
+        let travel = (duration - 2.0 * FORCE_RAMP).max(duration / 2.0);
         let dt = self.robot.dt();
         let from = self.robot.recorded();
         let mut forces = Vec::new();
-        for k in 1..=self.steps(duration) {
-            let along = tangential(path_at(&params.path, k as f64 * dt) - first, &normal);
+        for k in 1..=self.steps(travel) {
+            let t = duration * (k as f64 * dt / travel);
+            let along = tangential(path_at(&params.path, t) - first, &normal);
             // `p` is the pressed point at the path's start; the path is laid over it.
             forces.push(self.regulate(&mut p, &baseline, &normal, target));
             self.step(p + along, q);

@@ -255,3 +255,30 @@ fn picking_follows_the_demonstrated_motion_so_the_part_is_set_down_as_demonstrat
         "the move into the place pushed {pushed:.1} N (demonstrated {demonstrated_push:.1} N)"
     );
 }
+
+#[test]
+fn a_slide_lasts_as_long_as_the_demonstrated_one() {
+    let (demo, _, _) = closing_onto_the_part();
+    let execution = run(&demo);
+    let durations = |samples: &[skillseg_core::Sample], labels: &[Skill]| -> Vec<f64> {
+        label_runs(labels)
+            .into_iter()
+            .filter(|r| r.label == Skill::Slide)
+            .map(|r| samples[r.range.end - 1].time - samples[r.range.start].time)
+            .collect()
+    };
+    let demonstrated = durations(
+        demo.demonstration.samples(),
+        demo.demonstration.labels().unwrap(),
+    );
+    let executed = durations(&execution.samples, &execution.labels);
+    assert_eq!(executed.len(), 2);
+    // The executor's own loading and unloading take the place of the demonstrated ones
+    // instead of adding to them (which made the slides 0.6 s longer and slower).
+    for (executed, demonstrated) in executed.iter().zip(&demonstrated) {
+        assert!(
+            (executed - demonstrated).abs() < 0.25,
+            "slide of {executed:.2} s for {demonstrated:.2} s demonstrated"
+        );
+    }
+}
