@@ -12,7 +12,8 @@
 //!   on the surface; `contour` follows the path and the normal-force profile; `peg_in_hole`
 //!   pushes along the axis with the insertion force while spiralling with the search
 //!   amplitude until the depth is reached.
-//! * gripper skills actuate the simulated gripper and wait for its report.
+//! * gripper skills actuate the simulated gripper and wait for its report; while the fingers
+//!   close (`pick`, `close_gripper`) the tool moves as it did in the demonstration.
 //!
 //! The execution is recorded as the robot's own demonstration, every sample labelled with the
 //! skill being executed, with a [`SkillOutcome`] per skill. Deterministic for a seed.
@@ -56,6 +57,9 @@ const MIN_DWELL: f64 = 0.2;
 const SETTLED_SHARE: f64 = 0.03;
 /// Longest a press waits for its force to settle before the dwell, s.
 const SETTLE_TIMEOUT: f64 = 2.0;
+/// How far apart in time an executed and a demonstrated force may be and still be the same
+/// event, s: the impedance controller's lag behind the demonstrated motion, with margin.
+const TOUCH_WINDOW: f64 = 0.1;
 /// Longest wait for the gripper, s.
 const GRIPPER_TIMEOUT: f64 = 4.0;
 /// Relative force tolerance of a press (the issue's ±15 %).
@@ -240,7 +244,7 @@ pub fn execute(
             Some(SkillSpec::PegInHole(p)) => exec.insert(&p),
             Some(SkillSpec::Pick(_)) => {
                 exec.robot.close_gripper();
-                exec.wait_gripper();
+                exec.close_along(samples);
                 Goal::Grasp(true)
             }
             Some(SkillSpec::Place(_)) => {
@@ -595,11 +599,18 @@ impl Executor {
             .first()
             .map_or_else(Vector3::zeros, |v| vector(v.position));
         let duration = params.path.last().map_or(0.0, |v| v.time);
+        // The demonstrated segment's time includes its own loading and unloading; here they
+        // take a force ramp each, so the path is travelled in the time left and the slide
+        // lasts as long as demonstrated. Travelled over the whole time, it was 0.6 s longer
+        // and slower than demonstrated, and at times re-recognised as a contour. A short
+        // slide keeps at least half its time: its speed at most doubles.
+        let travel = (duration - 2.0 * FORCE_RAMP).max(duration / 2.0);
         let dt = self.robot.dt();
         let from = self.robot.recorded();
         let mut forces = Vec::new();
-        for k in 1..=self.steps(duration) {
-            let along = tangential(path_at(&params.path, k as f64 * dt) - first, &normal);
+        for k in 1..=self.steps(travel) {
+            let t = duration * (k as f64 * dt / travel);
+            let along = tangential(path_at(&params.path, t) - first, &normal);
             // `p` is the pressed point at the path's start; the path is laid over it.
             forces.push(self.regulate(&mut p, &baseline, &normal, target));
             self.step(p + along, q);
@@ -697,18 +708,38 @@ impl Executor {
         }
     }
 
-    /// Holds the set point until the gripper has moved and reported (at most
-    /// [`GRIPPER_TIMEOUT`]).
     /// Waits for the closing fingers while the tool moves as it did in the demonstration
-    /// (`demonstrated`, offsets from its first sample, at its pace) until it touches: a
+    /// (`demonstrated`, offsets from its first sample, at its pace) until it touches. A
     /// teacher may close the gripper while lowering it onto the part, and a press that follows
-    /// starts there; left for the press's approach, that descent re-recognises as a move.
+    /// starts there; left for the press's approach, that descent re-recognises as a move. And
+    /// the height a part is gripped at is where the tool is when the fingers meet it: held
+    /// still while the teacher's hand moved on, the part sits lower in the fingers and is set
+    /// down early, then dragged over the table (a slide that was never demonstrated).
+    ///
+    /// It touches where its contact force exceeds the largest the demonstration had within
+    /// [`TOUCH_WINDOW`] of the same moment by [`CONTACT_FORCE`]: the sensor also reads the
+    /// tool's own inertia (a quick descent reads like a push of a newton or two, with the
+    /// opposite sign as it stops), which the demonstration had as well, shifted in time by the
+    /// impedance controller's lag.
     fn close_along(&mut self, demonstrated: &[Sample]) {
         let Some(first) = demonstrated.first() else {
             return self.wait_gripper();
         };
         let (p, q) = self.robot.target();
         let baseline = self.force();
+        let demonstrated_contact: Vec<f64> = demonstrated
+            .iter()
+            .map(|s| (s.force_in_base() - first.force_in_base()).norm())
+            .collect();
+        // The most the demonstration pushed within the window around `t` seconds in.
+        let demonstrated_peak = |t: f64| {
+            demonstrated
+                .iter()
+                .zip(&demonstrated_contact)
+                .filter(|(s, _)| (s.time - first.time - t).abs() <= TOUCH_WINDOW)
+                .map(|(_, f)| *f)
+                .fold(0.0, f64::max)
+        };
         let dt = self.robot.dt();
         let (mut offset, mut touched, mut moved) = (Vector3::zeros(), false, false);
         let duration = demonstrated.last().map_or(0.0, |s| s.time - first.time);
@@ -719,7 +750,17 @@ impl Executor {
             if moved && state != GripperState::Moving && t >= duration {
                 break;
             }
-            touched |= (self.force() - baseline).norm() > CONTACT_FORCE;
+            // The latest measurement is of the step before this one.
+            if !touched
+                && (self.force() - baseline).norm() > demonstrated_peak(t - dt) + CONTACT_FORCE
+            {
+                touched = true;
+                // The set point leads the tool by the controller's lag: held there, it would
+                // push on with the spring's force; it stays where the tool touched instead.
+                if let Some(at) = self.robot.samples().last() {
+                    offset = at.position - p;
+                }
+            }
             if !touched {
                 let at = demonstrated
                     .iter()
@@ -731,6 +772,8 @@ impl Executor {
         }
     }
 
+    /// Holds the set point until the gripper has moved and reported (at most
+    /// [`GRIPPER_TIMEOUT`]).
     fn wait_gripper(&mut self) {
         let (p, q) = self.robot.target();
         let mut moved = false;
