@@ -61,7 +61,7 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
         "## Real data: HIRO snap",
         "## Transfer: setups, teachers and robots the model never saw",
         "### Feature ablation (paper §3.3)",
-        "| transfer | 35 |",
+        "| transfer | 36 |",
         "| paper | 35 |",
     ] {
         assert!(report.contains(section), "missing {section}:\n{report}");

@@ -35,8 +35,8 @@ fn simulation(users: u32, kinds: Vec<TaskKind>) -> SimParams {
 
 /// A model file trained on simulated users 1 and 2, with its training set (so it can be
 /// adapted) and a held-out check of one recording (user 3's stamping task), cached in the
-/// target directory across runs (training takes a while; a cache that no longer parses is
-/// retrained).
+/// target directory across runs (training takes a while; a cache that no longer parses, or
+/// whose training set a build with other features wrote, is retrained).
 pub fn model_file() -> &'static ModelFile {
     static FILE: OnceLock<ModelFile> = OnceLock::new();
     FILE.get_or_init(|| {
@@ -44,7 +44,12 @@ pub fn model_file() -> &'static ModelFile {
             "server-test-model-file-{}.json",
             env!("CARGO_PKG_VERSION")
         ));
-        if let Ok(file) = skillseg_io::read_json::<ModelFile>(&cache) {
+        if let Ok(file) = skillseg_io::read_json::<ModelFile>(&cache)
+            && file
+                .training
+                .as_ref()
+                .is_some_and(|set| set.decode().is_ok())
+        {
             return file;
         }
         let params = simulation(
