@@ -9,8 +9,10 @@
 //! * the push latency (p50, p99, p99.9, p99.99, max; pushes over 50 and 200 µs), over all
 //!   pushes and over those during which the operating system did not switch the thread out
 //!   (getrusage), so that other processes' share of this machine can be told from ours;
-//! * the same by what a push did: `quiet` (nothing but the symbolic recogniser and the
-//!   kinematics), `grid step` (the sliding window and its SVM, every 20th sample at 1 kHz),
+//! * the same by what a push did: `quiet` (the symbolic recogniser and the kinematics, and
+//!   in the real-time recogniser a slice of the window SVM's prediction), `grid step` (the
+//!   sliding window, and its whole SVM prediction in the ordinary recogniser; every 20th
+//!   sample at 1 kHz),
 //!   `event` (a contact or a gripper skill starts), `hand-out` (a region cut, or a finished
 //!   run copied out, and handed over) and `drain` (results taken back: `Finalized`,
 //!   `Preliminary`), with the processor time of the slowest;

@@ -288,4 +288,29 @@ impl SkillClassifier {
         let class = self.svm.predict_with(&mut ws.svm, &ws.scaled[..width])?;
         Ok(Skill::CLASSIFIED.get(class).copied())
     }
+
+    /// Starts [`SkillClassifier::predict`] of `features` in steps of bounded work, for
+    /// [`SkillClassifier::advance_prediction`] to go on with. No allocation.
+    pub fn start_prediction(
+        &self,
+        ws: &mut ClassifierWorkspace,
+        features: &[f64; FEATURE_COUNT],
+    ) -> Result<(), SvmError> {
+        let width = self.scale(ws, features);
+        self.svm.start_prediction(&mut ws.svm, &ws.scaled[..width])
+    }
+
+    /// Goes on with the prediction started with [`SkillClassifier::start_prediction`], up to
+    /// `support_vectors` more support vectors of the SVM ([`SkillClassifier::support_vectors`]
+    /// in all): `Some` with the skill [`SkillClassifier::predict`] gives (`None` for the mixed
+    /// class) once it is finished, `None` before and when no prediction is under way. No
+    /// allocation.
+    pub fn advance_prediction(
+        &self,
+        ws: &mut ClassifierWorkspace,
+        support_vectors: usize,
+    ) -> Option<Option<Skill>> {
+        let class = self.svm.advance_prediction(&mut ws.svm, support_vectors)?;
+        Some(Skill::CLASSIFIED.get(class).copied())
+    }
 }

@@ -18,9 +18,11 @@
 use crate::classifier::ClassifierWorkspace;
 use crate::combine::Stretch;
 use crate::model::RecognizerModel;
-use crate::recognizer::{combine_all, preliminary_segments, task_segments};
+use crate::recognizer::{
+    UnfinishedLabel, combine_all, extend_runs, preliminary_segments, task_segments,
+};
 use crate::task::{Stage, TaskSegment};
-use skillseg_core::{LabelRun, Sample};
+use skillseg_core::{LabelRun, Sample, Skill};
 use skillseg_features::DerivedSample;
 use std::ops::Range;
 use std::sync::Arc;
@@ -42,6 +44,9 @@ pub(crate) struct RegionBuffers {
     pub window: Vec<LabelRun>,
     /// Scratch memory of the segment classifier, made on first use.
     pub workspace: Option<ClassifierWorkspace>,
+    /// Scratch memory of the window classifier, made on first use (see
+    /// [`Combination::unfinished_label`]).
+    pub window_workspace: Option<ClassifierWorkspace>,
     /// Segments the recogniser is done with (preliminary ones a region's final segments
     /// replaced), and the emptied vector a combination's segments came in: left here for
     /// [`Combination::run`] to free, so that a deferred recogniser's pushes never free memory
@@ -99,6 +104,10 @@ pub struct Combination {
     pub(crate) range: Range<usize>,
     /// Time just after the last sample of the range.
     pub(crate) end_time: f64,
+    /// The window label a deferred recogniser was still computing (over its pushes) when it
+    /// cut the region: computed here and added to the window runs, as the recogniser that
+    /// computes each label at once has them at the cut.
+    pub(crate) unfinished_label: Option<UnfinishedLabel>,
     pub(crate) buffers: RegionBuffers,
     /// The final segments, once run.
     pub(crate) segments: Option<Vec<TaskSegment>>,
@@ -130,6 +139,25 @@ impl Combination {
         }
         let buffers = &mut self.buffers;
         buffers.release();
+        if let Some(unfinished) = self.unfinished_label {
+            let workspace = buffers
+                .window_workspace
+                .get_or_insert_with(|| self.model.window.workspace());
+            // As the front end labels a window (an unclassifiable one never gets this far).
+            let label = self
+                .model
+                .window
+                .predict(workspace, &unfinished.features)
+                .ok()
+                .flatten()
+                .unwrap_or(Skill::Move);
+            extend_runs(
+                &mut buffers.window,
+                self.range.start,
+                unfinished.until,
+                label,
+            );
+        }
         let workspace = buffers
             .workspace
             .get_or_insert_with(|| self.model.segment.workspace());

@@ -15,7 +15,9 @@ use crate::task::{
     Stage, TASK_SCHEMA_VERSION, TaskProgram, TaskSegment, preceding, skill_parameters,
 };
 use skillseg_core::{LabelRun, Sample, Skill, label_runs};
-use skillseg_features::{DerivedSample, KinematicsTracker, SamplePeriod, SlidingWindow};
+use skillseg_features::{
+    DerivedSample, FEATURE_COUNT, KinematicsTracker, SamplePeriod, SlidingWindow,
+};
 use skillseg_skills::reference_index;
 use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer};
 use std::collections::VecDeque;
@@ -47,18 +49,47 @@ struct Step {
     contact_level: f32,
     /// The window SVM's label.
     label: Skill,
-    /// How many samples back from this one the label belongs (half the window when labels
-    /// are attributed to the window's centre, counted from the latest grid sample).
-    lag: usize,
+    /// The accepted index up to which (exclusive) the window runs are known with it.
+    labelled_until: usize,
     events: Events,
     /// The time step before this sample and the typical period, when it was a dropout.
     dropout: Option<(f64, f64)>,
 }
 
+/// Pushes a [`OnlineRecognizer::deferred`] recogniser spreads each window prediction over:
+/// fewer than the 20 between grid samples at 1 kHz, so that the next grid sample finds the
+/// prediction finished, and enough that each push computes about a hundred support vectors.
+const PREDICTION_STEPS: usize = 16;
+
+/// A window prediction under way in a [`FrontEnd`] that amortises them.
+#[derive(Clone, Copy)]
+struct PendingLabel {
+    /// The features of the window being classified.
+    features: [f64; FEATURE_COUNT],
+    /// The lag of its label once known (see [`FrontEnd::lag`]).
+    lag: usize,
+    /// Where the window runs end until it is known: the previous label's coverage at its grid
+    /// sample.
+    held_until: usize,
+}
+
+/// A window label not yet known when its region was cut out of a deferred recogniser: the
+/// [`Combination`] computes it, as the recogniser would have had it at the cut.
+#[derive(Clone, Copy)]
+pub(crate) struct UnfinishedLabel {
+    /// The features of the window.
+    pub features: [f64; FEATURE_COUNT],
+    /// The accepted index up to which (exclusive) the label covers the window runs.
+    pub until: usize,
+}
+
 /// The per-sample front end shared by offline and online recognition.
 ///
 /// The symbolic recogniser sees every sample; the window and its SVM only the samples on the
-/// feature grid, whose label holds until the next grid sample.
+/// feature grid, whose label holds until the next grid sample. Amortised, the SVM's prediction
+/// for a grid sample is computed a slice of support vectors per push over the pushes after it (in the same operations, so the label is the same), and its label takes
+/// effect at the push that finishes it: until then the window runs stay where the previous
+/// label left them at the grid sample.
 struct FrontEnd {
     kinematics: KinematicsTracker,
     window: SlidingWindow,
@@ -69,13 +100,21 @@ struct FrontEnd {
     period: SamplePeriod,
     /// Accepted-sample indices of the grid samples in the window, oldest first.
     window_indices: VecDeque<usize>,
-    /// The latest window label, and how many samples it lags behind its grid sample.
+    /// The latest window label, and how many samples back from a push it belongs (half the
+    /// window when labels are attributed to the window's centre, counted from its grid
+    /// sample).
     label: Skill,
     lag: usize,
+    /// Support vectors computed per push of an amortised prediction; `None` computes each
+    /// whole at its grid sample.
+    prediction_slice: Option<usize>,
+    pending: Option<PendingLabel>,
 }
 
 impl FrontEnd {
-    fn new(model: &RecognizerModel) -> FrontEnd {
+    /// A front end; `amortised` spreads the window predictions over [`PREDICTION_STEPS`]
+    /// pushes each.
+    fn new(model: &RecognizerModel, amortised: bool) -> FrontEnd {
         let window = model.params.window;
         FrontEnd {
             kinematics: model.params.kinematics(),
@@ -90,6 +129,9 @@ impl FrontEnd {
             window_indices: VecDeque::with_capacity(window.capacity() + 1),
             label: Skill::Move,
             lag: 0,
+            prediction_slice: amortised
+                .then(|| model.window.support_vectors().div_ceil(PREDICTION_STEPS)),
+            pending: None,
         }
     }
 
@@ -122,46 +164,98 @@ impl FrontEnd {
         }
         let derived = self.kinematics.push(sample);
         if derived.on_grid {
+            // A prediction still unfinished at the next grid sample (a grid as dense as the
+            // samples) is finished first: its label covers the samples up to this one.
+            self.advance_prediction(model, usize::MAX);
             self.classify_window(model, derived, index);
+        } else if let Some(slice) = self.prediction_slice {
+            self.advance_prediction(model, slice);
         }
         let contact_level = self.symbolic.predicates().contact_level.unwrap_or(0.0) as f32;
         Ok(Step {
             derived,
             contact_level,
             label: self.label,
-            lag: self.lag,
+            labelled_until: self.labelled_until(index),
             events,
             dropout,
         })
     }
 
-    /// Slides the window on to the grid sample `derived` (accepted index `index`) and labels it.
+    /// Where the window runs end after the push of accepted index `index`.
+    fn labelled_until(&self, index: usize) -> usize {
+        match &self.pending {
+            Some(pending) => pending.held_until,
+            None => index + 1 - self.lag,
+        }
+    }
+
+    /// Goes on with the window prediction under way, if any, by up to `support_vectors`;
+    /// takes its label once finished.
+    fn advance_prediction(&mut self, model: &RecognizerModel, support_vectors: usize) {
+        let Some(pending) = &self.pending else {
+            return;
+        };
+        if let Some(label) = model
+            .window
+            .advance_prediction(&mut self.window_workspace, support_vectors)
+        {
+            // The mixed class is free motion for the window runs, like an unclassifiable
+            // window.
+            self.label = label.unwrap_or(Skill::Move);
+            self.lag = pending.lag;
+            self.pending = None;
+        }
+    }
+
+    /// The window label still being computed at the push of accepted index `index`, for a
+    /// region cut there: what the window runs would reach with it.
+    fn unfinished_label(&self, index: usize) -> Option<UnfinishedLabel> {
+        self.pending.map(|pending| UnfinishedLabel {
+            features: pending.features,
+            until: index + 1 - pending.lag,
+        })
+    }
+
+    /// Slides the window on to the grid sample `derived` (accepted index `index`) and labels it
+    /// (or starts labelling it, when amortised).
     fn classify_window(&mut self, model: &RecognizerModel, derived: DerivedSample, index: usize) {
         let features = *self.window.push(derived);
         self.window_indices.push_back(index);
         while self.window_indices.len() > self.window.len() {
             self.window_indices.pop_front();
         }
-        self.lag = if model.params.centre_window_labels {
+        let lag = if model.params.centre_window_labels {
             let centre = self.window_indices.len() - 1 - self.window.len() / 2;
             index - self.window_indices[centre]
         } else {
             0
         };
-        // A window the SVM cannot classify (only possible with non-finite features) is
-        // free motion until evidence says otherwise.
-        self.label = model
+        if model
             .window
-            .predict(&mut self.window_workspace, &features)
-            .ok()
-            .flatten()
-            .unwrap_or(Skill::Move);
+            .start_prediction(&mut self.window_workspace, &features)
+            .is_err()
+        {
+            // A window the SVM cannot classify (only possible with non-finite features) is
+            // free motion until evidence says otherwise.
+            self.label = Skill::Move;
+            self.lag = lag;
+            return;
+        }
+        self.pending = Some(PendingLabel {
+            features,
+            lag,
+            held_until: index - self.lag,
+        });
+        if self.prediction_slice.is_none() {
+            self.advance_prediction(model, usize::MAX);
+        }
     }
 }
 
 /// Labels every sample from the end of `runs` up to `until` (exclusive) with `label`; does
 /// nothing if the runs already reach that far. `start` is where the runs begin when empty.
-fn extend_runs(runs: &mut Vec<LabelRun>, start: usize, until: usize, label: Skill) {
+pub(crate) fn extend_runs(runs: &mut Vec<LabelRun>, start: usize, until: usize, label: Skill) {
     let from = runs.last().map_or(start, |run| run.range.end);
     if until <= from {
         return;
@@ -508,7 +602,12 @@ pub enum OnlineEvent {
 /// made with [`OnlineRecognizer::deferred`] never does:
 ///
 /// * a region made final moves its buffers into a [`Combination`] (a swap, no copy);
-/// * a finished run is copied out 128 samples per push, then into a [`Combination`] too.
+/// * a finished run is copied out 128 samples per push, then into a [`Combination`] too;
+/// * the window SVM's prediction for a grid sample (tens of microseconds with cold caches) is
+///   computed a sixteenth of its support vectors per push over the pushes after it, and its
+///   label takes effect at the push that finishes it: `Predicting` labels show up to 16 pushes
+///   later than with [`OnlineRecognizer::new`]. A region cut while a prediction is under way
+///   has its [`Combination`] compute that label, so the final segments do not change.
 ///
 /// The caller takes each with [`OnlineRecognizer::take_combination`], runs it where it likes
 /// ([`Combination::run`], e.g. on a worker thread) and hands it back with
@@ -590,7 +689,7 @@ const QUEUED_COMBINATIONS: usize = 8;
 impl OnlineRecognizer {
     /// A recogniser for a new demonstration.
     pub fn new(model: Arc<RecognizerModel>) -> OnlineRecognizer {
-        let front = FrontEnd::new(&model);
+        let front = FrontEnd::new(&model, false);
         let segment_workspace = model.segment.workspace();
         OnlineRecognizer {
             model,
@@ -626,11 +725,12 @@ impl OnlineRecognizer {
     /// A recogniser whose `push` and `finish` never combine a region nor label a finished run:
     /// that work waits as [`Combination`]s for the caller to run and
     /// [`OnlineRecognizer::complete`] (see the type's docs, "Real-time use"). Every push then
-    /// does work bounded by the front end's and a 128-sample copy, independent of how long the
-    /// regions and runs are.
+    /// does work bounded by the front end's (with a sixteenth of a window prediction) and a
+    /// 128-sample copy, independent of how long the regions and runs are.
     pub fn deferred(model: Arc<RecognizerModel>) -> OnlineRecognizer {
         let mut recognizer = OnlineRecognizer::new(model);
         recognizer.deferred = true;
+        recognizer.front = FrontEnd::new(&recognizer.model, true);
         recognizer.copying.reserve(QUEUED_COMBINATIONS);
         recognizer.outbox.reserve(QUEUED_COMBINATIONS);
         recognizer.ready.reserve(QUEUED_COMBINATIONS);
@@ -641,7 +741,7 @@ impl OnlineRecognizer {
     /// Starts a new demonstration with the same model, keeping the buffers' capacity, so a
     /// recogniser that has seen one demonstration pushes the next without allocating.
     pub fn reset(&mut self) {
-        self.front = FrontEnd::new(&self.model);
+        self.front = FrontEnd::new(&self.model, self.deferred);
         self.pushed = 0;
         self.accepted = 0;
         self.base = 0;
@@ -868,7 +968,7 @@ impl OnlineRecognizer {
         self.derived.push(step.derived);
         self.contact_levels.push(step.contact_level);
         let label = step.label;
-        extend_runs(&mut self.window, self.base, index + 1 - step.lag, label);
+        extend_runs(&mut self.window, self.base, step.labelled_until, label);
         for event in step.events.iter() {
             self.on_symbolic(*event);
         }
@@ -894,6 +994,16 @@ impl OnlineRecognizer {
     pub fn finish(&mut self) -> &[OnlineEvent] {
         self.events.clear();
         self.apply_ready();
+        // A window label still being computed is finished here, where the caller waits for
+        // the last results anyway, and reaches as far as it would have at the last push.
+        if let Some(last_index) = self.accepted.checked_sub(1)
+            && self.front.pending.is_some()
+        {
+            let model = Arc::clone(&self.model);
+            self.front.advance_prediction(&model, usize::MAX);
+            let until = self.front.labelled_until(last_index);
+            extend_runs(&mut self.window, self.base, until, self.front.label);
+        }
         // The window labels lag behind by up to half a window: the last one covers the rest.
         if let Some(last) = self.window.last().map(|run| run.label) {
             extend_runs(&mut self.window, self.base, self.accepted, last);
@@ -1095,6 +1205,7 @@ impl OnlineRecognizer {
                 work: Work::Preliminary(copy.run.clone()),
                 range: copy.run.range,
                 end_time: copy.end_time,
+                unfinished_label: None,
                 buffers: copy.buffers,
                 segments: None,
             };
@@ -1166,6 +1277,11 @@ impl OnlineRecognizer {
             work: Work::Region,
             range: self.base..end,
             end_time,
+            // Cut inside a push (`finish` finishes the label first).
+            unfinished_label: self
+                .accepted
+                .checked_sub(1)
+                .and_then(|index| self.front.unfinished_label(index)),
             buffers,
             segments: None,
         };
@@ -1192,5 +1308,66 @@ impl OnlineRecognizer {
             run.range.start = run.range.start.max(end);
             run.range.start < run.range.end
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::RecognizerParams;
+    use skillseg_sim::{SimParams, TaskKind};
+
+    /// Stamping demonstrations of two simulated teachers at `rate_hz`.
+    fn stamping(rate_hz: f64) -> Vec<skillseg_core::Demonstration> {
+        let params = SimParams {
+            users: 2,
+            seed: 5,
+            rate_hz,
+            kinds: vec![TaskKind::Stamping],
+            ..SimParams::default()
+        };
+        skillseg_sim::simulate(&params, &|_, _| {})
+            .unwrap()
+            .into_iter()
+            .map(|demo| demo.demonstration)
+            .collect()
+    }
+
+    /// Every region a deferred recogniser whose window predictions are amortised cuts is
+    /// combined from the same window runs, and so into the same segments, as the one that
+    /// computes each prediction at its grid sample, also when a region is cut while the
+    /// prediction of its last grid sample is still under way.
+    #[test]
+    fn amortised_window_labels_reach_every_combination() {
+        let model = Arc::new(
+            RecognizerParams::default()
+                .fit(&stamping(50.0), &|_, _, _| {})
+                .unwrap(),
+        );
+        let mut amortised = OnlineRecognizer::deferred(Arc::clone(&model));
+        let mut at_once = OnlineRecognizer::deferred(Arc::clone(&model));
+        let mut cut_while_pending = 0;
+        for demonstration in stamping(1000.0) {
+            amortised.reset();
+            at_once.reset();
+            at_once.front = FrontEnd::new(&model, false);
+            for sample in demonstration.samples() {
+                amortised.push(sample);
+                at_once.push(sample);
+                while let Some(mut late) = amortised.take_combination() {
+                    let mut prompt = at_once.take_combination().expect("cut at the same push");
+                    cut_while_pending += usize::from(late.unfinished_label.is_some());
+                    assert!(prompt.unfinished_label.is_none());
+                    late.run();
+                    prompt.run();
+                    assert_eq!(late.range, prompt.range);
+                    assert_eq!(late.buffers.window, prompt.buffers.window);
+                    assert_eq!(late.segments, prompt.segments);
+                    amortised.complete(late);
+                    at_once.complete(prompt);
+                }
+            }
+        }
+        assert!(cut_while_pending > 0, "no region was cut mid-prediction");
     }
 }

@@ -27,16 +27,26 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Support vectors whose partial distances are accumulated together (they stay in L1).
 const BLOCK: usize = 256;
 
-/// `out[s] = exp(-γ‖x − sv_s‖²)` for all support vectors, stored feature-major
-/// (`sv_by_feature[f * n + s]` with `n = out.len()`).
+/// `out[s - first] = exp(-γ‖x − sv_s‖²)` for the support vectors `s` in `first..first +
+/// out.len()` of the `n` stored feature-major (`sv_by_feature[f * n + s]`).
 ///
 /// The inner loop runs over support vectors, so it vectorises while each distance is still summed
-/// feature by feature in order, exactly like LIBSVM's prediction kernel.
+/// feature by feature in order, exactly like LIBSVM's prediction kernel. Each value depends only
+/// on its own support vector, so a row computed in several ranges is bit-identical to one
+/// computed whole.
 #[inline(always)]
-pub(crate) fn rbf_row(x: &[f64], sv_by_feature: &[f64], gamma: f64, out: &mut [f64]) {
-    let n = out.len();
-    for start in (0..n).step_by(BLOCK) {
-        let block = &mut out[start..(start + BLOCK).min(n)];
+pub(crate) fn rbf_range(
+    x: &[f64],
+    sv_by_feature: &[f64],
+    n: usize,
+    gamma: f64,
+    first: usize,
+    out: &mut [f64],
+) {
+    let count = out.len();
+    for offset in (0..count).step_by(BLOCK) {
+        let start = first + offset;
+        let block = &mut out[offset..(offset + BLOCK).min(count)];
         block.fill(0.0);
         let len = block.len();
         let column = |f: usize| &sv_by_feature[f * n + start..f * n + start + len];
@@ -361,7 +371,7 @@ mod tests {
     }
 
     #[test]
-    fn rbf_row_matches_direct_formula() {
+    fn rbf_range_matches_direct_formula() {
         let (d, n) = (5, 300);
         let svs: Vec<f64> = (0..n * d)
             .map(|k| ((k * 37 % 101) as f64 - 50.0) / 17.0)
@@ -372,7 +382,7 @@ mod tests {
             .collect();
         let x = [0.3, -1.0, 2.0, 0.0, 0.7];
         let mut out = vec![0.0; n];
-        rbf_row(&x, &by_feature, 0.2, &mut out);
+        rbf_range(&x, &by_feature, n, 0.2, 0, &mut out);
         for (s, &k) in out.iter().enumerate() {
             let d2: f64 = svs[s * d..(s + 1) * d]
                 .iter()
@@ -381,5 +391,11 @@ mod tests {
                 .sum();
             assert!((k - (-0.2 * d2).exp()).abs() <= 1e-15, "sv {s}");
         }
+        // Ranges that do not start on a block boundary give the same bits.
+        let mut pieces = vec![0.0; n];
+        for (first, end) in [(0, 7), (7, 263), (263, 300)] {
+            rbf_range(&x, &by_feature, n, 0.2, first, &mut pieces[first..end]);
+        }
+        assert_eq!(pieces, out);
     }
 }

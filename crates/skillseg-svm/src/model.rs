@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::kernel::{dot, rbf_row};
+use crate::kernel::{dot, rbf_range};
 use crate::probability::{PairSigmoids, couple, pair_probability};
 use crate::{Features, SvmError, SvmParams};
 
@@ -82,6 +82,10 @@ impl TryFrom<ModelParts> for SvmModel {
 #[derive(Debug, Clone)]
 pub struct Workspace {
     kernel: Vec<f64>,
+    /// The sample of a prediction computed in steps ([`SvmModel::start_prediction`]).
+    input: Vec<f64>,
+    /// How many kernel values of that prediction are computed; `None` when none is under way.
+    computed: Option<usize>,
     decision: Vec<f64>,
     votes: Vec<u32>,
     /// Pairwise probabilities and coupling scratch (k·k, k·k, k); empty without probabilities.
@@ -231,6 +235,8 @@ impl SvmModel {
         };
         Workspace {
             kernel: vec![0.0; self.n_support()],
+            input: vec![0.0; self.n_features()],
+            computed: None,
             decision: vec![0.0; self.n_pairs()],
             votes: vec![0; self.n_classes()],
             pairwise: vec![0.0; k2],
@@ -254,6 +260,7 @@ impl SvmModel {
             });
         }
         if ws.kernel.len() != self.n_support()
+            || ws.input.len() != self.n_features()
             || ws.decision.len() != self.n_pairs()
             || ws.votes.len() != self.n_classes()
             || ws.pairwise.len()
@@ -284,29 +291,59 @@ impl SvmModel {
         Ok(())
     }
 
-    /// `ws.decision` for a checked `x`, on the widest vectors the CPU has (the kernel row and the
-    /// coefficient sums are the whole cost of prediction).
+    /// `ws.decision` for a checked `x` (the kernel row and the coefficient sums are the whole
+    /// cost of prediction).
     fn fill_decision(&self, ws: &mut Workspace, x: &[f64]) {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, the only feature `fill_decision_avx2` is built for.
-            return unsafe { self.fill_decision_avx2(ws, x) };
-        }
-        self.fill_decision_portable(ws, x);
+        self.fill_kernel(x, 0, &mut ws.kernel);
+        self.fill_pairs(ws);
     }
 
-    /// [`Self::fill_decision_portable`] compiled for 256-bit vectors. Rust never fuses
+    /// The kernel values of `x` for the support vectors from `first` on, into `out`, on the
+    /// widest vectors the CPU has.
+    fn fill_kernel(&self, x: &[f64], first: usize, out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, the only feature `fill_kernel_avx2` is built for.
+            return unsafe { self.fill_kernel_avx2(x, first, out) };
+        }
+        self.fill_kernel_portable(x, first, out);
+    }
+
+    /// `ws.decision` from the complete kernel row in `ws.kernel`, on the widest vectors the CPU
+    /// has.
+    fn fill_pairs(&self, ws: &mut Workspace) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, the only feature `fill_pairs_avx2` is built for.
+            return unsafe { self.fill_pairs_avx2(ws) };
+        }
+        self.fill_pairs_portable(ws);
+    }
+
+    /// [`Self::fill_kernel_portable`] compiled for 256-bit vectors. Rust never fuses
     /// multiply-adds on its own, so the results are bit-identical to the portable build.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn fill_decision_avx2(&self, ws: &mut Workspace, x: &[f64]) {
-        self.fill_decision_portable(ws, x);
+    unsafe fn fill_kernel_avx2(&self, x: &[f64], first: usize, out: &mut [f64]) {
+        self.fill_kernel_portable(x, first, out);
+    }
+
+    /// [`Self::fill_pairs_portable`] compiled for 256-bit vectors (bit-identical, as above).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn fill_pairs_avx2(&self, ws: &mut Workspace) {
+        self.fill_pairs_portable(ws);
     }
 
     #[inline(always)]
-    fn fill_decision_portable(&self, ws: &mut Workspace, x: &[f64]) {
+    fn fill_kernel_portable(&self, x: &[f64], first: usize, out: &mut [f64]) {
+        let (n_sv, gamma) = (self.n_support(), self.parts.params.gamma);
+        rbf_range(x, &self.sv_by_feature, n_sv, gamma, first, out);
+    }
+
+    #[inline(always)]
+    fn fill_pairs_portable(&self, ws: &mut Workspace) {
         let p = &self.parts;
-        rbf_row(x, &self.sv_by_feature, p.params.gamma, &mut ws.kernel);
         let n_sv = ws.kernel.len();
         let weighted = |kernel: &[f64], row: usize, class: usize| -> f64 {
             let range = self.sv_start[class]..self.sv_start[class] + p.sv_counts[class];
@@ -317,6 +354,22 @@ impl SvmModel {
             ws.decision[pair] =
                 weighted(&ws.kernel, j - 1, i) + weighted(&ws.kernel, i, j) - p.rho[pair];
         }
+    }
+
+    /// The one-vs-one vote over `ws.decision` (a pair votes for its first class when its
+    /// decision value is > 0; equal votes go to the lower class index).
+    fn vote(&self, ws: &mut Workspace) -> usize {
+        ws.votes.fill(0);
+        for (&(i, j), &dec) in self.pairs.iter().zip(&ws.decision) {
+            ws.votes[if dec > 0.0 { i } else { j }] += 1;
+        }
+        let mut best = 0;
+        for c in 1..self.n_classes() {
+            if ws.votes[c] > ws.votes[best] {
+                best = c;
+            }
+        }
+        self.parts.classes[best]
     }
 
     /// Pairwise decision values of `x` into `out` (length [`Self::n_pairs`]); no allocation.
@@ -362,18 +415,38 @@ impl SvmModel {
     /// its decision value is > 0; equal votes go to the lower class index). No allocation.
     pub fn predict_with(&self, ws: &mut Workspace, x: &[f64]) -> Result<usize, SvmError> {
         self.evaluate(ws, x, None)?;
-        let k = self.n_classes();
-        ws.votes.fill(0);
-        for (&(i, j), &dec) in self.pairs.iter().zip(&ws.decision) {
-            ws.votes[if dec > 0.0 { i } else { j }] += 1;
+        Ok(self.vote(ws))
+    }
+
+    /// Starts the prediction of `x` in steps, for a caller that must bound the work of each
+    /// call (a control loop): [`Self::advance_prediction`] computes it a slice of support
+    /// vectors at a time. Checks `x` and the workspace like [`Self::predict_with`]; a
+    /// prediction still under way in `ws` is abandoned. No allocation.
+    pub fn start_prediction(&self, ws: &mut Workspace, x: &[f64]) -> Result<(), SvmError> {
+        self.check_sample(ws, x)?;
+        ws.input.copy_from_slice(x);
+        ws.computed = Some(0);
+        Ok(())
+    }
+
+    /// Goes on with the prediction started with [`Self::start_prediction`]: computes the kernel
+    /// values of up to `support_vectors` (at least one) more support vectors and, once all are
+    /// computed, the decision values and the vote. Returns the label then, exactly the one
+    /// [`Self::predict_with`] gives (the same operations in the same order), and `None` while
+    /// the prediction is unfinished or when none is under way. No allocation.
+    pub fn advance_prediction(&self, ws: &mut Workspace, support_vectors: usize) -> Option<usize> {
+        let first = ws.computed?;
+        let end = first
+            .saturating_add(support_vectors.max(1))
+            .min(ws.kernel.len());
+        self.fill_kernel(&ws.input, first, &mut ws.kernel[first..end]);
+        if end < ws.kernel.len() {
+            ws.computed = Some(end);
+            return None;
         }
-        let mut best = 0;
-        for c in 1..k {
-            if ws.votes[c] > ws.votes[best] {
-                best = c;
-            }
-        }
-        Ok(self.parts.classes[best])
+        ws.computed = None;
+        self.fill_pairs(ws);
+        Some(self.vote(ws))
     }
 
     /// Whether the model was trained with [`SvmParams::probability`].
@@ -483,9 +556,49 @@ mod tests {
             .unwrap();
         let (mut portable, mut dispatched) = (model.workspace(), model.workspace());
         for row in &rows {
-            model.fill_decision_portable(&mut portable, row);
+            model.fill_kernel_portable(row, 0, &mut portable.kernel);
+            model.fill_pairs_portable(&mut portable);
             model.fill_decision(&mut dispatched, row);
             assert_eq!(portable.decision, dispatched.decision);
         }
+    }
+
+    #[test]
+    fn prediction_in_steps_equals_whole() {
+        let rows: Vec<[f64; 5]> = (0..120)
+            .map(|i| {
+                std::array::from_fn(|f| ((i * 13 + f * 29) % 31) as f64 / 9.0 + (i % 4) as f64)
+            })
+            .collect();
+        let y: Vec<usize> = (0..120).map(|i| i % 4).collect();
+        let model = SvmParams::new(3.0, 0.5)
+            .fit(&Features::from_rows(&rows).unwrap(), &y)
+            .unwrap();
+        let (mut whole, mut staged) = (model.workspace(), model.workspace());
+        assert_eq!(
+            model.advance_prediction(&mut staged, 10),
+            None,
+            "nothing started"
+        );
+        for (k, row) in rows.iter().enumerate() {
+            let label = model.predict_with(&mut whole, row).unwrap();
+            model.start_prediction(&mut staged, row).unwrap();
+            let slice = 1 + k % 17;
+            let steps = model.n_support().div_ceil(slice);
+            for _ in 1..steps {
+                assert_eq!(model.advance_prediction(&mut staged, slice), None);
+            }
+            assert_eq!(model.advance_prediction(&mut staged, slice), Some(label));
+            assert_eq!(staged.decision, whole.decision);
+            assert_eq!(
+                model.advance_prediction(&mut staged, slice),
+                None,
+                "finished"
+            );
+        }
+        assert!(matches!(
+            model.start_prediction(&mut staged, &[f64::NAN; 5]),
+            Err(SvmError::NonFinite { .. })
+        ));
     }
 }
