@@ -10,7 +10,7 @@
 //! [`OnlineEvent::Preliminary`]. The final
 //! segments are those of [`OnlineRecognizer::new`] and of offline recognition; only the push
 //! at which they arrive depends on the worker's speed. The window SVM's prediction for a grid
-//! sample is spread over the 16 pushes after it, so that no push computes one whole.
+//! sample is spread over the 17 pushes after it, so that no push computes one whole.
 //!
 //! ```no_run
 //! # fn demo(model: std::sync::Arc<skillseg_recognize::RecognizerModel>, samples: &[skillseg_core::Sample]) {

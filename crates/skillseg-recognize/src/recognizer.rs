@@ -56,9 +56,10 @@ struct Step {
     dropout: Option<(f64, f64)>,
 }
 
-/// Pushes a [`OnlineRecognizer::deferred`] recogniser spreads each window prediction over:
-/// fewer than the 20 between grid samples at 1 kHz, so that the next grid sample finds the
-/// prediction finished, and enough that each push computes about a hundred support vectors.
+/// Slices of support vectors a [`OnlineRecognizer::deferred`] recogniser spreads each window
+/// prediction over, a push each, and one more push for the decision values: fewer than the 20
+/// pushes between grid samples at 1 kHz, so that the next grid sample finds the prediction
+/// finished, and enough that each push computes only about a hundred support vectors.
 const PREDICTION_STEPS: usize = 16;
 
 /// A window prediction under way in a [`FrontEnd`] that amortises them.
@@ -166,7 +167,7 @@ impl FrontEnd {
         if derived.on_grid {
             // A prediction still unfinished at the next grid sample (a grid as dense as the
             // samples) is finished first: its label covers the samples up to this one.
-            self.advance_prediction(model, usize::MAX);
+            self.finish_prediction(model);
             self.classify_window(model, derived, index);
         } else if let Some(slice) = self.prediction_slice {
             self.advance_prediction(model, slice);
@@ -190,8 +191,15 @@ impl FrontEnd {
         }
     }
 
-    /// Goes on with the window prediction under way, if any, by up to `support_vectors`;
-    /// takes its label once finished.
+    /// Finishes the window prediction under way, if any, and takes its label.
+    fn finish_prediction(&mut self, model: &RecognizerModel) {
+        while self.pending.is_some() {
+            self.advance_prediction(model, usize::MAX);
+        }
+    }
+
+    /// Goes on with the window prediction under way, if any, by one step of up to
+    /// `support_vectors`; takes its label once finished.
     fn advance_prediction(&mut self, model: &RecognizerModel, support_vectors: usize) {
         let Some(pending) = &self.pending else {
             return;
@@ -248,7 +256,7 @@ impl FrontEnd {
             held_until: index - self.lag,
         });
         if self.prediction_slice.is_none() {
-            self.advance_prediction(model, usize::MAX);
+            self.finish_prediction(model);
         }
     }
 }
@@ -604,8 +612,9 @@ pub enum OnlineEvent {
 /// * a region made final moves its buffers into a [`Combination`] (a swap, no copy);
 /// * a finished run is copied out 128 samples per push, then into a [`Combination`] too;
 /// * the window SVM's prediction for a grid sample (tens of microseconds with cold caches) is
-///   computed a sixteenth of its support vectors per push over the pushes after it, and its
-///   label takes effect at the push that finishes it: `Predicting` labels show up to 16 pushes
+///   computed a sixteenth of its support vectors per push over the pushes after it (and its
+///   decision values at one more), and its label takes effect at the push that finishes it:
+///   `Predicting` labels show up to 17 pushes
 ///   later than with [`OnlineRecognizer::new`]. A region cut while a prediction is under way
 ///   has its [`Combination`] compute that label, so the final segments do not change.
 ///
@@ -1000,7 +1009,7 @@ impl OnlineRecognizer {
             && self.front.pending.is_some()
         {
             let model = Arc::clone(&self.model);
-            self.front.advance_prediction(&model, usize::MAX);
+            self.front.finish_prediction(&model);
             let until = self.front.labelled_until(last_index);
             extend_runs(&mut self.window, self.base, until, self.front.label);
         }

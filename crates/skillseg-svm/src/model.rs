@@ -430,23 +430,24 @@ impl SvmModel {
     }
 
     /// Goes on with the prediction started with [`Self::start_prediction`]: computes the kernel
-    /// values of up to `support_vectors` (at least one) more support vectors and, once all are
-    /// computed, the decision values and the vote. Returns the label then, exactly the one
-    /// [`Self::predict_with`] gives (the same operations in the same order), and `None` while
-    /// the prediction is unfinished or when none is under way. No allocation.
+    /// values of up to `support_vectors` (at least one) more support vectors or, in the call
+    /// after the last of them, the decision values and the vote (`n_classes − 1` multiply-adds
+    /// per support vector, a call of their own). Returns the label then,
+    /// exactly the one [`Self::predict_with`] gives (the same operations in the same order),
+    /// and `None` while the prediction is unfinished or when none is under way. No allocation.
     pub fn advance_prediction(&self, ws: &mut Workspace, support_vectors: usize) -> Option<usize> {
         let first = ws.computed?;
+        if first == ws.kernel.len() {
+            ws.computed = None;
+            self.fill_pairs(ws);
+            return Some(self.vote(ws));
+        }
         let end = first
             .saturating_add(support_vectors.max(1))
             .min(ws.kernel.len());
         self.fill_kernel(&ws.input, first, &mut ws.kernel[first..end]);
-        if end < ws.kernel.len() {
-            ws.computed = Some(end);
-            return None;
-        }
-        ws.computed = None;
-        self.fill_pairs(ws);
-        Some(self.vote(ws))
+        ws.computed = Some(end);
+        None
     }
 
     /// Whether the model was trained with [`SvmParams::probability`].
@@ -584,7 +585,8 @@ mod tests {
             let label = model.predict_with(&mut whole, row).unwrap();
             model.start_prediction(&mut staged, row).unwrap();
             let slice = 1 + k % 17;
-            let steps = model.n_support().div_ceil(slice);
+            // The kernel row in slices, then the decision values and the vote.
+            let steps = model.n_support().div_ceil(slice) + 1;
             for _ in 1..steps {
                 assert_eq!(model.advance_prediction(&mut staged, slice), None);
             }
