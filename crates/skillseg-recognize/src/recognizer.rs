@@ -698,7 +698,13 @@ const QUEUED_COMBINATIONS: usize = 8;
 impl OnlineRecognizer {
     /// A recogniser for a new demonstration.
     pub fn new(model: Arc<RecognizerModel>) -> OnlineRecognizer {
-        let front = FrontEnd::new(&model, false);
+        OnlineRecognizer::with_front_end(model, false)
+    }
+
+    /// A recogniser whose front end (and so its window predictions) is made for `deferred`
+    /// use or not; the rest of deferred use is set up by [`OnlineRecognizer::deferred`].
+    fn with_front_end(model: Arc<RecognizerModel>, deferred: bool) -> OnlineRecognizer {
+        let front = FrontEnd::new(&model, deferred);
         let segment_workspace = model.segment.workspace();
         OnlineRecognizer {
             model,
@@ -720,7 +726,7 @@ impl OnlineRecognizer {
             finalized: Vec::new(),
             events: Vec::with_capacity(8),
             history: None,
-            deferred: false,
+            deferred,
             copying: VecDeque::new(),
             outbox: VecDeque::new(),
             ready: VecDeque::new(),
@@ -737,9 +743,7 @@ impl OnlineRecognizer {
     /// does work bounded by the front end's (with a sixteenth of a window prediction) and a
     /// 128-sample copy, independent of how long the regions and runs are.
     pub fn deferred(model: Arc<RecognizerModel>) -> OnlineRecognizer {
-        let mut recognizer = OnlineRecognizer::new(model);
-        recognizer.deferred = true;
-        recognizer.front = FrontEnd::new(&recognizer.model, true);
+        let mut recognizer = OnlineRecognizer::with_front_end(model, true);
         recognizer.copying.reserve(QUEUED_COMBINATIONS);
         recognizer.outbox.reserve(QUEUED_COMBINATIONS);
         recognizer.ready.reserve(QUEUED_COMBINATIONS);
