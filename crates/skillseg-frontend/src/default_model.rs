@@ -49,6 +49,7 @@ pub fn cache_path(params: &RecognizerParams) -> PathBuf {
     let settings = serde_json::json!({
         "version": env!("CARGO_PKG_VERSION"),
         "simulation": training_simulation(),
+        "simulator_revision": skillseg_sim::SIMULATOR_REVISION,
         "training_users": default_model_training_users(),
         "params": params,
         // A feature added to a named set changes what the set means, not its name.

@@ -4,7 +4,8 @@ use crate::Progress;
 use anyhow::Context;
 use skillseg_core::Demonstration;
 use skillseg_recognize::{
-    FeatureSet, ModelFile, ModelHeader, RecognizerModel, RecognizerParams, SearchMode, TrainingSet,
+    FeatureSet, ModelFile, ModelHeader, RecognizerModel, RecognizerParams, SearchMode,
+    SymbolicParams, TrainingSet,
 };
 use std::path::Path;
 
@@ -60,6 +61,12 @@ pub fn params_for_search(mode: SearchMode, features: Option<FeatureSet>) -> Reco
         } else {
             FeatureSet::Paper
         }),
+        // The paper's own 5 N threshold with its search, the light-contact one with ours.
+        symbolic: if exact {
+            SymbolicParams::light_contact()
+        } else {
+            SymbolicParams::default()
+        },
         ..RecognizerParams::default()
     }
 }

@@ -37,4 +37,5 @@ pub use model::{
 pub use novelty::{NoveltyModel, NoveltyParams};
 pub use recognizer::{OnlineEvent, OnlineRecognizer, Recognition, expand};
 pub use skillseg_features::{FeatureGroup, FeatureSet, MAX_TEACHING_SPEED};
+pub use skillseg_symbolic::SymbolicParams;
 pub use task::{Stage, TaskProgram, TaskSegment};

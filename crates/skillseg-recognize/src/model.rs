@@ -159,7 +159,7 @@ impl Default for RecognizerParams {
             augment_segments: true,
             window_svm,
             segment_svm,
-            symbolic: SymbolicParams::default(),
+            symbolic: SymbolicParams::light_contact(),
             mode: SearchMode::DEFAULT_EXACT,
         }
     }

@@ -782,6 +782,16 @@ impl OnlineRecognizer {
             buffers.clear();
             self.spares.push(buffers);
         }
+        // Every spare grows to the longest region seen so far: the order they come back in
+        // differs between demonstrations, and a small one taken for a long region would make a
+        // push of the next demonstration allocate.
+        for spare in &mut self.spares {
+            reserve_like(&mut spare.samples, &self.samples);
+            reserve_like(&mut spare.derived, &self.derived);
+            reserve_like(&mut spare.contact_levels, &self.contact_levels);
+            reserve_like(&mut spare.symbolic, &self.symbolic);
+            reserve_like(&mut spare.window, &self.window);
+        }
     }
 
     /// The model in use.
@@ -1257,6 +1267,8 @@ impl OnlineRecognizer {
         reserve_like(&mut buffers.samples, &self.samples);
         reserve_like(&mut buffers.derived, &self.derived);
         reserve_like(&mut buffers.contact_levels, &self.contact_levels);
+        reserve_like(&mut buffers.symbolic, &self.symbolic);
+        reserve_like(&mut buffers.window, &self.window);
         // The combination takes the buffers whole (a swap, not a copy of the region); the
         // samples after `end` stay, copied into the spare buffers that take their place.
         let drop = end - self.base;

@@ -336,7 +336,15 @@ pub(crate) struct Tuning {
     pub min_tilt_share: f64,
     /// Duration range of a wipe, s; `None`: slides and contours of the bench's length.
     pub wipe_seconds: Option<(f64, f64)>,
+    /// Share of the freely taught slides and contours that a teacher scrubs (strokes back and
+    /// forth or circles for a while) instead of making one stroke, and the scrub's duration
+    /// range, s. How a teacher slides depends on the teacher and the task, not on the setup,
+    /// so every family has some; where the family wipes (`wipe_seconds`), every slide does.
+    pub scrub: (f64, (f64, f64)),
 }
+
+/// A quarter of the free slides and contours are scrubs of 2.5-8 s.
+const SCRUB: (f64, (f64, f64)) = (0.25, (2.5, 8.0));
 
 const BENCH: Tuning = Tuning {
     press: ForceRange::new(9.0, 28.0, 7.0, 36.0),
@@ -353,6 +361,7 @@ const BENCH: Tuning = Tuning {
     snap_yield: None,
     min_tilt_share: 0.0,
     wipe_seconds: None,
+    scrub: SCRUB,
 };
 
 const PRECISION: Tuning = Tuning {
@@ -370,6 +379,7 @@ const PRECISION: Tuning = Tuning {
     snap_yield: None,
     min_tilt_share: 0.0,
     wipe_seconds: None,
+    scrub: SCRUB,
 };
 
 const SNAP: Tuning = Tuning {
@@ -387,6 +397,7 @@ const SNAP: Tuning = Tuning {
     snap_yield: Some((27.0, 38.0)),
     min_tilt_share: 0.6,
     wipe_seconds: None,
+    scrub: SCRUB,
 };
 
 const SURFACE: Tuning = Tuning {

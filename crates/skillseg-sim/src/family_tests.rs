@@ -192,6 +192,33 @@ fn surface_wipes_are_long_strong_and_tangential() {
     }
 }
 
+/// `|net travel| / path length` of a run across the table (x-y): about 1 for one stroke, near 0
+/// for a scrub that circles or strokes back and forth.
+fn planar_straightness(demo: &SimulatedDemo, range: &Range<usize>) -> f64 {
+    let samples = &demo.demonstration.samples()[range.clone()];
+    let planar = |i: usize| samples[i].position.xy();
+    let path: f64 = (1..samples.len())
+        .map(|i| (planar(i) - planar(i - 1)).norm())
+        .sum();
+    (planar(samples.len() - 1) - planar(0)).norm() / path.max(1e-9)
+}
+
+#[test]
+fn free_slides_are_sometimes_scrubbed_in_every_family() {
+    for family in [SetupFamily::Precision, SetupFamily::Snap] {
+        let straightness: Vec<f64> = runs(family, Skill::Slide)
+            .iter()
+            .map(|(demo, range)| planar_straightness(demo, range))
+            .collect();
+        let scrubs = straightness.iter().filter(|&&s| s < 0.5).count();
+        assert!(
+            scrubs >= 1 && scrubs * 2 < straightness.len(),
+            "{family}: {scrubs} of {} slides scrubbed (straightness {straightness:.2?})",
+            straightness.len()
+        );
+    }
+}
+
 #[test]
 fn every_family_gets_every_task_from_several_users() {
     let params = SimParams {

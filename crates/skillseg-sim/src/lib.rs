@@ -48,6 +48,12 @@ mod tasks;
 #[cfg(test)]
 mod tests;
 
+/// Which revision of the simulated physics and teaching scripts this is: bumped whenever the
+/// same [`SimParams`] start to give other demonstrations, so that models trained on older ones
+/// (such as a cached default model) are recognised as stale.
+/// Revision 2: a quarter of the freely taught slides and contours are scrubs in every family.
+pub const SIMULATOR_REVISION: u32 = 2;
+
 pub use family::{RateRange, SetupFamily, SetupParams, TeacherStyle, parse_families};
 pub use params::{MAX_USERS, SimError, SimParams, TaskKind, parse_kinds};
 pub use robot::{IMPEDANCE_STIFFNESS, Robot};

@@ -195,7 +195,28 @@ fn press_anywhere(sim: &mut Sim, sites: &Sites, release: bool) {
     press(sim, &surface, force, release);
 }
 
-fn slide_anywhere(sim: &mut Sim, sites: &Sites) {
+/// How a slide or contour is taught.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Stroking {
+    /// One stroke: the task asks to bring something somewhere.
+    Once,
+    /// As the teacher likes: some scrub back and forth or in circles ([`crate::family::Tuning::scrub`]).
+    Free,
+}
+
+/// How long a slide or contour wipes, s, or `None` for one stroke: the surface family always
+/// wipes; elsewhere a free stroke is a scrub with the family's scrub share.
+fn wipe_seconds(sim: &mut Sim, stroking: Stroking) -> Option<f64> {
+    let tuning = sim.tuning();
+    let (shortest, longest) = match (tuning.wipe_seconds, stroking) {
+        (Some(range), _) => range,
+        (None, Stroking::Free) if sim.rng.random_bool(tuning.scrub.0) => tuning.scrub.1,
+        (None, _) => return None,
+    };
+    Some(sim.rng.random_range(shortest..longest))
+}
+
+fn slide_anywhere(sim: &mut Sim, sites: &Sites, stroking: Stroking) {
     let site = if sim.rng.random_bool(0.65) {
         sites.block
     } else {
@@ -222,7 +243,7 @@ fn slide_anywhere(sim: &mut Sim, sites: &Sites) {
     let lateral = (surface.point - center).dot(&(pose.rotation * Vector3::y()));
     surface.point =
         center - axis * (sign * length / 2.0) + pose.rotation * Vector3::y() * (lateral * 0.5);
-    if let Some((shortest, longest)) = sim.tuning().wipe_seconds {
+    if let Some(seconds) = wipe_seconds(sim, stroking) {
         let force = sim.tuning().slide.draw(&mut sim.rng, sim.style.force);
         // Wipe around the middle of the face, keeping the tool (and anything held) on it.
         let margin = sim.held_object().map_or(0.012, |i| {
@@ -236,7 +257,7 @@ fn slide_anywhere(sim: &mut Sim, sites: &Sites) {
             },
             axes: [axis, pose.rotation * Vector3::y()],
             reach: (half_xy.x.min(half_xy.y) - margin).max(0.015),
-            seconds: sim.rng.random_range(shortest..longest),
+            seconds,
         };
         wipe(sim, &area, force);
         return;
@@ -308,17 +329,14 @@ fn add_outlines(sim: &mut Sim) -> Vec<Outline> {
     outlines
 }
 
-fn contour_anywhere(sim: &mut Sim, outlines: &[Outline]) {
+fn contour_anywhere(sim: &mut Sim, outlines: &[Outline], stroking: Stroking) {
     let index = sim.rng.random_range(0..outlines.len());
     let outline = outlines[index];
     let start = sim.rng.random_range(0.0..1.0);
     let length = sim.rng.random_range(0.08..0.22);
     let force = sim.tuning().contour.draw(&mut sim.rng, sim.style.force);
     // A wipe of a curved surface sweeps back and forth along the arc for its duration.
-    let wipe = sim
-        .tuning()
-        .wipe_seconds
-        .map(|(shortest, longest)| sim.rng.random_range(shortest..longest));
+    let wipe = wipe_seconds(sim, stroking);
     contour(sim, &outline, start, length, force, wipe);
 }
 
@@ -451,7 +469,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
                 if skill == Skill::Press {
                     press_anywhere(sim, &sites, false);
                 } else {
-                    slide_anywhere(sim, &sites);
+                    slide_anywhere(sim, &sites, Stroking::Free);
                 }
                 free_motion(sim);
             }
@@ -461,7 +479,7 @@ pub(crate) fn batch(sim: &mut Sim, skill: Skill) {
             sim.start_closed();
             start_and_end_rest(sim);
             for _ in 0..10 {
-                contour_anywhere(sim, &outlines);
+                contour_anywhere(sim, &outlines, Stroking::Free);
                 free_motion(sim);
             }
         }
@@ -841,9 +859,9 @@ pub(crate) fn assembly(sim: &mut Sim, strategy: AssemblyStrategy) {
     };
     start_and_end_rest(sim);
     pick(sim, glue);
-    slide_anywhere(sim, &sites);
+    slide_anywhere(sim, &sites, Stroking::Once);
     if strategy == TwoSlidesCloseOntoPress {
-        slide_anywhere(sim, &sites);
+        slide_anywhere(sim, &sites, Stroking::Once);
     }
     if matches!(strategy, ExtraPressClosedPress | StrayPresses) {
         let s = top_surface(sim, surface, 0.03);
@@ -962,7 +980,7 @@ pub(crate) fn random(sim: &mut Sim) {
                     let force = press_force(sim);
                     press(sim, &surface, force, true);
                 } else if roll < 0.6 {
-                    slide_anywhere(sim, &sites);
+                    slide_anywhere(sim, &sites, Stroking::Free);
                 } else if roll < 0.9 {
                     let spot = take_spot(&mut spots);
                     place(sim, spot);
@@ -976,7 +994,7 @@ pub(crate) fn random(sim: &mut Sim) {
                 } else if roll < 0.55 {
                     press_anywhere(sim, &sites, false);
                 } else if roll < 0.85 {
-                    contour_anywhere(sim, &outlines);
+                    contour_anywhere(sim, &outlines, Stroking::Free);
                 } else {
                     user_touch(sim, Touch::Pull);
                 }
@@ -996,7 +1014,7 @@ pub(crate) fn random(sim: &mut Sim) {
                 } else if roll < 0.55 {
                     press_anywhere(sim, &sites, false);
                 } else if roll < 0.7 {
-                    slide_anywhere(sim, &sites);
+                    slide_anywhere(sim, &sites, Stroking::Free);
                 } else if roll < 0.88 {
                     close_empty(sim);
                 } else {

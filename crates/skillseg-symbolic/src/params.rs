@@ -64,7 +64,26 @@ fn default_wrench_smoothing_s() -> f64 {
     0.01
 }
 
+/// The contact threshold of the default (exact) recogniser, newtons. The paper's 5 N misses light
+/// contacts: clearance pegs searched at 1.5-4 N and pushed home at 3-6 N, light presses and user
+/// touches. Free motion stays clear of 3 N: the force deviation's 99.9th percentile in free
+/// motion is 1.4-2.1 N in every simulated setup family (tool inertia, noise, drift and bias
+/// together), and the real HIRO approaches reach at most 2.7 N.
+pub const LIGHT_CONTACT_THRESHOLD_N: f64 = 3.0;
+
+impl SymbolicParams {
+    /// The paper's settings with the contact threshold at [`LIGHT_CONTACT_THRESHOLD_N`]: what the
+    /// default recogniser uses.
+    pub fn light_contact() -> Self {
+        SymbolicParams {
+            force_threshold_n: LIGHT_CONTACT_THRESHOLD_N,
+            ..SymbolicParams::default()
+        }
+    }
+}
+
 impl Default for SymbolicParams {
+    /// The paper's settings (5 N, 2 Nm).
     fn default() -> Self {
         SymbolicParams {
             force_threshold_n: 5.0,
