@@ -151,6 +151,12 @@ fn main() -> anyhow::Result<()> {
                     continue;
                 };
                 let error = (peak - target).abs() / target;
+                if error > PRESS_TOLERANCE {
+                    println!(
+                        "    press {} ×{scale}: peak {peak:.1} N for {target:.1} N",
+                        outcome.segment + 1
+                    );
+                }
                 presses += 1;
                 presses_within += usize::from(error <= PRESS_TOLERANCE);
                 worst_press = worst_press.max(error);

@@ -238,7 +238,7 @@ pub fn execute(
                 exec.follow(&model);
                 Goal::Pose
             }
-            Some(SkillSpec::Press(p)) => exec.press(&p),
+            Some(SkillSpec::Press(p)) => exec.press(&p, end_pose),
             Some(SkillSpec::Slide(p)) => exec.slide(&p),
             Some(SkillSpec::Contour(p)) => exec.contour(&p),
             Some(SkillSpec::PegInHole(p)) => exec.insert(&p),
@@ -500,15 +500,26 @@ impl Executor {
 
     /// Moves the set point along `direction` until the contact force along it exceeds
     /// [`CONTACT_FORCE`]; returns the force before contact (the baseline), or `None`.
-    fn approach(&mut self, direction: &Vector3<f64>) -> Option<Vector3<f64>> {
+    ///
+    /// With [`Across::Yield`] the tool gives way to a force across the approach, and a contact
+    /// counts only once the force along it also outweighs the force across it: a side the tool
+    /// rubs past (a fingertip along a part beside the press point) pushes back mostly across
+    /// the motion, its friction along it being less than that (μ < 1), while a surface in the
+    /// way pushes back along it. Stopped at the side, a press would ramp there, centimetres
+    /// short of its surface.
+    fn approach(&mut self, direction: &Vector3<f64>, across: Across) -> Option<Vector3<f64>> {
         let baseline = self.force();
         let (mut p, q) = self.robot.target();
         let dt = self.robot.dt();
         let mut travelled = 0.0;
         while travelled < APPROACH_LIMIT {
-            if (self.force() - baseline).dot(direction) > CONTACT_FORCE {
+            let contact = self.force() - baseline;
+            let along = contact.dot(direction);
+            let sideways = tangential(contact, direction).norm();
+            if along > CONTACT_FORCE && (across == Across::Free || along > sideways) {
                 return Some(baseline);
             }
+            p += self.give_way(&contact, direction, across) * dt;
             p += direction * (APPROACH_SPEED * dt);
             travelled += APPROACH_SPEED * dt;
             self.step(p, q);
@@ -517,28 +528,71 @@ impl Executor {
     }
 
     /// One step of the force controller: moves `p` along `direction` so that the contact
-    /// force along it approaches `want`; returns the force measured.
+    /// force along it approaches `want`, and with [`Across::Yield`] across it so that the
+    /// force across it approaches zero; returns the force measured along `direction`.
     fn regulate(
         &mut self,
         p: &mut Vector3<f64>,
         baseline: &Vector3<f64>,
         direction: &Vector3<f64>,
         want: f64,
+        across: Across,
     ) -> f64 {
         let dt = self.robot.dt();
-        let measured = (self.force() - baseline).dot(direction);
-        let speed = (FORCE_GAIN * (want - measured)).clamp(-FORCE_SPEED_LIMIT, FORCE_SPEED_LIMIT);
-        *p += direction * (speed * dt);
+        let contact = self.force() - baseline;
+        let measured = contact.dot(direction);
+        *p += (clamped(FORCE_GAIN * direction * (want - measured))
+            + self.give_way(&contact, direction, across))
+            * dt;
         measured
     }
 
+    /// The set-point velocity across `direction` that gives way to the `contact` force
+    /// across it ([`Across::Yield`]), m/s.
+    fn give_way(
+        &self,
+        contact: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        across: Across,
+    ) -> Vector3<f64> {
+        match across {
+            Across::Free => Vector3::zeros(),
+            Across::Yield => -clamped(FORCE_GAIN * tangential(*contact, direction)),
+        }
+    }
+
+    /// Backs the tool off against `direction`, giving way across it, until it is level with
+    /// `end` along it. A demonstrated press runs from where the tool starts towards the
+    /// surface to where it is back off it: left at the surface, the move that follows starts
+    /// from there what the teacher did from higher up (past a part's side beside the press
+    /// point, it sweeps the fingers into it).
+    fn retreat(&mut self, baseline: &Vector3<f64>, direction: &Vector3<f64>, end: &Vector3<f64>) {
+        let (mut p, q) = self.robot.target();
+        let Some(tool) = self.robot.samples().last().map(|s| s.position) else {
+            return;
+        };
+        let dt = self.robot.dt();
+        for _ in 0..self.steps((tool - end).dot(direction).max(0.0) / APPROACH_SPEED) {
+            let contact = self.force() - baseline;
+            p += self.give_way(&contact, direction, Across::Yield) * dt;
+            p -= direction * (APPROACH_SPEED * dt);
+            self.step(p, q);
+        }
+    }
+
     /// Lowers the force to zero and backs off until contact is left.
-    fn unload(&mut self, baseline: &Vector3<f64>, direction: &Vector3<f64>, from: f64) {
+    fn unload(
+        &mut self,
+        baseline: &Vector3<f64>,
+        direction: &Vector3<f64>,
+        from: f64,
+        across: Across,
+    ) {
         let (mut p, q) = self.robot.target();
         let n = self.steps(FORCE_RAMP);
         for k in 1..=n {
             let want = from * (1.0 - k as f64 / n as f64);
-            self.regulate(&mut p, baseline, direction, want);
+            self.regulate(&mut p, baseline, direction, want, across);
             self.step(p, q);
         }
         for _ in 0..self.steps(1.0) {
@@ -550,17 +604,18 @@ impl Executor {
         }
     }
 
-    fn press(&mut self, params: &PressParams) -> Goal {
+    /// Presses as `params` say; `end` is where the demonstrated press ended.
+    fn press(&mut self, params: &PressParams, end: Option<Vector3<f64>>) -> Goal {
         let direction = vector(params.force_direction);
         let target = params.target_force;
-        let Some(baseline) = self.approach(&direction) else {
+        let Some(baseline) = self.approach(&direction, Across::Yield) else {
             return Goal::NoContact;
         };
         let (mut p, q) = self.robot.target();
         let rise = self.steps(FORCE_RAMP);
         for k in 1..=rise {
             let want = target * k as f64 / rise as f64;
-            self.regulate(&mut p, &baseline, &direction, want);
+            self.regulate(&mut p, &baseline, &direction, want, Across::Yield);
             self.step(p, q);
         }
         // The dwell counts once the force has settled at the target: on a soft contact the
@@ -571,26 +626,29 @@ impl Executor {
             if settled_for >= dwell {
                 break;
             }
-            let measured = self.regulate(&mut p, &baseline, &direction, target);
+            let measured = self.regulate(&mut p, &baseline, &direction, target, Across::Yield);
             if settled_for > 0 || (measured - target).abs() <= SETTLED_SHARE * target {
                 settled_for += 1;
             }
             self.step(p, q);
         }
-        self.unload(&baseline, &direction, target);
+        self.unload(&baseline, &direction, target, Across::Yield);
+        if let Some(end) = end {
+            self.retreat(&baseline, &direction, &end);
+        }
         Goal::Force { target }
     }
 
     fn slide(&mut self, params: &SlideParams) -> Goal {
         let normal = vector(params.normal);
         let target = params.normal_force;
-        let Some(baseline) = self.approach(&normal) else {
+        let Some(baseline) = self.approach(&normal, Across::Free) else {
             return Goal::NoContact;
         };
         let (mut p, q) = self.robot.target();
         for k in 1..=self.steps(FORCE_RAMP) {
             let want = target * k as f64 / self.steps(FORCE_RAMP) as f64;
-            self.regulate(&mut p, &baseline, &normal, want);
+            self.regulate(&mut p, &baseline, &normal, want, Across::Free);
             self.step(p, q);
         }
         // The path on the surface: the demonstrated offsets without their normal share.
@@ -612,11 +670,11 @@ impl Executor {
             let t = duration * (k as f64 * dt / travel);
             let along = tangential(path_at(&params.path, t) - first, &normal);
             // `p` is the pressed point at the path's start; the path is laid over it.
-            forces.push(self.regulate(&mut p, &baseline, &normal, target));
+            forces.push(self.regulate(&mut p, &baseline, &normal, target, Across::Free));
             self.step(p + along, q);
         }
         let travelled = self.surface_length(from, &normal);
-        self.unload(&baseline, &normal, target);
+        self.unload(&baseline, &normal, target, Across::Free);
         let demonstrated = params
             .path
             .windows(2)
@@ -669,7 +727,7 @@ impl Executor {
     fn insert(&mut self, params: &PegInHoleParams) -> Goal {
         let axis = vector(params.axis);
         let force = params.insertion_force.max(3.0);
-        let Some(baseline) = self.approach(&axis) else {
+        let Some(baseline) = self.approach(&axis, Across::Free) else {
             return Goal::NoContact;
         };
         let (mut p, q) = self.robot.target();
@@ -687,7 +745,7 @@ impl Executor {
             let t = k as f64 * dt;
             let want = force * (t / FORCE_RAMP).min(1.0);
             let mut axial = p;
-            self.regulate(&mut axial, &baseline, &axis, want);
+            self.regulate(&mut axial, &baseline, &axis, want, Across::Free);
             p = axial;
             let radius = params.search_amplitude * ((t % SEARCH_PERIOD) / SEARCH_PERIOD);
             let angle = std::f64::consts::TAU * t / (SEARCH_PERIOD / 3.0);
@@ -700,7 +758,7 @@ impl Executor {
                 break;
             }
         }
-        self.unload(&baseline, &axis, force);
+        self.unload(&baseline, &axis, force, Across::Free);
         Goal::Depth {
             target: params.depth,
             reached,
@@ -785,6 +843,30 @@ impl Executor {
             }
             self.step(p, q);
         }
+    }
+}
+
+/// What the force controller does across its direction.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Across {
+    /// Nothing: the set point moves along the direction only. A slide's friction and an
+    /// insertion's search lie across theirs.
+    Free,
+    /// Gives way until no force is left across it, so the tool pushes along the direction
+    /// alone (a press: its direction is the demonstrated force's). Moving the set point along
+    /// a direction that is not quite the surface's or a side's, the impedance spring would
+    /// push the tool into it ever harder (2.5 N per mm of drift) and the friction of that push
+    /// would add to the force along the direction.
+    Yield,
+}
+
+/// `v` shortened to at most [`FORCE_SPEED_LIMIT`]: a set-point velocity, m/s.
+fn clamped(v: Vector3<f64>) -> Vector3<f64> {
+    let norm = v.norm();
+    if norm > FORCE_SPEED_LIMIT {
+        v * (FORCE_SPEED_LIMIT / norm)
+    } else {
+        v
     }
 }
 

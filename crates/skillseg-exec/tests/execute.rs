@@ -282,3 +282,27 @@ fn a_slide_lasts_as_long_as_the_demonstrated_one() {
         );
     }
 }
+
+/// User 4's last press in `stray_presses` puts the open fingers on the glued surface beside
+/// the placed part: a fingertip rubs along the part's side on the way down and up.
+#[test]
+fn a_press_beside_a_part_reaches_its_force_and_backs_off_as_demonstrated() {
+    let params = SimParams::default();
+    let demo = simulate_assembly(&params, 4, Some(AssemblyStrategy::StrayPresses)).unwrap();
+    let execution = run(&demo);
+    let press = execution
+        .outcomes
+        .iter()
+        .rfind(|o| o.skill == Skill::Press)
+        .unwrap();
+    let (target, peak) = (press.target_force.unwrap(), press.achieved_force.unwrap());
+    // The side neither stops the approach short of the surface nor adds its push to the peak.
+    assert!(
+        (peak - target).abs() <= 0.15 * target,
+        "peak {peak} N for {target} N"
+    );
+    // It ends where the demonstrated press did, clear of the surface, not 3 cm below.
+    assert!(press.final_pose_error < 0.01, "{press:?}");
+    assert!(execution.success());
+    assert_eq!(execution.sequence(), demo.sequence());
+}
