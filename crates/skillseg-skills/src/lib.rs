@@ -63,7 +63,8 @@ pub struct PressParams {
 /// `slide`: keep a normal force while moving along a surface.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SlideParams {
-    /// Via points of the path on the surface.
+    /// Via points of the path on the surface, in time as well as space
+    /// ([`time_synchronous_douglas_peucker`]): their times give the demonstrated pace.
     pub path: Vec<ViaPoint>,
     /// Unit surface normal pointing into the surface (the way the tool pushes), base frame.
     pub normal: [f64; 3],
@@ -76,7 +77,8 @@ pub struct SlideParams {
 /// `contour`: follow a curved outline with a varying normal force.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContourParams {
-    /// Via points of the path.
+    /// Via points of the path, in time as well as space
+    /// ([`time_synchronous_douglas_peucker`]).
     pub path: Vec<ViaPoint>,
     /// Contact force magnitude at each via point (3-sample mean), N.
     pub normal_force_profile: Vec<f64>,
@@ -170,7 +172,7 @@ pub fn extract(skill: Skill, samples: &[Sample], reference: Option<&Sample>) -> 
         Skill::Slide => SkillSpec::Slide(slide_params(samples, reference)),
         Skill::Contour => {
             let forces = smoothed_magnitudes(&contact_forces(samples, reference));
-            let keep = douglas_peucker(samples, VIA_POINT_TOLERANCE);
+            let keep = time_synchronous_douglas_peucker(samples, VIA_POINT_TOLERANCE);
             SkillSpec::Contour(ContourParams {
                 path: via_points(samples, &keep),
                 normal_force_profile: keep.iter().map(|&i| forces[i]).collect(),
@@ -332,7 +334,10 @@ fn slide_params(samples: &[Sample], reference: Option<&Sample>) -> SlideParams {
         loaded.iter().map(|&i| forces[i].dot(&normal)).sum::<f64>() / loaded.len().max(1) as f64;
     let duration = samples[samples.len() - 1].time - samples[0].time;
     SlideParams {
-        path: via_points(samples, &douglas_peucker(samples, VIA_POINT_TOLERANCE)),
+        path: via_points(
+            samples,
+            &time_synchronous_douglas_peucker(samples, VIA_POINT_TOLERANCE),
+        ),
         normal: normal.into(),
         normal_force,
         speed: path_length(samples) / duration.max(1e-9),
@@ -394,6 +399,37 @@ fn via_points(samples: &[Sample], keep: &[usize]) -> Vec<ViaPoint> {
 /// Douglas-Peucker simplification of the positions: the indices of the samples kept, first
 /// and last included, so that no sample lies farther than `tolerance` from the polyline.
 pub fn douglas_peucker(samples: &[Sample], tolerance: f64) -> Vec<usize> {
+    simplify(samples, tolerance, |p, a, b| {
+        distance_to_segment(&p.position, &a.position, &b.position)
+    })
+}
+
+/// Douglas-Peucker simplification in time as well as space (the synchronised Euclidean
+/// distance of Meratnia and de By, 2004): no sample lies farther than `tolerance` from where
+/// the via points, passed at their times at constant speed between them, put the tool at the
+/// sample's time. The via points keep the demonstrated pace: where the tool waited loaded
+/// before it began to slide, or slowed down on the way, the spatial simplification keeps
+/// only the path's ends, and a path run at constant speed between them is a slower, longer
+/// motion than the one demonstrated.
+pub fn time_synchronous_douglas_peucker(samples: &[Sample], tolerance: f64) -> Vec<usize> {
+    simplify(samples, tolerance, |p, a, b| {
+        let span = b.time - a.time;
+        let s = if span > 0.0 {
+            ((p.time - a.time) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p.position - (a.position + (b.position - a.position) * s)).norm()
+    })
+}
+
+/// The Douglas-Peucker recursion with `distance(sample, a, b)` of a sample from the piece
+/// between kept samples `a` and `b`.
+fn simplify(
+    samples: &[Sample],
+    tolerance: f64,
+    distance: impl Fn(&Sample, &Sample, &Sample) -> f64,
+) -> Vec<usize> {
     if samples.len() < 2 {
         return (0..samples.len()).collect();
     }
@@ -403,9 +439,8 @@ pub fn douglas_peucker(samples: &[Sample], tolerance: f64) -> Vec<usize> {
     // An explicit stack: long recordings would recurse deeply.
     let mut stack = vec![(0, samples.len() - 1)];
     while let Some((a, b)) = stack.pop() {
-        let (pa, pb) = (samples[a].position, samples[b].position);
         let farthest = (a + 1..b)
-            .map(|i| (i, distance_to_segment(&samples[i].position, &pa, &pb)))
+            .map(|i| (i, distance(&samples[i], &samples[a], &samples[b])))
             .max_by(|x, y| x.1.total_cmp(&y.1));
         if let Some((i, d)) = farthest
             && d > tolerance
@@ -472,6 +507,32 @@ mod tests {
         assert_eq!(m.via_points.len(), 3);
         assert!((m.via_points[1].time - 1.0).abs() < 1e-12);
         assert!(m.speed_profile.iter().all(|v| (v - 0.1).abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_slide_path_keeps_the_demonstrated_pace_where_the_tool_waits_before_moving() {
+        // Loaded and still for 0.8 s, then 5 cm along x in 0.5 s, all at 10 Hz.
+        let samples: Vec<Sample> = (0..=13)
+            .map(|i| {
+                let t = i as f64 * 0.1;
+                let x = 0.4 + 0.1 * (t - 0.8).max(0.0);
+                sample(t, Vector3::new(x, 0.1, 0.05), 6.0)
+            })
+            .collect();
+        // In space alone the path is a straight line: its ends.
+        assert_eq!(douglas_peucker(&samples, VIA_POINT_TOLERANCE), vec![0, 13]);
+        // In time as well, the moment it starts to move is kept.
+        assert_eq!(
+            time_synchronous_douglas_peucker(&samples, VIA_POINT_TOLERANCE),
+            vec![0, 8, 13]
+        );
+        let before = sample(-0.1, Vector3::new(0.4, 0.1, 0.06), 0.0);
+        let Some(SkillSpec::Slide(slide)) = extract(Skill::Slide, &samples, Some(&before)) else {
+            panic!("a slide has slide parameters");
+        };
+        let times: Vec<f64> = slide.path.iter().map(|v| v.time).collect();
+        assert_eq!(times.len(), 3, "{times:?}");
+        assert!((times[1] - 0.8).abs() < 1e-9, "{times:?}");
     }
 
     /// The press parameters of a press at one point, 10 Hz, pushing down with `profile` N on
