@@ -785,19 +785,17 @@ impl Executor {
         };
         let (p, q) = self.robot.target();
         let baseline = self.force();
-        let demonstrated_contact: Vec<f64> = demonstrated
-            .iter()
-            .map(|s| (s.force_in_base() - first.force_in_base()).norm())
-            .collect();
         // The most the demonstration pushed within the window around `t` seconds in.
-        let demonstrated_peak = |t: f64| {
+        let mut demonstrated_peak = WindowMax::new(
             demonstrated
                 .iter()
-                .zip(&demonstrated_contact)
-                .filter(|(s, _)| (s.time - first.time - t).abs() <= TOUCH_WINDOW)
-                .map(|(_, f)| *f)
-                .fold(0.0, f64::max)
-        };
+                .map(|s| {
+                    let contact = (s.force_in_base() - first.force_in_base()).norm();
+                    (s.time - first.time, contact)
+                })
+                .collect(),
+            TOUCH_WINDOW,
+        );
         let dt = self.robot.dt();
         let (mut offset, mut touched, mut moved) = (Vector3::zeros(), false, false);
         let duration = demonstrated.last().map_or(0.0, |s| s.time - first.time);
@@ -810,7 +808,7 @@ impl Executor {
             }
             // The latest measurement is of the step before this one.
             if !touched
-                && (self.force() - baseline).norm() > demonstrated_peak(t - dt) + CONTACT_FORCE
+                && (self.force() - baseline).norm() > demonstrated_peak.at(t - dt) + CONTACT_FORCE
             {
                 touched = true;
                 // The set point leads the tool by the controller's lag: held there, it would
@@ -846,6 +844,60 @@ impl Executor {
     }
 }
 
+/// The largest value within a time window around a moment that only moves forward, over
+/// values in time order: a sliding maximum (a deque of the values that may still be the
+/// largest, decreasing), each value entering and leaving once. Scanning the whole series at
+/// every control step made closing the gripper quadratic in the demonstrated segment's length.
+struct WindowMax {
+    /// `(time, value)` in time order.
+    series: Vec<(f64, f64)>,
+    /// Half width of the window, s.
+    half_width: f64,
+    /// The next entry of `series` to enter the window.
+    next: usize,
+    /// Indices into `series` of the window's candidates, values decreasing.
+    candidates: std::collections::VecDeque<usize>,
+}
+
+impl WindowMax {
+    fn new(series: Vec<(f64, f64)>, half_width: f64) -> Self {
+        WindowMax {
+            series,
+            half_width,
+            next: 0,
+            candidates: std::collections::VecDeque::new(),
+        }
+    }
+
+    /// The largest value at times within `half_width` of `t`, 0 if there is none; `t` must
+    /// not decrease from one call to the next.
+    fn at(&mut self, t: f64) -> f64 {
+        while let Some(&(time, value)) = self.series.get(self.next)
+            && time - t <= self.half_width
+        {
+            while self
+                .candidates
+                .back()
+                .is_some_and(|&i| self.series[i].1 <= value)
+            {
+                self.candidates.pop_back();
+            }
+            self.candidates.push_back(self.next);
+            self.next += 1;
+        }
+        while self
+            .candidates
+            .front()
+            .is_some_and(|&i| t - self.series[i].0 > self.half_width)
+        {
+            self.candidates.pop_front();
+        }
+        self.candidates
+            .front()
+            .map_or(0.0, |&i| self.series[i].1.max(0.0))
+    }
+}
+
 /// What the force controller does across its direction.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Across {
@@ -873,4 +925,32 @@ fn clamped(v: Vector3<f64>) -> Vector3<f64> {
 /// `v` without its share along the unit `normal`.
 fn tangential(v: Vector3<f64>, normal: &Vector3<f64>) -> Vector3<f64> {
     v - normal * v.dot(normal)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::WindowMax;
+
+    #[test]
+    fn the_sliding_maximum_is_the_largest_value_within_the_window() {
+        // Uneven times and values that rise and fall, with repeats.
+        let series: Vec<(f64, f64)> = (0..200)
+            .map(|i| {
+                let time = i as f64 * 0.02 + 0.007 * ((i * 7) % 3) as f64;
+                let value = ((i * 37) % 23) as f64 * 0.3 - 1.0;
+                (time, value)
+            })
+            .collect();
+        let half_width = 0.1;
+        let mut window = WindowMax::new(series.clone(), half_width);
+        for k in 0..500 {
+            let t = k as f64 * 0.009 - 0.2;
+            let expected = series
+                .iter()
+                .filter(|(time, _)| (time - t).abs() <= half_width)
+                .map(|(_, v)| *v)
+                .fold(0.0, f64::max);
+            assert_eq!(window.at(t), expected, "at {t} s");
+        }
+    }
 }
