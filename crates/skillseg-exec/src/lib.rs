@@ -214,7 +214,11 @@ pub fn execute(
             let preceding = program.segments[..index]
                 .iter()
                 .map(|s| (s.label, s.start_index));
-            let reference = skillseg_skills::reference_index(segment.start_index, preceding);
+            let reference =
+                skillseg_skills::reference_index(segment.start_index, preceding).map(|i| {
+                    let range = segment.start_index..segment.end_index;
+                    skillseg_skills::unloaded_reference(demonstration, i, range)
+                });
             skillseg_skills::extract(
                 segment.label,
                 samples,

@@ -9,12 +9,14 @@
 //! `[w, x, y, z]` of the sensor frame in the robot base frame (as in the CSV), forces in newtons
 //! in the base frame. A contact force is the sensor's force rotated into the base frame minus
 //! an unloaded reference force (a held object's weight, sensor bias): that of the sample just
-//! before the segment where there is one, else of the segment's unloaded end (see
+//! before the segment where there is one (moved back over a touchdown the segment's start
+//! missed by [`unloaded_reference`]), else of the segment's unloaded end (see
 //! [`contact_forces`]). It points the way the tool pushes. Pure and deterministic; no I/O.
 
 use serde::{Deserialize, Serialize};
 use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
 use skillseg_core::{Sample, Skill};
+use std::ops::Range;
 
 /// Douglas-Peucker tolerance of via points, m: below the 1 cm a teacher can tell apart.
 pub const VIA_POINT_TOLERANCE: f64 = 0.005;
@@ -23,6 +25,10 @@ pub const VIA_POINT_TOLERANCE: f64 = 0.005;
 const LOADED_SHARE: f64 = 0.5;
 /// Share of the target force a press must hold to count as dwelling.
 const DWELL_SHARE: f64 = 0.8;
+/// A reference sample is on a touchdown's rise while the sample before it pushes less, the
+/// way the segment pushes, by more than this share of the segment's peak force: well above the
+/// sensor noise between two samples of a free motion, well below a touchdown's rise.
+const TOUCHDOWN_SHARE: f64 = 0.1;
 
 /// A pose on a path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -210,6 +216,38 @@ pub fn reference_index(
         first = begin;
     }
     first.checked_sub(1)
+}
+
+/// [`reference_index`] moved back over a touchdown the segment's start missed: `reference`
+/// (an index into `recording`, the whole recording) is stepped back while the sample before
+/// it pushes less the way the tool pushes in `segment` (indices into `recording`), by more
+/// than a tenth of the segment's peak force. A recogniser may start a contact segment a
+/// sample or two after the touchdown (a move that touches down before a place, seen as a
+/// slide), so the sample before it already carries part of the load, and every contact force
+/// measured from it comes out that much too low (a 5 N slide read as 3.7 N).
+pub fn unloaded_reference(recording: &[Sample], reference: usize, segment: Range<usize>) -> usize {
+    let Some(samples) = recording.get(segment) else {
+        return reference;
+    };
+    let Some(from) = recording.get(reference) else {
+        return reference;
+    };
+    let forces = contact_forces(samples, Some(from));
+    let (loaded, peak) = loaded(&smoothed_magnitudes(&forces));
+    let Some(push) = loaded
+        .iter()
+        .map(|&i| forces[i])
+        .sum::<Vector3<f64>>()
+        .try_normalize(1e-12)
+    else {
+        return reference;
+    };
+    let load = |i: usize| recording[i].force_in_base().dot(&push);
+    let mut reference = reference;
+    while reference > 0 && load(reference) - load(reference - 1) > TOUCHDOWN_SHARE * peak {
+        reference -= 1;
+    }
+    reference
 }
 
 /// Contact force of each sample: base-frame force minus an unloaded one, that is the weight
@@ -613,6 +651,49 @@ mod tests {
             unreferenced.normal_force < 0.5 * loaded_mean,
             "{unreferenced:?}"
         );
+    }
+
+    #[test]
+    fn a_slide_whose_reference_is_on_the_touchdown_is_measured_from_before_it() {
+        // 1 N of held weight in free motion; the tool touches down (1.2 N of it already on the
+        // sample before the segment) and slides with 5 N, still loaded at the segment's end.
+        let weight = 1.0;
+        let mut recording: Vec<Sample> = (0..5)
+            .map(|i| sample(0.1 * i as f64, Vector3::new(0.4, 0.1, 0.06), weight))
+            .collect();
+        recording.push(sample(0.5, Vector3::new(0.4, 0.1, 0.05), weight + 1.2));
+        let profile = [4.0, 2.4, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0];
+        for (i, f) in profile.iter().enumerate() {
+            let position = Vector3::new(0.4 + 0.01 * i as f64, 0.1, 0.05);
+            recording.push(sample(0.6 + 0.1 * i as f64, position, weight + f));
+        }
+        let segment = 6..recording.len();
+        let before = reference_index(segment.start, [(Skill::Move, 0)].into_iter()).unwrap();
+        assert_eq!(before, 5);
+        let normal_force = |reference: usize| {
+            let Some(SkillSpec::Slide(slide)) = extract(
+                Skill::Slide,
+                &recording[segment.clone()],
+                Some(&recording[reference]),
+            ) else {
+                panic!("a slide has slide parameters");
+            };
+            slide.normal_force
+        };
+        // Measured from the touchdown, the load already on it is missing.
+        // Every sample is loaded (its 3-sample mean above half the peak).
+        let loaded_mean = profile.iter().sum::<f64>() / profile.len() as f64;
+        assert!(normal_force(before) < loaded_mean - 1.0);
+        // The unloaded reference is the free motion's last sample.
+        let unloaded = unloaded_reference(&recording, before, segment.clone());
+        assert_eq!(unloaded, 4);
+        assert!(
+            (normal_force(unloaded) - loaded_mean).abs() < 1e-9,
+            "{} N for {loaded_mean} N",
+            normal_force(unloaded)
+        );
+        // A reference already unloaded stays.
+        assert_eq!(unloaded_reference(&recording, 4, segment), 4);
     }
 
     #[test]
