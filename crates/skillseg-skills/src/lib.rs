@@ -9,12 +9,14 @@
 //! `[w, x, y, z]` of the sensor frame in the robot base frame (as in the CSV), forces in newtons
 //! in the base frame. A contact force is the sensor's force rotated into the base frame minus
 //! an unloaded reference force (a held object's weight, sensor bias): that of the sample just
-//! before the segment where there is one, else of the segment's unloaded end (see
+//! before the segment where there is one (moved back over a touchdown the segment's start
+//! missed by [`unloaded_reference`]), else of the segment's unloaded end (see
 //! [`contact_forces`]). It points the way the tool pushes. Pure and deterministic; no I/O.
 
 use serde::{Deserialize, Serialize};
 use skillseg_core::nalgebra::{UnitQuaternion, Vector3};
 use skillseg_core::{Sample, Skill};
+use std::ops::Range;
 
 /// Douglas-Peucker tolerance of via points, m: below the 1 cm a teacher can tell apart.
 pub const VIA_POINT_TOLERANCE: f64 = 0.005;
@@ -23,6 +25,10 @@ pub const VIA_POINT_TOLERANCE: f64 = 0.005;
 const LOADED_SHARE: f64 = 0.5;
 /// Share of the target force a press must hold to count as dwelling.
 const DWELL_SHARE: f64 = 0.8;
+/// A reference sample is on a touchdown's rise while the sample before it pushes less, the
+/// way the segment pushes, by more than this share of the segment's peak force: well above the
+/// sensor noise between two samples of a free motion, well below a touchdown's rise.
+const TOUCHDOWN_SHARE: f64 = 0.1;
 
 /// A pose on a path.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -63,7 +69,8 @@ pub struct PressParams {
 /// `slide`: keep a normal force while moving along a surface.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SlideParams {
-    /// Via points of the path on the surface.
+    /// Via points of the path on the surface, in time as well as space
+    /// ([`time_synchronous_douglas_peucker`]): their times give the demonstrated pace.
     pub path: Vec<ViaPoint>,
     /// Unit surface normal pointing into the surface (the way the tool pushes), base frame.
     pub normal: [f64; 3],
@@ -76,7 +83,8 @@ pub struct SlideParams {
 /// `contour`: follow a curved outline with a varying normal force.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ContourParams {
-    /// Via points of the path.
+    /// Via points of the path, in time as well as space
+    /// ([`time_synchronous_douglas_peucker`]).
     pub path: Vec<ViaPoint>,
     /// Contact force magnitude at each via point (3-sample mean), N.
     pub normal_force_profile: Vec<f64>,
@@ -170,7 +178,7 @@ pub fn extract(skill: Skill, samples: &[Sample], reference: Option<&Sample>) -> 
         Skill::Slide => SkillSpec::Slide(slide_params(samples, reference)),
         Skill::Contour => {
             let forces = smoothed_magnitudes(&contact_forces(samples, reference));
-            let keep = douglas_peucker(samples, VIA_POINT_TOLERANCE);
+            let keep = time_synchronous_douglas_peucker(samples, VIA_POINT_TOLERANCE);
             SkillSpec::Contour(ContourParams {
                 path: via_points(samples, &keep),
                 normal_force_profile: keep.iter().map(|&i| forces[i]).collect(),
@@ -208,6 +216,38 @@ pub fn reference_index(
         first = begin;
     }
     first.checked_sub(1)
+}
+
+/// [`reference_index`] moved back over a touchdown the segment's start missed: `reference`
+/// (an index into `recording`, the whole recording) is stepped back while the sample before
+/// it pushes less the way the tool pushes in `segment` (indices into `recording`), by more
+/// than a tenth of the segment's peak force. A recogniser may start a contact segment a
+/// sample or two after the touchdown (a move that touches down before a place, seen as a
+/// slide), so the sample before it already carries part of the load, and every contact force
+/// measured from it comes out that much too low (a 5 N slide read as 3.7 N).
+pub fn unloaded_reference(recording: &[Sample], reference: usize, segment: Range<usize>) -> usize {
+    let Some(samples) = recording.get(segment) else {
+        return reference;
+    };
+    let Some(from) = recording.get(reference) else {
+        return reference;
+    };
+    let forces = contact_forces(samples, Some(from));
+    let (loaded, peak) = loaded(&smoothed_magnitudes(&forces));
+    let Some(push) = loaded
+        .iter()
+        .map(|&i| forces[i])
+        .sum::<Vector3<f64>>()
+        .try_normalize(1e-12)
+    else {
+        return reference;
+    };
+    let load = |i: usize| recording[i].force_in_base().dot(&push);
+    let mut reference = reference;
+    while reference > 0 && load(reference) - load(reference - 1) > TOUCHDOWN_SHARE * peak {
+        reference -= 1;
+    }
+    reference
 }
 
 /// Contact force of each sample: base-frame force minus an unloaded one, that is the weight
@@ -332,7 +372,10 @@ fn slide_params(samples: &[Sample], reference: Option<&Sample>) -> SlideParams {
         loaded.iter().map(|&i| forces[i].dot(&normal)).sum::<f64>() / loaded.len().max(1) as f64;
     let duration = samples[samples.len() - 1].time - samples[0].time;
     SlideParams {
-        path: via_points(samples, &douglas_peucker(samples, VIA_POINT_TOLERANCE)),
+        path: via_points(
+            samples,
+            &time_synchronous_douglas_peucker(samples, VIA_POINT_TOLERANCE),
+        ),
         normal: normal.into(),
         normal_force,
         speed: path_length(samples) / duration.max(1e-9),
@@ -394,6 +437,37 @@ fn via_points(samples: &[Sample], keep: &[usize]) -> Vec<ViaPoint> {
 /// Douglas-Peucker simplification of the positions: the indices of the samples kept, first
 /// and last included, so that no sample lies farther than `tolerance` from the polyline.
 pub fn douglas_peucker(samples: &[Sample], tolerance: f64) -> Vec<usize> {
+    simplify(samples, tolerance, |p, a, b| {
+        distance_to_segment(&p.position, &a.position, &b.position)
+    })
+}
+
+/// Douglas-Peucker simplification in time as well as space (the synchronised Euclidean
+/// distance of Meratnia and de By, 2004): no sample lies farther than `tolerance` from where
+/// the via points, passed at their times at constant speed between them, put the tool at the
+/// sample's time. The via points keep the demonstrated pace: where the tool waited loaded
+/// before it began to slide, or slowed down on the way, the spatial simplification keeps
+/// only the path's ends, and a path run at constant speed between them is a slower, longer
+/// motion than the one demonstrated.
+pub fn time_synchronous_douglas_peucker(samples: &[Sample], tolerance: f64) -> Vec<usize> {
+    simplify(samples, tolerance, |p, a, b| {
+        let span = b.time - a.time;
+        let s = if span > 0.0 {
+            ((p.time - a.time) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p.position - (a.position + (b.position - a.position) * s)).norm()
+    })
+}
+
+/// The Douglas-Peucker recursion with `distance(sample, a, b)` of a sample from the piece
+/// between kept samples `a` and `b`.
+fn simplify(
+    samples: &[Sample],
+    tolerance: f64,
+    distance: impl Fn(&Sample, &Sample, &Sample) -> f64,
+) -> Vec<usize> {
     if samples.len() < 2 {
         return (0..samples.len()).collect();
     }
@@ -403,9 +477,8 @@ pub fn douglas_peucker(samples: &[Sample], tolerance: f64) -> Vec<usize> {
     // An explicit stack: long recordings would recurse deeply.
     let mut stack = vec![(0, samples.len() - 1)];
     while let Some((a, b)) = stack.pop() {
-        let (pa, pb) = (samples[a].position, samples[b].position);
         let farthest = (a + 1..b)
-            .map(|i| (i, distance_to_segment(&samples[i].position, &pa, &pb)))
+            .map(|i| (i, distance(&samples[i], &samples[a], &samples[b])))
             .max_by(|x, y| x.1.total_cmp(&y.1));
         if let Some((i, d)) = farthest
             && d > tolerance
@@ -472,6 +545,32 @@ mod tests {
         assert_eq!(m.via_points.len(), 3);
         assert!((m.via_points[1].time - 1.0).abs() < 1e-12);
         assert!(m.speed_profile.iter().all(|v| (v - 0.1).abs() < 1e-9));
+    }
+
+    #[test]
+    fn a_slide_path_keeps_the_demonstrated_pace_where_the_tool_waits_before_moving() {
+        // Loaded and still for 0.8 s, then 5 cm along x in 0.5 s, all at 10 Hz.
+        let samples: Vec<Sample> = (0..=13)
+            .map(|i| {
+                let t = i as f64 * 0.1;
+                let x = 0.4 + 0.1 * (t - 0.8).max(0.0);
+                sample(t, Vector3::new(x, 0.1, 0.05), 6.0)
+            })
+            .collect();
+        // In space alone the path is a straight line: its ends.
+        assert_eq!(douglas_peucker(&samples, VIA_POINT_TOLERANCE), vec![0, 13]);
+        // In time as well, the moment it starts to move is kept.
+        assert_eq!(
+            time_synchronous_douglas_peucker(&samples, VIA_POINT_TOLERANCE),
+            vec![0, 8, 13]
+        );
+        let before = sample(-0.1, Vector3::new(0.4, 0.1, 0.06), 0.0);
+        let Some(SkillSpec::Slide(slide)) = extract(Skill::Slide, &samples, Some(&before)) else {
+            panic!("a slide has slide parameters");
+        };
+        let times: Vec<f64> = slide.path.iter().map(|v| v.time).collect();
+        assert_eq!(times.len(), 3, "{times:?}");
+        assert!((times[1] - 0.8).abs() < 1e-9, "{times:?}");
     }
 
     /// The press parameters of a press at one point, 10 Hz, pushing down with `profile` N on
@@ -552,6 +651,49 @@ mod tests {
             unreferenced.normal_force < 0.5 * loaded_mean,
             "{unreferenced:?}"
         );
+    }
+
+    #[test]
+    fn a_slide_whose_reference_is_on_the_touchdown_is_measured_from_before_it() {
+        // 1 N of held weight in free motion; the tool touches down (1.2 N of it already on the
+        // sample before the segment) and slides with 5 N, still loaded at the segment's end.
+        let weight = 1.0;
+        let mut recording: Vec<Sample> = (0..5)
+            .map(|i| sample(0.1 * i as f64, Vector3::new(0.4, 0.1, 0.06), weight))
+            .collect();
+        recording.push(sample(0.5, Vector3::new(0.4, 0.1, 0.05), weight + 1.2));
+        let profile = [4.0, 2.4, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0];
+        for (i, f) in profile.iter().enumerate() {
+            let position = Vector3::new(0.4 + 0.01 * i as f64, 0.1, 0.05);
+            recording.push(sample(0.6 + 0.1 * i as f64, position, weight + f));
+        }
+        let segment = 6..recording.len();
+        let before = reference_index(segment.start, [(Skill::Move, 0)].into_iter()).unwrap();
+        assert_eq!(before, 5);
+        let normal_force = |reference: usize| {
+            let Some(SkillSpec::Slide(slide)) = extract(
+                Skill::Slide,
+                &recording[segment.clone()],
+                Some(&recording[reference]),
+            ) else {
+                panic!("a slide has slide parameters");
+            };
+            slide.normal_force
+        };
+        // Measured from the touchdown, the load already on it is missing.
+        // Every sample is loaded (its 3-sample mean above half the peak).
+        let loaded_mean = profile.iter().sum::<f64>() / profile.len() as f64;
+        assert!(normal_force(before) < loaded_mean - 1.0);
+        // The unloaded reference is the free motion's last sample.
+        let unloaded = unloaded_reference(&recording, before, segment.clone());
+        assert_eq!(unloaded, 4);
+        assert!(
+            (normal_force(unloaded) - loaded_mean).abs() < 1e-9,
+            "{} N for {loaded_mean} N",
+            normal_force(unloaded)
+        );
+        // A reference already unloaded stays.
+        assert_eq!(unloaded_reference(&recording, 4, segment), 4);
     }
 
     #[test]
