@@ -6,6 +6,15 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
+/// The column of `force_motion_alignment` (followed by `force_direction_spread`).
+const FORCE_MOTION_ALIGNMENT: usize = PAPER_FEATURE_COUNT;
+
+/// The column of `path_straightness` (followed by `lateral_reversal`).
+const PATH_STRAIGHTNESS: usize = PAPER_FEATURE_COUNT + 2;
+
+/// The column of `log_depth_along_force`.
+const LOG_DEPTH_ALONG_FORCE: usize = PAPER_FEATURE_COUNT + 4;
+
 /// The column of `normal_direction_spread`, added after the logarithms.
 const NORMAL_DIRECTION_SPREAD: usize = 52;
 
@@ -28,16 +37,20 @@ pub enum FeatureGroup {
     Extent,
     /// Logarithms of duration, distances, force, torque and speeds: scale enters as a shift.
     LogScale,
-    /// How motion relates to the force direction: alignment, direction spread, straightness,
-    /// lateral reversals, depth along the force, and whether the surface normal turns.
+    /// How motion relates to the force direction: alignment, direction spread, depth along the
+    /// force, whether the surface normal turns, and motion along it.
     Direction,
+    /// The shape of the path: straightness and lateral reversals. They tell how a teacher
+    /// moves (one stroke or a scrub, a searching wiggle or a straight push), not which contact
+    /// skill it is, so the transfer set leaves them out.
+    PathShape,
     /// The force profile normalised by its peak: mean and spread over peak, time of the peak.
     ForceProfile,
 }
 
 impl FeatureGroup {
     /// Every group, in column order of their first member.
-    pub const ALL: [FeatureGroup; 8] = [
+    pub const ALL: [FeatureGroup; 9] = [
         FeatureGroup::Kinematics,
         FeatureGroup::Wrench,
         FeatureGroup::Sums,
@@ -45,6 +58,7 @@ impl FeatureGroup {
         FeatureGroup::Extent,
         FeatureGroup::LogScale,
         FeatureGroup::Direction,
+        FeatureGroup::PathShape,
         FeatureGroup::ForceProfile,
     ];
 
@@ -61,7 +75,8 @@ impl FeatureGroup {
     /// force magnitudes only as logarithms. Leaving the raw `|f|`, `|τ|` statistics out raised
     /// leave-one-family-out C in every family (e.g. held-out snap 0.931 → 0.937, surface
     /// 0.898 → 0.926) and the real HIRO trials from 0.900 to 0.997: twelve correlated force
-    /// scales otherwise outweigh the six directional descriptors in the RBF distance.
+    /// scales otherwise outweigh the six directional descriptors in the RBF distance. The
+    /// path shape stays out too (see [`FeatureGroup::PathShape`] and the crate docs).
     pub const TRANSFER: [FeatureGroup; 5] = [
         FeatureGroup::Kinematics,
         FeatureGroup::Table1,
@@ -80,6 +95,7 @@ impl FeatureGroup {
             FeatureGroup::Extent => "extent",
             FeatureGroup::LogScale => "log_scale",
             FeatureGroup::Direction => "direction",
+            FeatureGroup::PathShape => "path_shape",
             FeatureGroup::ForceProfile => "force_profile",
         }
     }
@@ -97,9 +113,15 @@ impl FeatureGroup {
             FeatureGroup::Sums => vec![1, 8, 15, 22],
             FeatureGroup::Table1 => vec![28, 29, 30, 31, 34],
             FeatureGroup::Extent => vec![32, 33],
-            FeatureGroup::Direction => (PAPER_FEATURE_COUNT..PAPER_FEATURE_COUNT + 5)
-                .chain([NORMAL_DIRECTION_SPREAD, NORMAL_MOTION_SHARE])
-                .collect(),
+            FeatureGroup::Direction => [
+                FORCE_MOTION_ALIGNMENT,
+                FORCE_MOTION_ALIGNMENT + 1,
+                LOG_DEPTH_ALONG_FORCE,
+                NORMAL_DIRECTION_SPREAD,
+                NORMAL_MOTION_SHARE,
+            ]
+            .to_vec(),
+            FeatureGroup::PathShape => vec![PATH_STRAIGHTNESS, PATH_STRAIGHTNESS + 1],
             FeatureGroup::ForceProfile => {
                 (PAPER_FEATURE_COUNT + 5..PAPER_FEATURE_COUNT + 8).collect()
             }
@@ -253,6 +275,10 @@ mod tests {
         }
         assert!(transfer.contains(&"log_duration"));
         assert!(transfer.contains(&"force_motion_alignment"));
+        assert!(transfer.contains(&"normal_motion_share"));
+        for teaching_style in ["path_straightness", "lateral_reversal"] {
+            assert!(!transfer.contains(&teaching_style), "{teaching_style}");
+        }
     }
 
     #[test]

@@ -107,7 +107,12 @@
 //!
 //! The path length is `mean\|v\| · duration`. Every ratio is 0 when its denominator is 0.
 //! [`FeatureGroup`] names the groups of the ablation; [`FeatureSet::Transfer`] is the paper's
-//! bounded statistics (without sums, duration and distance) plus all of the above.
+//! bounded statistics (without sums, duration and distance) plus all of the above but the path
+//! shape (`path_straightness`, `lateral_reversal`): those tell one stroke from a scrub and a
+//! searching wiggle from a straight push, which is how a teacher or robot moves, not which
+//! skill it is. With them, a scrubbed wipe looked like a simulated search and a straight real
+//! HIRO insertion like a slide, and the HIRO label flipped with small changes of the training
+//! set (3 of 5 training seeds fell to 8/10 trials).
 //!
 //! # Incremental window
 //! [`SlidingWindow`] keeps monotonic queues for minimum, maximum and the first maximum of `|f|`,

@@ -165,11 +165,23 @@ impl Default for RecognizerParams {
     }
 }
 
+/// Share of a symbolic contact's samples that must be labelled `move` for it to train the
+/// segment classifier as free motion: most of it, so a contact skill whose labelled onset
+/// comes a little after the wrench's is not taught as `move`.
+const FREE_MOTION_CONTACT_SHARE: f64 = 0.8;
+
 /// Why the parameters or the training data are unusable.
 #[derive(Debug)]
 pub enum TrainError {
     /// A parameter is out of range.
     Params(String),
+    /// A training demonstration's samples are unusable.
+    Input {
+        /// The demonstration's source.
+        source: String,
+        /// What is wrong, with the sample's index.
+        error: String,
+    },
     /// A training demonstration has no labels.
     Unlabelled {
         /// The demonstration's source.
@@ -188,6 +200,7 @@ impl fmt::Display for TrainError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             TrainError::Params(why) => write!(f, "invalid parameters: {why}"),
+            TrainError::Input { source, error } => write!(f, "{source}: {error}"),
             TrainError::Unlabelled { source } => {
                 write!(f, "{source}: training needs a `label` column")
             }
@@ -384,6 +397,9 @@ impl RecognizerParams {
             }
         }
         if self.augment_segments {
+            for contact in self.contacts_in_free_motion(demo, labels)? {
+                add_segment(contact, Some(Skill::Move), &mut set);
+            }
             for pair in runs
                 .windows(2)
                 .filter(|p| p[0].range.end == p[1].range.start)
@@ -400,6 +416,37 @@ impl RecognizerParams {
             }
         }
         Ok(set)
+    }
+
+    /// The contacts the symbolic recogniser finds where the teacher taught free motion: an
+    /// object set down before it is released, a bump in passing. The exact search scores such
+    /// pieces on their own, so the segment classifier learns them as `move` rather than
+    /// meeting them first at recognition (where it called a set-down before a place a press).
+    /// A contact counts when at least [`FREE_MOTION_CONTACT_SHARE`] of its samples are `move`.
+    fn contacts_in_free_motion(
+        &self,
+        demo: &Demonstration,
+        labels: &[Skill],
+    ) -> Result<Vec<Range<usize>>, TrainError> {
+        let segments =
+            skillseg_symbolic::recognize(demo.samples(), &self.symbolic).map_err(|error| {
+                TrainError::Input {
+                    source: demo.meta.source.clone(),
+                    error: error.to_string(),
+                }
+            })?;
+        Ok(segments
+            .into_iter()
+            .filter(|segment| segment.skill == Skill::Contact && segment.end - segment.start >= 2)
+            .map(|segment| segment.start..segment.end)
+            .filter(|range| {
+                let free = labels[range.clone()]
+                    .iter()
+                    .filter(|&&label| label == Skill::Move)
+                    .count();
+                free as f64 >= FREE_MOTION_CONTACT_SHARE * range.len() as f64
+            })
+            .collect())
     }
 
     fn push_sub_windows(
@@ -660,6 +707,43 @@ mod tests {
         let kept: Vec<f64> = rows.iter().map(|r| r[0]).collect();
         assert_eq!(kept, vec![0.0, 2.0, 4.0, 6.0, 8.0, 9.0]);
         assert_eq!(labels.len(), 6);
+    }
+
+    #[test]
+    fn set_downs_before_a_place_train_as_free_motion_and_presses_do_not() {
+        use skillseg_sim::{DemoSpec, SetupFamily, SimParams, Task, simulate_spec};
+        let params = RecognizerParams::default();
+        let batch = |skill| {
+            let spec = DemoSpec {
+                user: 5,
+                task: Task::Batch(skill),
+                family: SetupFamily::Bench,
+            };
+            simulate_spec(&SimParams::default(), &spec)
+                .expect("valid parameters")
+                .demonstration
+        };
+        let places = batch(Skill::Place);
+        let labels = places.labels().expect("labelled");
+        let set_downs = params.contacts_in_free_motion(&places, labels).unwrap();
+        assert!(!set_downs.is_empty(), "no set-down touches found");
+        for range in &set_downs {
+            let free = labels[range.clone()]
+                .iter()
+                .filter(|&&l| l == Skill::Move)
+                .count();
+            assert!(free * 5 >= range.len() * 4, "{range:?} is not free motion");
+        }
+        let presses = batch(Skill::Press);
+        let labels = presses.labels().expect("labelled");
+        assert!(
+            params
+                .contacts_in_free_motion(&presses, labels)
+                .unwrap()
+                .iter()
+                .all(|range| !labels[range.clone()].contains(&Skill::Press)),
+            "a press was taken for free motion"
+        );
     }
 
     #[test]

@@ -177,7 +177,8 @@ pub fn transfer_section(
          set on the same simulated users; *in-domain* is the held-out simulated users, *shift* \
          the real recordings. Groups: kinematics (`|v|`, `|ω|` statistics), wrench (`|f|`, \
          `|τ|` statistics), sums, table1 (powers, slopes, `R²`), extent (raw duration and \
-         distance), log_scale, direction, force_profile (see the `skillseg-features` docs).\n"
+         distance), log_scale, direction, path_shape (straightness, lateral reversals: not in \
+         the transfer set), force_profile (see the `skillseg-features` docs).\n"
     );
     let mut rows = Vec::new();
     for (done, features) in inputs.ablation.iter().enumerate() {
@@ -295,8 +296,8 @@ fn contact_recall(files: &[(&[Skill], &[Skill])]) -> Option<f64> {
     (contact > 0).then(|| right as f64 / contact as f64)
 }
 
-/// The ablation's feature sets: the transfer set, the paper's, and the transfer set without
-/// each of its groups in turn.
+/// The ablation's feature sets: the transfer set, the paper's, the transfer set without each
+/// of its groups in turn, and with the path shape it leaves out.
 pub fn ablation_sets(quick: bool) -> Vec<FeatureSet> {
     let mut sets = vec![FeatureSet::Transfer, FeatureSet::Paper];
     if !quick {
@@ -305,6 +306,11 @@ pub fn ablation_sets(quick: bool) -> Vec<FeatureSet> {
                 .into_iter()
                 .map(FeatureSet::transfer_without),
         );
+        let with_path_shape = FeatureGroup::TRANSFER
+            .into_iter()
+            .chain([FeatureGroup::PathShape])
+            .collect();
+        sets.push(FeatureSet::Groups(with_path_shape));
     }
     sets
 }

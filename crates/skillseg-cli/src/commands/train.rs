@@ -40,7 +40,7 @@ pub struct Args {
     pub search: SearchChoice,
     /// The features both SVMs see: `paper` (the paper's 35), `transfer` (default with the exact
     /// search; carries over between robots), or feature groups joined by `+`
-    /// (kinematics, wrench, sums, table1, extent, log_scale, direction, force_profile). `--search paper` defaults to the paper's features.
+    /// (kinematics, wrench, sums, table1, extent, log_scale, direction, path_shape, force_profile). `--search paper` defaults to the paper's features.
     #[arg(long)]
     pub features: Option<skillseg_recognize::FeatureSet>,
     /// Choose C and γ of the window SVM by 5-fold cross-validation on a grid first.
