@@ -18,7 +18,7 @@ use skillseg_core::{LabelRun, Sample, Skill, label_runs};
 use skillseg_features::{
     DerivedSample, FEATURE_COUNT, KinematicsTracker, SamplePeriod, SlidingWindow,
 };
-use skillseg_skills::reference_index;
+use skillseg_skills::{reference_index, unloaded_reference};
 use skillseg_symbolic::{Events, InputError, SymbolicEvent, SymbolicRecognizer};
 use std::collections::VecDeque;
 use std::ops::Range;
@@ -353,8 +353,11 @@ pub(crate) fn task_segments(
                     &samples[local.clone()],
                     reference_index(run.range.start, preceding(runs, k)).and_then(|i| {
                         match i.checked_sub(stretch.base) {
-                            Some(local) => samples.get(local),
-                            // Before the stretch: the reference of the stretch's start.
+                            Some(reference) => {
+                                samples.get(unloaded_reference(samples, reference, local.clone()))
+                            }
+                            // Before the stretch: the reference of the stretch's start, past
+                            // the gripper skills that lead into it.
                             None => before,
                         }
                     }),

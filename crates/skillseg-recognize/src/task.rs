@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use skillseg_core::{LabelRun, Sample, Skill};
 pub use skillseg_skills::SkillSpec;
-use skillseg_skills::reference_index;
+use skillseg_skills::{reference_index, unloaded_reference};
 
 /// Version of the task JSON; bumped on any incompatible change. Version 2 added the per-skill
 /// parameters (`parameters.specific`); version-1 files read as programs without them.
@@ -202,7 +202,8 @@ pub fn task_segments(
                 parameters: skill_parameters(&samples[run.range.clone()], end).with_specific(
                     run.label,
                     &samples[run.range.clone()],
-                    reference_index(run.range.start, preceding(runs, k)).map(|i| &samples[i]),
+                    reference_index(run.range.start, preceding(runs, k))
+                        .map(|i| &samples[unloaded_reference(samples, i, run.range.clone())]),
                 ),
             }
         })

@@ -228,7 +228,10 @@ fn reference_of<'a>(
         .filter(|other| other.take == target.take && other.segment.end_index <= start)
         .map(|other| (other.segment.label, other.segment.start_index));
     let index = skillseg_skills::reference_index(start, preceding)?;
-    takes.samples(target.take).get(index)
+    let samples = takes.samples(target.take);
+    let index =
+        skillseg_skills::unloaded_reference(samples, index, start..target.segment.end_index);
+    samples.get(index)
 }
 
 /// The parameters of skill `label` for the segment at `position`, from its samples.
