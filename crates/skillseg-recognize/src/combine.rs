@@ -111,7 +111,9 @@ impl ClassifierScorer<'_> {
 /// Seconds of symbolic contact, and of quiet free motion, in any range of a region, from
 /// prefix sums. A free sample counts as quiet in full while its contact level is below
 /// `quiet_level` (the onset band), not at all from the contact threshold (level 1) on, and in
-/// proportion between.
+/// proportion between. A contact that a `place` ends counts as neither: the wrench cannot tell
+/// an object set down before its release (free motion) from a press onto it (paper §4.2.2),
+/// so there the classifier decides alone.
 struct SymbolicEvidence {
     start: usize,
     /// Cumulative `[contact, quiet free]` seconds.
@@ -128,21 +130,33 @@ impl SymbolicEvidence {
         quiet_level: f64,
     ) -> Self {
         let mut in_contact = vec![false; region.len()];
+        let mut released = vec![false; region.len()];
+        let ended_by_place = |run: &LabelRun| {
+            symbolic
+                .iter()
+                .any(|next| next.label == Skill::Place && next.range.start == run.range.end)
+        };
         for run in symbolic.iter().filter(|run| run.label == Skill::Contact) {
             let start = run.range.start.max(region.start);
             let end = run.range.end.min(region.end);
             if start < end {
-                in_contact[start - region.start..end - region.start].fill(true);
+                let samples = start - region.start..end - region.start;
+                in_contact[samples.clone()].fill(true);
+                if ended_by_place(run) {
+                    released[samples].fill(true);
+                }
             }
         }
         let mut cumulative = Vec::with_capacity(region.len() + 1);
         let mut total = [0.0; 2];
         cumulative.push(total);
-        for (offset, &contact) in in_contact.iter().enumerate() {
+        for (offset, (&contact, &released)) in in_contact.iter().zip(&released).enumerate() {
             let index = region.start + offset;
             let step = stretch.time(index + 1) - stretch.time(index);
             if contact {
-                total[0] += step;
+                if !released {
+                    total[0] += step;
+                }
             } else {
                 let level = f64::from(stretch.contact_levels[index - stretch.base]);
                 total[1] += step * ((1.0 - level) / (1.0 - quiet_level)).clamp(0.0, 1.0);
@@ -350,6 +364,36 @@ mod tests {
         let judged =
             ExactSearch.select_with_transitions(0..10, &pool, &|from, to, _| cost(from, to, true));
         assert_eq!(judged, vec![0]);
+    }
+
+    #[test]
+    fn a_contact_a_place_ends_is_no_evidence_against_free_motion() {
+        // A contact, free motion, then a contact that runs into a place (the object set down
+        // before its release) and one that runs into closing the empty fingers.
+        let derived: Vec<DerivedSample> = (0..16).map(|k| derived_at(k as f64 * 0.1)).collect();
+        let levels = [0.0; 16];
+        let stretch = Stretch {
+            base: 100,
+            derived: &derived,
+            contact_levels: &levels,
+            end_time: 1.6,
+        };
+        let symbolic = runs(&[
+            (Skill::Contact, 100, 103),
+            (Skill::Move, 103, 105),
+            (Skill::Contact, 105, 108),
+            (Skill::Place, 108, 110),
+            (Skill::Contact, 110, 113),
+            (Skill::CloseGripper, 113, 116),
+        ]);
+        let released = SymbolicEvidence::new(stretch, 100..108, &symbolic, 0.2);
+        let contact = |evidence: &SymbolicEvidence, range| evidence.seconds(range)[0];
+        assert!((contact(&released, 100..103) - 0.3).abs() < 1e-9);
+        assert_eq!(released.seconds(105..108), [0.0, 0.0]);
+        // Still one unbroken contact for the boundary costs.
+        assert!(released.inside_contact(106));
+        let closed = SymbolicEvidence::new(stretch, 110..113, &symbolic, 0.2);
+        assert!((contact(&closed, 110..113) - 0.3).abs() < 1e-9);
     }
 
     #[test]
