@@ -61,11 +61,15 @@ fn the_quick_report_has_every_section_with_numbers_and_figures() {
         "## Real data: HIRO snap",
         "## Transfer: setups, teachers and robots the model never saw",
         "### Feature ablation (paper §3.3)",
-        "| transfer | 36 |",
         "| paper | 35 |",
     ] {
         assert!(report.contains(section), "missing {section}:\n{report}");
     }
+    let transfer_row = format!(
+        "| transfer | {} |",
+        skillseg_recognize::FeatureSet::Transfer.columns().len()
+    );
+    assert!(report.contains(&transfer_row), "missing {transfer_row}");
     // Every target has a measured number in [0, 1] (or seconds), and a verdict.
     let targets: Vec<&str> = report
         .lines()
