@@ -11,17 +11,18 @@ use skillseg_recognize::TaskProgram;
 #[test]
 fn a_recognised_program_executes_writes_its_recording_and_checks_its_sequence() {
     let out = scratch("execute");
+    // Two teachers to train on: from one alone, a re-executed press may read as a contour.
     let (data, model, _) = simulate_and_train(
         &out,
         &[
             "--users",
-            "2",
+            "3",
             "--kinds",
             "batches,stamping",
             "--families",
             "bench",
         ],
-        "1",
+        "1,3",
     );
     let demo = data.join("user2-stamping.csv");
     let program = out.join("program.json");
