@@ -56,11 +56,12 @@ struct Step {
     dropout: Option<(f64, f64)>,
 }
 
-/// Slices of support vectors a [`OnlineRecognizer::deferred`] recogniser spreads each window
-/// prediction over, a push each, and one more push for the decision values: fewer than the 20
-/// pushes between grid samples at 1 kHz, so that the next grid sample finds the prediction
-/// finished, and enough that each push computes only about a hundred support vectors.
-const PREDICTION_STEPS: usize = 16;
+/// Support vectors whose kernel values a [`OnlineRecognizer::deferred`] recogniser computes
+/// per push of a window prediction (a few microseconds with warm caches; see
+/// [`FrontEnd::slice_for`] for when it computes more), the decision values taking one more
+/// push: a model's predictions take as many pushes as its support vectors need, the work per
+/// push does not grow with the model.
+const PREDICTION_SLICE: usize = 128;
 
 /// A window prediction under way in a [`FrontEnd`] that amortises them.
 #[derive(Clone, Copy)]
@@ -72,6 +73,8 @@ struct PendingLabel {
     /// Where the window runs end until it is known: the previous label's coverage at its grid
     /// sample.
     held_until: usize,
+    /// Support vectors computed per push (see [`FrontEnd::slice_for`]).
+    slice: usize,
 }
 
 /// A window label not yet known when its region was cut out of a deferred recogniser: the
@@ -88,9 +91,10 @@ pub(crate) struct UnfinishedLabel {
 ///
 /// The symbolic recogniser sees every sample; the window and its SVM only the samples on the
 /// feature grid, whose label holds until the next grid sample. Amortised, the SVM's prediction
-/// for a grid sample is computed a slice of support vectors per push over the pushes after it (in the same operations, so the label is the same), and its label takes
-/// effect at the push that finishes it: until then the window runs stay where the previous
-/// label left them at the grid sample.
+/// for a grid sample is computed a slice of support vectors per push over the pushes after it
+/// (in the same operations, so the label is the same), and its label takes effect at the push
+/// that finishes it: until then the window runs stay where the previous label left them at the
+/// grid sample.
 struct FrontEnd {
     kinematics: KinematicsTracker,
     window: SlidingWindow,
@@ -106,15 +110,23 @@ struct FrontEnd {
     /// sample).
     label: Skill,
     lag: usize,
-    /// Support vectors computed per push of an amortised prediction; `None` computes each
-    /// whole at its grid sample.
-    prediction_slice: Option<usize>,
+    /// Whether predictions are computed a slice per push, rather than each whole at its grid
+    /// sample.
+    amortised: bool,
+    /// Support vectors per push where the grid period leaves the pushes for it:
+    /// [`PREDICTION_SLICE`] (tests make it smaller, to spread their small models' predictions
+    /// over many pushes).
+    min_slice: usize,
+    /// Accepted samples since the last grid sample (`None` before the first, also after a
+    /// dropout), and between the last two: how many pushes the next prediction has.
+    since_grid: Option<usize>,
+    grid_period: Option<usize>,
     pending: Option<PendingLabel>,
 }
 
 impl FrontEnd {
-    /// A front end; `amortised` spreads the window predictions over [`PREDICTION_STEPS`]
-    /// pushes each.
+    /// A front end; `amortised` spreads each window prediction over the pushes after its grid
+    /// sample (see [`FrontEnd::slice_for`]).
     fn new(model: &RecognizerModel, amortised: bool) -> FrontEnd {
         let window = model.params.window;
         FrontEnd {
@@ -130,8 +142,10 @@ impl FrontEnd {
             window_indices: VecDeque::with_capacity(window.capacity() + 1),
             label: Skill::Move,
             lag: 0,
-            prediction_slice: amortised
-                .then(|| model.window.support_vectors().div_ceil(PREDICTION_STEPS)),
+            amortised,
+            min_slice: PREDICTION_SLICE,
+            since_grid: None,
+            grid_period: None,
             pending: None,
         }
     }
@@ -162,14 +176,19 @@ impl FrontEnd {
             self.kinematics.reset();
             self.window.reset();
             self.window_indices.clear();
+            self.since_grid = None;
+            self.grid_period = None;
         }
         let derived = self.kinematics.push(sample);
+        self.since_grid = self.since_grid.map(|pushes| pushes + 1);
         if derived.on_grid {
-            // A prediction still unfinished at the next grid sample (a grid as dense as the
-            // samples) is finished first: its label covers the samples up to this one.
+            // A prediction still unfinished at the next grid sample (a grid period shorter
+            // than the pushes the prediction needed) is finished first: its label covers the
+            // samples up to this one.
             self.finish_prediction(model);
+            self.grid_period = self.since_grid.replace(0).or(self.grid_period);
             self.classify_window(model, derived, index);
-        } else if let Some(slice) = self.prediction_slice {
+        } else if let Some(slice) = self.pending.map(|pending| pending.slice) {
             self.advance_prediction(model, slice);
         }
         let contact_level = self.symbolic.predicates().contact_level.unwrap_or(0.0) as f32;
@@ -188,6 +207,27 @@ impl FrontEnd {
         match &self.pending {
             Some(pending) => pending.held_until,
             None => index + 1 - self.lag,
+        }
+    }
+
+    /// Support vectors per push for a prediction of `support_vectors` started at a grid
+    /// sample: [`PREDICTION_SLICE`] (`min_slice`), unless the grid's last period is too few
+    /// pushes for that. Then the slice grows so that the kernel values take the pushes before the next
+    /// grid sample but one, and the decision values that one (a period of one or two pushes
+    /// leaves a push per prediction: its kernel values at the next push, or at the next grid
+    /// sample with the rest): the work per push is the least that keeps up with the grid,
+    /// rather than the whole remainder at the next grid sample. A prediction unfinished at
+    /// the next grid sample anyway (the first after a start or a dropout, whose period is not
+    /// known yet, or an irregular grid) is finished there, before the next starts, so every
+    /// label is still computed, in order, and covers the same samples. The slices do not
+    /// change the label (the same operations in the same order).
+    fn slice_for(&self, support_vectors: usize) -> usize {
+        match self.grid_period {
+            Some(period) => {
+                let kernel_pushes = period.saturating_sub(2).max(1);
+                self.min_slice.max(support_vectors.div_ceil(kernel_pushes))
+            }
+            None => self.min_slice,
         }
     }
 
@@ -254,8 +294,9 @@ impl FrontEnd {
             features,
             lag,
             held_until: index - self.lag,
+            slice: self.slice_for(model.window.support_vectors()),
         });
-        if self.prediction_slice.is_none() {
+        if !self.amortised {
             self.finish_prediction(model);
         }
     }
@@ -615,11 +656,12 @@ pub enum OnlineEvent {
 /// * a region made final moves its buffers into a [`Combination`] (a swap, no copy);
 /// * a finished run is copied out 128 samples per push, then into a [`Combination`] too;
 /// * the window SVM's prediction for a grid sample (tens of microseconds with cold caches) is
-///   computed a sixteenth of its support vectors per push over the pushes after it (and its
-///   decision values at one more), and its label takes effect at the push that finishes it:
-///   `Predicting` labels show up to 17 pushes
-///   later than with [`OnlineRecognizer::new`]. A region cut while a prediction is under way
-///   has its [`Combination`] compute that label, so the final segments do not change.
+///   computed 128 support vectors per push over the pushes after it (more if the grid period
+///   is too short for that; its decision values at one more push), and its label takes effect
+///   at the push that finishes it: `Predicting` labels show up to a grid period (20 pushes at
+///   1 kHz) later than with [`OnlineRecognizer::new`]. A region cut while a prediction is
+///   under way has its [`Combination`] compute that label, so the final segments do not
+///   change.
 ///
 /// The caller takes each with [`OnlineRecognizer::take_combination`], runs it where it likes
 /// ([`Combination::run`], e.g. on a worker thread) and hands it back with
@@ -743,7 +785,7 @@ impl OnlineRecognizer {
     /// A recogniser whose `push` and `finish` never combine a region nor label a finished run:
     /// that work waits as [`Combination`]s for the caller to run and
     /// [`OnlineRecognizer::complete`] (see the type's docs, "Real-time use"). Every push then
-    /// does work bounded by the front end's (with a sixteenth of a window prediction) and a
+    /// does work bounded by the front end's (with a slice of a window prediction) and a
     /// 128-sample copy, independent of how long the regions and runs are.
     pub fn deferred(model: Arc<RecognizerModel>) -> OnlineRecognizer {
         let mut recognizer = OnlineRecognizer::with_front_end(model, true);
@@ -1364,7 +1406,11 @@ mod tests {
     /// Every region a deferred recogniser whose window predictions are amortised cuts is
     /// combined from the same window runs, and so into the same segments, as the one that
     /// computes each prediction at its grid sample, also when a region is cut while the
-    /// prediction of its last grid sample is still under way.
+    /// prediction of its last grid sample is still under way. The predictions of this small
+    /// model are spread a support vector per push where the grid leaves the time: at 1 kHz the
+    /// first of a demonstration is finished at the next grid sample (its period not yet known)
+    /// and the others take wider slices so as to finish in a grid period (20 pushes); at 100 and
+    /// 50 Hz the grid period (two pushes, one) is shorter than any prediction.
     #[test]
     fn amortised_window_labels_reach_every_combination() {
         let model = Arc::new(
@@ -1372,13 +1418,26 @@ mod tests {
                 .fit(&stamping(50.0), &|_, _, _| {})
                 .unwrap(),
         );
-        let mut amortised = OnlineRecognizer::deferred(Arc::clone(&model));
-        let mut at_once = OnlineRecognizer::deferred(Arc::clone(&model));
+        // More support vectors than the pushes of a grid period at 1 kHz.
+        assert!(model.window.support_vectors() > 20);
+        for rate_hz in [1000.0, 100.0, 50.0] {
+            cuts_match_with_predictions_at_once(&model, &stamping(rate_hz));
+        }
+    }
+
+    /// Checks [`amortised_window_labels_reach_every_combination`] on `demonstrations`.
+    fn cuts_match_with_predictions_at_once(
+        model: &Arc<RecognizerModel>,
+        demonstrations: &[skillseg_core::Demonstration],
+    ) {
+        let mut amortised = OnlineRecognizer::deferred(Arc::clone(model));
+        let mut at_once = OnlineRecognizer::deferred(Arc::clone(model));
         let mut cut_while_pending = 0;
-        for demonstration in stamping(1000.0) {
+        for demonstration in demonstrations {
             amortised.reset();
+            amortised.front.min_slice = 1;
             at_once.reset();
-            at_once.front = FrontEnd::new(&model, false);
+            at_once.front = FrontEnd::new(model, false);
             for sample in demonstration.samples() {
                 amortised.push(sample);
                 at_once.push(sample);
