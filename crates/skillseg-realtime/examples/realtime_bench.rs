@@ -22,7 +22,12 @@
 //!   that, e.g. 20 kHz for `--speed 20`, which gives the worker time to keep up as in a real
 //!   loop while an hour takes 3 minutes);
 //! * the allocations and frees on the pushing thread after one warm-up pass, and the load
-//!   average.
+//!   average;
+//! * beside the wall-clock figures (the headline), the pushes' processor time (max, p99.99),
+//!   how many pushes took over 200 µs of wall clock while their processor time stayed below it
+//!   (the thread was preempted, or its virtual processor stolen, rather than working), and the
+//!   machine's steal time during the run (`/proc/stat`: time the hypervisor ran other guests
+//!   on this one's processors).
 //!
 //! Timings on a shared machine vary, so the real-time recogniser runs `--runs` times (3) and
 //! the run with the smallest max is printed again at the end. Every run's final segments are
@@ -30,9 +35,13 @@
 //!
 //! ```sh
 //! cargo run --release -p skillseg-realtime --example realtime_bench -- [--hours 1] [--runs 3] \
-//!     [--paced | --speed X] [--spin] [--mlock] [--fifo PRIORITY] [--cpu N]
+//!     [--model PATH] [--paced | --speed X] [--spin] [--mlock] [--fifo PRIORITY] [--cpu N]
 //! ```
 //!
+//! * `--model PATH`: the model file at PATH (as `skillseg train` writes it, or the built-in
+//!   default model as `skillseg` caches it, `~/.cache/skillseg/default-model-*.json`) instead
+//!   of the bench's own (every task kind of three simulated teachers at 50 Hz, trained at the
+//!   start);
 //! * `--spin` (with `--paced` or `--speed`): the pushing thread busy-waits for the next
 //!   sample instead of sleeping, as a loop on a core of its own may; a sleeping thread lets
 //!   the processor go idle (on a VM, to other guests), and the next pushes find the caches
@@ -51,7 +60,7 @@ mod common;
 use common::{three_teachers, train};
 use skillseg_core::Sample;
 use skillseg_realtime::RealtimeRecognizer;
-use skillseg_recognize::{OnlineEvent, OnlineRecognizer, TaskSegment};
+use skillseg_recognize::{ModelFile, OnlineEvent, OnlineRecognizer, RecognizerModel, TaskSegment};
 use skillseg_sim::{SimParams, TaskKind};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -104,6 +113,22 @@ fn load() -> String {
                 .join(" ")
         })
         .unwrap_or_else(|_| "unknown".into())
+}
+
+/// The machine's steal time so far, s: the `steal` column of `/proc/stat`'s `cpu` line (all
+/// processors), in the kernel's clock ticks (`USER_HZ`); `None` where it cannot be read.
+fn steal_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/stat").ok()?;
+    let steal: f64 = stat
+        .lines()
+        .find(|line| line.starts_with("cpu "))?
+        .split_whitespace()
+        .nth(8)?
+        .parse()
+        .ok()?;
+    // SAFETY: sysconf has no preconditions.
+    let ticks_per_s = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    (ticks_per_s > 0).then(|| steal / ticks_per_s as f64)
 }
 
 /// Either recogniser, pushed alike.
@@ -200,6 +225,13 @@ struct Run {
     /// voluntary one).
     latencies: Vec<f64>,
     undisturbed: Vec<f64>,
+    /// Every push's processor time, µs, sorted.
+    cpu_times: Vec<f64>,
+    /// Pushes over [`SLOW_US`] of wall clock whose processor time stayed below it.
+    slow_not_working: usize,
+    /// The machine's steal time during the run, s (all processors), and the run's duration.
+    steal_s: Option<f64>,
+    wall_s: f64,
     preempted: usize,
     blocked: usize,
     /// Latencies by [`KINDS`], sorted, and each kind's largest processor time, µs.
@@ -219,6 +251,10 @@ struct Run {
     load_before: String,
     load_after: String,
 }
+
+/// The push latency target, µs: a push over it that did not spend it working was kept from
+/// running (preempted, or stolen by the hypervisor).
+const SLOW_US: f64 = 200.0;
 
 fn percentile(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
@@ -240,8 +276,11 @@ fn run(
     pacing: Option<Pacing>,
 ) -> Run {
     let load_before = load();
+    let steal_before = steal_s();
     let mut latencies = Vec::with_capacity(total);
     let mut undisturbed = Vec::with_capacity(total);
+    let mut cpu_times = Vec::with_capacity(total);
+    let mut slow_not_working = 0;
     let mut by_kind: [Vec<f64>; KINDS.len()] = Default::default();
     let mut max_cpu = [0.0; KINDS.len()];
     let (mut preempted, mut blocked) = (0, 0);
@@ -308,6 +347,8 @@ fn run(
                     usize::from(on_grid)
                 };
                 latencies.push(took);
+                cpu_times.push(cpu);
+                slow_not_working += usize::from(took > SLOW_US && cpu < SLOW_US);
                 by_kind[kind].push(took);
                 max_cpu[kind] = f64::max(max_cpu[kind], cpu);
                 match (switches.0 > involuntary, switches.1 > voluntary) {
@@ -345,9 +386,14 @@ fn run(
             offset += piece.last().unwrap().time - start + 1.0 / RATE_HZ;
         }
     }
+    let wall_s = session_start.elapsed().as_secs_f64();
+    let steal_s = steal_s()
+        .zip(steal_before)
+        .map(|(after, before)| after - before);
     recognizer.finish();
     segments.extend(recognizer.take_finalized());
     latencies.sort_by(f64::total_cmp);
+    cpu_times.sort_by(f64::total_cmp);
     undisturbed.sort_by(f64::total_cmp);
     for latencies in &mut by_kind {
         latencies.sort_by(f64::total_cmp);
@@ -355,6 +401,10 @@ fn run(
     Run {
         latencies,
         undisturbed,
+        cpu_times,
+        slow_not_working,
+        steal_s,
+        wall_s,
         preempted,
         blocked,
         by_kind,
@@ -375,7 +425,7 @@ fn run(
 fn latency_line(l: &[f64]) -> String {
     let over = |limit: f64| l.len() - l.partition_point(|&x| x <= limit);
     format!(
-        "{} pushes: p50 {:.1}, p99 {:.1}, p99.9 {:.1}, p99.99 {:.1}, max {:.0} µs; {} > 50 µs, {} > 200 µs",
+        "{} pushes: p50 {:.1}, p99 {:.1}, p99.9 {:.1}, p99.99 {:.1}, max {:.0} µs; {} > 50 µs, {} > {SLOW_US} µs",
         l.len(),
         percentile(l, 0.5),
         percentile(l, 0.99),
@@ -383,7 +433,7 @@ fn latency_line(l: &[f64]) -> String {
         percentile(l, 0.9999),
         l.last().copied().unwrap_or(f64::NAN),
         over(50.0),
-        over(200.0),
+        over(SLOW_US),
     )
 }
 
@@ -397,6 +447,23 @@ fn print(name: &str, run: &Run) {
         latency_line(&run.undisturbed),
         run.preempted,
         run.blocked
+    );
+    let cpu = &run.cpu_times;
+    println!(
+        "    processor time of a push: p99.99 {:.1}, max {:.0} µs; {} pushes over {SLOW_US} µs \
+         wall clock under {SLOW_US} µs of processor time (preempted or stolen); steal time {}",
+        percentile(cpu, 0.9999),
+        cpu.last().copied().unwrap_or(f64::NAN),
+        run.slow_not_working,
+        match run.steal_s {
+            Some(steal) => format!(
+                "{steal:.1} s in {:.0} s ({:.2} % of {} processors)",
+                run.wall_s,
+                100.0 * steal / (run.wall_s * processors() as f64),
+                processors()
+            ),
+            None => "unknown (no /proc/stat)".into(),
+        }
     );
     for ((kind, latencies), cpu) in KINDS.iter().zip(&run.by_kind).zip(run.max_cpu) {
         println!(
@@ -419,6 +486,34 @@ fn print(name: &str, run: &Run) {
         "    on the pushing thread after warm-up: {} allocations and {} frees in {} pushes",
         run.allocations, run.frees, run.counted_pushes
     );
+}
+
+/// Processors this process may run on.
+fn processors() -> usize {
+    std::thread::available_parallelism().map_or(1, usize::from)
+}
+
+/// The model `--model PATH` names, else the bench's own, and what it is.
+fn bench_model(args: &[String]) -> (RecognizerModel, String) {
+    let Some(at) = args.iter().position(|a| a == "--model") else {
+        return (
+            train(&three_teachers()),
+            "model trained on every task kind of three simulated teachers at 50 Hz".into(),
+        );
+    };
+    let Some(path) = args.get(at + 1) else {
+        eprintln!("realtime_bench: --model takes a model file");
+        std::process::exit(2);
+    };
+    let file: ModelFile = skillseg_io::read_json(path).unwrap_or_else(|err| {
+        eprintln!("realtime_bench: {err}");
+        std::process::exit(2);
+    });
+    if let Err(why) = file.check() {
+        eprintln!("realtime_bench: {path}: {why}");
+        std::process::exit(2);
+    }
+    (file.model, format!("model {path} ({})", file.trained_on))
 }
 
 /// Puts the calling thread under `SCHED_FIFO` at `priority`; says why not if it cannot.
@@ -488,8 +583,9 @@ fn main() {
     }
 
     let started = Instant::now();
-    // Trained as bench_recognizer's: every task kind of three simulated teachers at 50 Hz.
-    let model = Arc::new(train(&three_teachers()));
+    // By default trained as bench_recognizer's: every task kind of three simulated teachers.
+    let (model, model_name) = bench_model(&args);
+    let model = Arc::new(model);
     // The stream of long_run.
     let source = SimParams {
         users: 6,
@@ -505,8 +601,8 @@ fn main() {
         .collect();
     let total = (hours * 3600.0 * RATE_HZ) as usize;
     println!(
-        "model trained in {:.1} s (window SVM {} SVs, segment SVM {} SVs); streaming {hours} h at \
-         {RATE_HZ} Hz from {} simulated stamping and assembly demonstrations repeated{}; {} cores; {}",
+        "{model_name}, ready in {:.1} s (window SVM {} SVs, segment SVM {} SVs); streaming {hours} h \
+         at {RATE_HZ} Hz from {} simulated stamping and assembly demonstrations repeated{}; {} cores; {}",
         started.elapsed().as_secs_f64(),
         model.window.support_vectors(),
         model.segment.support_vectors(),
@@ -516,7 +612,7 @@ fn main() {
             Some(speed) => format!(", paced at {speed}x"),
             None => " back to back".into(),
         },
-        std::thread::available_parallelism().map_or(0, usize::from),
+        processors(),
         if setup.is_empty() {
             "no mlockall".to_string()
         } else {
