@@ -69,6 +69,9 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, Command::Serve(_) | Command::Demo(_)) {
+        die_quietly_on_closed_stdout();
+    }
     #[cfg(feature = "ros2")]
     let topics = cli.topics.as_deref();
     #[cfg(not(feature = "ros2"))]
@@ -103,5 +106,17 @@ fn main() -> ExitCode {
             // Exit code 2 means the input was invalid; the message says where and why.
             ExitCode::from(2)
         }
+    }
+}
+
+/// Lets a closed standard output (`skillseg segment demo.csv | head`) end the process as it
+/// ends other command-line tools: by the default action of `SIGPIPE`, which Rust's runtime
+/// ignores so that the next `print!` would panic on the write's error instead. The server
+/// commands keep it ignored: a client that goes away must not end the server.
+fn die_quietly_on_closed_stdout() {
+    #[cfg(unix)]
+    // SAFETY: called before any other thread exists; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

@@ -189,3 +189,37 @@ fn inspect_exits_2_on_every_bad_corpus_file_and_0_on_the_good_ones() {
     }
     assert!(checked >= 20, "{checked} corpus files");
 }
+
+/// A reader that closes the pipe early (`skillseg inspect F | head -0`) ends the process as
+/// `SIGPIPE` ends other tools, not with a panic's message and exit code 101.
+#[cfg(unix)]
+#[test]
+fn a_closed_standard_output_ends_inspect_without_a_panic() {
+    use std::os::unix::process::ExitStatusExt;
+    let directory = scratch("closed_stdout");
+    let file = directory.join("good.csv");
+    std::fs::write(
+        &file,
+        format!(
+            "{HEADER}\n0,0,0,0.5,1,0,0,0,0,0,0.1,0,0,0,0.085,-1,move\n\
+             0.02,0,0,0.5,1,0,0,0,0,0,0.1,0,0,0,0.085,-1,move\n"
+        ),
+    )
+    .unwrap();
+    let (reader, writer) = std::io::pipe().unwrap();
+    // Closed before the process starts: its first write to standard output fails.
+    drop(reader);
+    let output = std::process::Command::new(env!("CARGO_BIN_EXE_skillseg"))
+        .args(["inspect", path(&file)])
+        .stdout(writer)
+        .output()
+        .unwrap();
+    let stderr = text(&output.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert_eq!(
+        output.status.signal(),
+        Some(libc::SIGPIPE),
+        "{:?}",
+        output.status
+    );
+}
