@@ -91,6 +91,15 @@ struct Offset {
     torque: Vector3<f64>,
 }
 
+/// The free-motion median a recording starts from: the one at which the noise floor's threshold
+/// is the fixed threshold, so that a recording is measured as without it until its free motion
+/// has shown how quiet it is.
+fn initial_free_motion_median(params: &SymbolicParams) -> f64 {
+    params
+        .noise_floor
+        .map_or(0.0, |floor| params.force_threshold_n / floor.multiple)
+}
+
 /// Tracks the reference wrench and measures a sample's deviation from it.
 #[derive(Clone, Debug)]
 pub(crate) struct WrenchBaseline {
@@ -111,6 +120,13 @@ pub(crate) struct WrenchBaseline {
     offset: Option<Offset>,
     /// Unit vector along which a held object's weight reads, base frame.
     payload_direction: Vector3<f64>,
+    /// The force threshold in effect, newtons: `force_threshold_n`, or lower as the noise floor
+    /// allows.
+    force_threshold_n: f64,
+    /// Running median of the force deviation in free motion, newtons (see [`NoiseFloor`]).
+    ///
+    /// [`NoiseFloor`]: crate::NoiseFloor
+    free_motion_median_n: f64,
 }
 
 impl WrenchBaseline {
@@ -127,14 +143,52 @@ impl WrenchBaseline {
             payload_excused: false,
             offset: None,
             payload_direction: params.payload_direction_base.normalize(),
+            force_threshold_n: params.force_threshold_n,
+            free_motion_median_n: initial_free_motion_median(params),
         }
     }
 
     /// Starts over as for a new recording, keeping the buffers.
-    pub(crate) fn reset(&mut self) {
+    pub(crate) fn reset(&mut self, params: &SymbolicParams) {
         self.restart_acquisition();
         self.payload_excused = false;
         self.includes_payload = false;
+        self.force_threshold_n = params.force_threshold_n;
+        self.free_motion_median_n = initial_free_motion_median(params);
+    }
+
+    /// The level a contact starts above: the force threshold in effect in units of the fixed
+    /// one (1 without a noise floor). Levels stay measured against the fixed threshold, so that
+    /// the onset band, and with it the baseline's tracking and the onset refinement, do not sink
+    /// into the noise with the threshold.
+    pub(crate) fn trigger_level(&self, params: &SymbolicParams) -> f64 {
+        self.force_threshold_n / params.force_threshold_n
+    }
+
+    /// Moves the free-motion median a step `dt` towards a sample's deviation while no contact is
+    /// open or being confirmed, and the threshold with it.
+    pub(crate) fn note_free_motion(
+        &mut self,
+        deviation: &Deviation,
+        dt: f64,
+        params: &SymbolicParams,
+    ) {
+        let Some(floor) = &params.noise_floor else {
+            return;
+        };
+        let factor = (dt / floor.time_constant_s).exp();
+        let magnitude = deviation.force.norm();
+        if magnitude > self.free_motion_median_n {
+            self.free_motion_median_n = (self.free_motion_median_n * factor).min(magnitude);
+        } else {
+            // Below where the threshold reaches its minimum the median no longer matters; held
+            // there, it cannot shrink to zero on noiseless data, from where no factor brings it back.
+            self.free_motion_median_n = (self.free_motion_median_n / factor)
+                .max(magnitude)
+                .max(floor.min_threshold_n / floor.multiple);
+        }
+        self.force_threshold_n = (floor.multiple * self.free_motion_median_n)
+            .clamp(floor.min_threshold_n, params.force_threshold_n);
     }
 
     fn restart_acquisition(&mut self) {

@@ -134,21 +134,24 @@ impl ContactDetector {
         }
     }
 
-    /// Advances by one sample whose level is already in `history`. `floor` is the first sample
-    /// the onset may be moved back to (the start of the current gap).
+    /// Advances by one sample whose level is already in `history`. `trigger` is the level a
+    /// contact starts above (1, or less where the noise floor lowers the force threshold; the
+    /// onset band stays where it is), `floor` the first sample the onset may be moved back to
+    /// (the start of the current gap).
     pub(crate) fn step(
         &mut self,
         now: Mark,
         level: f64,
+        trigger: f64,
         floor: usize,
         history: &History,
         params: &SymbolicParams,
     ) -> Option<ContactEdge> {
-        let release = 1.0 - params.hysteresis;
+        let release = trigger * (1.0 - params.hysteresis);
         let band = params.onset_level;
         match self.phase {
             Phase::Free { rising } => {
-                let rising = debounce_rise(rising, now, level, release);
+                let rising = debounce_rise(rising, now, level, trigger, release);
                 if let Some(first) = rising
                     && elapsed(first, now, params.debounce_s)
                 {
@@ -165,7 +168,7 @@ impl ContactDetector {
                         fell: now,
                         back: (level <= band).then_some(now),
                     }),
-                    Some(_) if level > 1.0 => None,
+                    Some(_) if level > trigger => None,
                     Some(candidate) => Some(FallCandidate {
                         back: candidate.back.or((level <= band).then_some(now)),
                         ..candidate
@@ -191,7 +194,7 @@ impl ContactDetector {
                     self.phase = Phase::Free { rising: None };
                     return Some(ContactEdge::Falling { end: now });
                 }
-                let rising = debounce_rise(rising, now, level, release);
+                let rising = debounce_rise(rising, now, level, trigger, release);
                 if let Some(first) = rising
                     && elapsed(first, now, params.debounce_s)
                 {
@@ -209,11 +212,17 @@ impl ContactDetector {
     }
 }
 
-/// Updates a rising-edge candidate: it starts above the threshold and is dropped below the
-/// release level.
-fn debounce_rise(rising: Option<Mark>, now: Mark, level: f64, release: f64) -> Option<Mark> {
+/// Updates a rising-edge candidate: it starts above the `trigger` level and is dropped below
+/// the release level.
+fn debounce_rise(
+    rising: Option<Mark>,
+    now: Mark,
+    level: f64,
+    trigger: f64,
+    release: f64,
+) -> Option<Mark> {
     match rising {
-        None => (level > 1.0).then_some(now),
+        None => (level > trigger).then_some(now),
         Some(_) if level < release => None,
         Some(first) => Some(first),
     }
@@ -263,7 +272,7 @@ mod tests {
                 time: index as f64 * 0.01,
             };
             history.push(level, now.time);
-            if let Some(edge) = detector.step(now, level, floor, &history, params) {
+            if let Some(edge) = detector.step(now, level, 1.0, floor, &history, params) {
                 if let ContactEdge::Falling { end } = edge {
                     floor = end.index;
                 }

@@ -58,6 +58,45 @@ pub struct SymbolicParams {
     /// Highest sample rate the history buffers are sized for, Hz. Above it the onset refinement
     /// reaches back proportionally less far.
     pub max_rate_hz: f64,
+    /// A force threshold that follows the recording's own free-motion noise, below
+    /// `force_threshold_n`; `None` keeps `force_threshold_n` throughout (the paper, and model
+    /// files written before this setting existed).
+    #[serde(default)]
+    pub noise_floor: Option<NoiseFloor>,
+}
+
+/// Lowers the force threshold of a quiet recording towards its noise floor, as a radar's
+/// constant-false-alarm-rate detector does: the threshold is `multiple` times the running
+/// median of the force deviation in free motion, between `min_threshold_n` and the fixed
+/// `force_threshold_n` (where it starts). A light sensor on a light tool shows a 1.5 N search
+/// against 0.3 N of free-motion noise plainly; a fixed threshold that must also stay clear of a
+/// heavy tool's inertia misses it.
+///
+/// The median is tracked multiplicatively, a factor `exp(±dt / time_constant_s)` a sample
+/// towards the deviation, and only while no contact is open or being confirmed: a light contact
+/// that never crosses the threshold raises it by at most `exp(duration / time_constant_s)`
+/// while it lasts, and the median of free motion returns after it.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NoiseFloor {
+    /// The threshold in units of the free-motion median deviation.
+    pub multiple: f64,
+    /// The lowest threshold, newtons: about a sensor's resolution under a moving tool.
+    pub min_threshold_n: f64,
+    /// How fast the median follows the deviation, seconds.
+    pub time_constant_s: f64,
+}
+
+impl Default for NoiseFloor {
+    /// Five times the median (in the free motion of every simulated setup family the
+    /// deviation's 99th percentile is 4-6 times its median: what exceeds five times it for the
+    /// debounce time is rarely noise), at least 1 N, following over 10 s.
+    fn default() -> Self {
+        NoiseFloor {
+            multiple: 5.0,
+            min_threshold_n: 1.0,
+            time_constant_s: 10.0,
+        }
+    }
 }
 
 fn default_wrench_smoothing_s() -> f64 {
@@ -72,11 +111,13 @@ fn default_wrench_smoothing_s() -> f64 {
 pub const LIGHT_CONTACT_THRESHOLD_N: f64 = 3.0;
 
 impl SymbolicParams {
-    /// The paper's settings with the contact threshold at [`LIGHT_CONTACT_THRESHOLD_N`]: what the
-    /// default recogniser uses.
+    /// The paper's settings with the contact threshold at [`LIGHT_CONTACT_THRESHOLD_N`], lowered
+    /// towards a quiet recording's noise floor ([`NoiseFloor::default`]): what the default
+    /// recogniser uses.
     pub fn light_contact() -> Self {
         SymbolicParams {
             force_threshold_n: LIGHT_CONTACT_THRESHOLD_N,
+            noise_floor: Some(NoiseFloor::default()),
             ..SymbolicParams::default()
         }
     }
@@ -101,6 +142,7 @@ impl Default for SymbolicParams {
             payload_direction_base: Vector3::z(),
             closed_width_m: 0.01,
             max_rate_hz: 2000.0,
+            noise_floor: None,
         }
     }
 }
@@ -241,6 +283,29 @@ impl SymbolicParams {
             "> 0, with (max_refine_s + debounce_s + baseline_warmup_s) × max_rate_hz \
              at most 1e7 samples",
         )?;
+        if let Some(floor) = &p.noise_floor {
+            require(
+                "noise_floor.multiple",
+                floor.multiple,
+                floor.multiple > 0.0,
+                "finite and > 0",
+            )?;
+            require(
+                "noise_floor.min_threshold_n",
+                floor.min_threshold_n,
+                floor.min_threshold_n <= p.force_threshold_n
+                    && floor.min_threshold_n * (1.0 - p.hysteresis)
+                        > p.onset_level * p.force_threshold_n,
+                "at most force_threshold_n, and its release level above the onset band: \
+                 min_threshold_n × (1 - hysteresis) > onset_level × force_threshold_n",
+            )?;
+            require(
+                "noise_floor.time_constant_s",
+                floor.time_constant_s,
+                floor.time_constant_s > 0.0,
+                "finite and > 0",
+            )?;
+        }
         Ok(())
     }
 
@@ -271,6 +336,7 @@ mod tests {
         assert_eq!(p.force_threshold_n, 5.0);
         assert_eq!(p.torque_threshold_nm, 2.0);
         assert!(p.check().is_ok());
+        assert!(SymbolicParams::light_contact().check().is_ok());
     }
 
     #[test]
@@ -300,5 +366,15 @@ mod tests {
             ..SymbolicParams::default()
         };
         assert_eq!(p.check().unwrap_err().field, "max_rate_hz");
+
+        // Released at 0.4 N, a contact would end above the 0.45 N onset band.
+        let p = SymbolicParams {
+            noise_floor: Some(NoiseFloor {
+                min_threshold_n: 0.5,
+                ..NoiseFloor::default()
+            }),
+            ..SymbolicParams::light_contact()
+        };
+        assert_eq!(p.check().unwrap_err().field, "noise_floor.min_threshold_n");
     }
 }

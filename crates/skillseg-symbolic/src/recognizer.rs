@@ -226,14 +226,18 @@ impl SymbolicRecognizer {
             self.update_contact(now, deviation.level, &mut events);
             if !self.contact.is_idle() {
                 self.baseline.interrupt_offset();
-            } else if deviation.level < self.params.onset_level {
-                self.baseline.track(&deviation, step, &self.params);
-            } else if self
-                .baseline
-                .note_offset(&deviation, sample.time, &self.params)
-            {
-                // Levels before the jump were measured against the old baseline.
-                self.refine_floor = now.index + 1;
+            } else {
+                self.baseline
+                    .note_free_motion(&deviation, step, &self.params);
+                if deviation.level < self.params.onset_level {
+                    self.baseline.track(&deviation, step, &self.params);
+                } else if self
+                    .baseline
+                    .note_offset(&deviation, sample.time, &self.params)
+                {
+                    // Levels before the jump were measured against the old baseline.
+                    self.refine_floor = now.index + 1;
+                }
             }
         }
         self.predicates.in_contact = self.contact.in_contact();
@@ -252,10 +256,14 @@ impl SymbolicRecognizer {
             Some(ActiveSkill::ContactEnding { end, .. }) => end.index,
             _ => now.index,
         };
-        match self
-            .contact
-            .step(now, level, floor, &self.history, &self.params)
-        {
+        match self.contact.step(
+            now,
+            level,
+            self.baseline.trigger_level(&self.params),
+            floor,
+            &self.history,
+            &self.params,
+        ) {
             Some(ContactEdge::Rising { start }) => {
                 self.predicates.contact_rising_edge = true;
                 if let Some(ActiveSkill::ContactEnding { start, .. }) = self.active {
@@ -341,7 +349,7 @@ impl SymbolicRecognizer {
     }
 
     fn reset(&mut self) {
-        self.baseline.reset();
+        self.baseline.reset(&self.params);
         self.wrench_filter.reset();
         self.history.reset();
         self.contact.reset();

@@ -278,6 +278,49 @@ fn slow_sensor_drift_is_tracked_and_fires_nothing() {
     assert_eq!(labels(&segments(b.samples())), vec![Move]);
 }
 
+/// A 2 N press after 15 s of quiet free motion: the noise floor has brought the threshold down
+/// from 3 N to its 1 N minimum by then.
+fn light_press_after_quiet_motion() -> Vec<skillseg_core::Sample> {
+    let mut b = Builder::new(RATE).noise(0.05);
+    b.free(15.0);
+    b.smooth_press(0.3, 1.5, 2.0);
+    b.free(2.0);
+    b.build()
+}
+
+#[test]
+fn a_quiet_recording_lowers_the_threshold_to_a_light_contact() {
+    let samples = light_press_after_quiet_motion();
+    let params = SymbolicParams::light_contact();
+    assert!(params.noise_floor.is_some());
+    assert_eq!(
+        labels(&segments_with(&samples, &params)),
+        vec![Move, Contact, Move]
+    );
+    let fixed = SymbolicParams {
+        noise_floor: None,
+        ..params
+    };
+    assert_eq!(labels(&segments_with(&samples, &fixed)), vec![Move]);
+}
+
+#[test]
+fn a_light_contact_in_a_noisy_recording_keeps_below_the_threshold_as_noise_does() {
+    // ±1.2 N per component: the free-motion median holds the threshold at its fixed 3 N, where
+    // neither the noise nor the 2 N press reach it for the debounce time.
+    let mut b = Builder::new(RATE).noise(1.2);
+    b.free(30.0);
+    b.smooth_press(0.3, 1.5, 2.0);
+    b.free(30.0);
+    assert_eq!(
+        labels(&segments_with(
+            b.samples(),
+            &SymbolicParams::light_contact()
+        )),
+        vec![Move]
+    );
+}
+
 #[test]
 fn line_times_do_not_depend_on_the_sample_rate() {
     let lines = |rate: f64| {
