@@ -176,6 +176,7 @@ impl WrenchBaseline {
         let Some(floor) = &params.noise_floor else {
             return;
         };
+        let lowest_n = floor.lowest_threshold_n(params);
         let factor = (dt / floor.time_constant_s).exp();
         let magnitude = deviation.force.norm();
         if magnitude > self.free_motion_median_n {
@@ -185,10 +186,10 @@ impl WrenchBaseline {
             // there, it cannot shrink to zero on noiseless data, from where no factor brings it back.
             self.free_motion_median_n = (self.free_motion_median_n / factor)
                 .max(magnitude)
-                .max(floor.min_threshold_n / floor.multiple);
+                .max(lowest_n / floor.multiple);
         }
-        self.force_threshold_n = (floor.multiple * self.free_motion_median_n)
-            .clamp(floor.min_threshold_n, params.force_threshold_n);
+        self.force_threshold_n =
+            (floor.multiple * self.free_motion_median_n).clamp(lowest_n, params.force_threshold_n);
     }
 
     fn restart_acquisition(&mut self) {

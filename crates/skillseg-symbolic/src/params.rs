@@ -80,10 +80,25 @@ pub struct SymbolicParams {
 pub struct NoiseFloor {
     /// The threshold in units of the free-motion median deviation.
     pub multiple: f64,
-    /// The lowest threshold, newtons: about a sensor's resolution under a moving tool.
+    /// The lowest threshold, newtons: about a sensor's resolution under a moving tool. In effect
+    /// never above `force_threshold_n`, nor so low that a contact's release level would lie in
+    /// the onset band (see [`NoiseFloor::lowest_threshold_n`]).
     pub min_threshold_n: f64,
     /// How fast the median follows the deviation, seconds.
     pub time_constant_s: f64,
+}
+
+impl NoiseFloor {
+    /// The lowest threshold in effect with `params`, newtons: `min_threshold_n`, raised to where
+    /// the release level `(1 - hysteresis)` of it clears the onset band
+    /// (`onset_level × force_threshold_n`), so that a light contact still begins and ends outside
+    /// the band the onset refinement walks back to; at most `force_threshold_n`.
+    pub fn lowest_threshold_n(&self, params: &SymbolicParams) -> f64 {
+        let onset_band_n = params.onset_level * params.force_threshold_n;
+        self.min_threshold_n
+            .max(onset_band_n / (1.0 - params.hysteresis))
+            .min(params.force_threshold_n)
+    }
 }
 
 impl Default for NoiseFloor {
@@ -293,11 +308,8 @@ impl SymbolicParams {
             require(
                 "noise_floor.min_threshold_n",
                 floor.min_threshold_n,
-                floor.min_threshold_n <= p.force_threshold_n
-                    && floor.min_threshold_n * (1.0 - p.hysteresis)
-                        > p.onset_level * p.force_threshold_n,
-                "at most force_threshold_n, and its release level above the onset band: \
-                 min_threshold_n × (1 - hysteresis) > onset_level × force_threshold_n",
+                floor.min_threshold_n > 0.0,
+                "finite and > 0",
             )?;
             require(
                 "noise_floor.time_constant_s",
@@ -367,14 +379,37 @@ mod tests {
         };
         assert_eq!(p.check().unwrap_err().field, "max_rate_hz");
 
-        // Released at 0.4 N, a contact would end above the 0.45 N onset band.
         let p = SymbolicParams {
             noise_floor: Some(NoiseFloor {
-                min_threshold_n: 0.5,
+                min_threshold_n: 0.0,
                 ..NoiseFloor::default()
             }),
             ..SymbolicParams::light_contact()
         };
         assert_eq!(p.check().unwrap_err().field, "noise_floor.min_threshold_n");
+    }
+
+    #[test]
+    fn the_lowest_threshold_keeps_a_release_level_above_the_onset_band() {
+        let floor = NoiseFloor::default();
+        // 3 N: the 0.45 N band allows the 1 N minimum (released at 0.8 N).
+        assert_eq!(
+            floor.lowest_threshold_n(&SymbolicParams::light_contact()),
+            1.0
+        );
+        // A noisy sensor's 7.5 N: the band is 1.125 N, so the threshold stops at 1.40625 N.
+        let noisy = SymbolicParams {
+            force_threshold_n: 7.5,
+            ..SymbolicParams::light_contact()
+        };
+        assert!(noisy.check().is_ok());
+        assert!((floor.lowest_threshold_n(&noisy) - 1.125 / 0.8).abs() < 1e-12);
+        // Below the minimum, the fixed threshold is the lowest.
+        let sensitive = SymbolicParams {
+            force_threshold_n: 0.8,
+            ..SymbolicParams::light_contact()
+        };
+        assert!(sensitive.check().is_ok());
+        assert_eq!(floor.lowest_threshold_n(&sensitive), 0.8);
     }
 }
