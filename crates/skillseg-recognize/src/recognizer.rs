@@ -347,9 +347,12 @@ fn reserve_touched<T>(buffer: &mut Vec<T>, total: usize) {
     std::hint::black_box(spare);
 }
 
-/// Makes room in the empty `spare` for as many elements as `current` has room for.
+/// Makes room in the empty `spare` for as many elements as `current` has room for, and no
+/// more: `reserve`'s amortised doubling would let buffers that take turns as each other's
+/// spare double their capacity at every turn (a stream of gripper skills a few samples apart
+/// asked for 62 GB).
 fn reserve_like<T>(spare: &mut Vec<T>, current: &Vec<T>) {
-    spare.reserve(current.capacity());
+    spare.reserve_exact(current.capacity().saturating_sub(spare.len()));
 }
 
 /// Task segments for runs over a stretch, with scores for the classified ones. `before` is
@@ -1383,6 +1386,22 @@ impl OnlineRecognizer {
 
 #[cfg(test)]
 mod tests {
+    /// Buffers that take turns as each other's spare, as the region buffers do at every cut,
+    /// keep the capacity of the larger one.
+    #[test]
+    fn spares_taking_turns_do_not_grow() {
+        let mut current: Vec<u8> = Vec::with_capacity(100);
+        let mut spare: Vec<u8> = Vec::with_capacity(60);
+        for _ in 0..50 {
+            spare.clear();
+            reserve_like(&mut spare, &current);
+            assert!(spare.capacity() >= current.capacity());
+            std::mem::swap(&mut spare, &mut current);
+        }
+        assert!(current.capacity() < 200, "{}", current.capacity());
+        assert!(spare.capacity() < 200, "{}", spare.capacity());
+    }
+
     use super::*;
     use crate::RecognizerParams;
     use skillseg_sim::{SimParams, TaskKind};

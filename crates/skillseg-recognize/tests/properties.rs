@@ -401,15 +401,28 @@ proptest! {
         prop_assert!(share >= 0.95, "labels agree on {:.1} % of the time", 100.0 * share);
     }
 
+    /// The symbolic recogniser works in seconds on a low-passed wrench: at a fixed threshold
+    /// its sequence does not depend on the rate. The default noise floor follows the noise
+    /// after the low-pass, which the simulator's per-sample noise makes lower at 500 Hz, so
+    /// there a light touch may be contact at 500 Hz only (seed 785, user 3, strategy 0: a
+    /// set-down before a place); the combined sequence holds with it (below).
     #[test]
     fn symbolic_sequence_is_invariant_to_resampling_500_hz_to_50_hz(
         seed in 0u64..1000, user in 3u32..=6, strategy in 0usize..3,
     ) {
         let (slow, fast) = both_rates(seed, user, strategy);
-        let labels = |recognition: &Recognition| {
-            recognition.symbolic.iter().map(|run| run.label).collect::<Vec<_>>()
+        let fixed_threshold = skillseg_symbolic::SymbolicParams {
+            noise_floor: None,
+            ..model().params.symbolic
         };
-        prop_assert_eq!(labels(&recognize(&slow)), labels(&recognize(&fast)));
+        let labels = |samples: &[Sample]| {
+            skillseg_symbolic::recognize(samples, &fixed_threshold)
+                .unwrap()
+                .iter()
+                .map(|segment| segment.skill)
+                .collect::<Vec<_>>()
+        };
+        prop_assert_eq!(labels(&slow), labels(&fast));
     }
 
     #[test]
