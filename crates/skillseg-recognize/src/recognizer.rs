@@ -1386,6 +1386,10 @@ impl OnlineRecognizer {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::RecognizerParams;
+    use skillseg_sim::{SimParams, TaskKind};
+
     /// Buffers that take turns as each other's spare, as the region buffers do at every cut,
     /// keep the capacity of the larger one.
     #[test]
@@ -1401,10 +1405,6 @@ mod tests {
         assert!(current.capacity() < 200, "{}", current.capacity());
         assert!(spare.capacity() < 200, "{}", spare.capacity());
     }
-
-    use super::*;
-    use crate::RecognizerParams;
-    use skillseg_sim::{SimParams, TaskKind};
 
     /// Stamping demonstrations of two simulated teachers at `rate_hz`.
     fn stamping(rate_hz: f64) -> Vec<skillseg_core::Demonstration> {

@@ -278,19 +278,21 @@ fn slow_sensor_drift_is_tracked_and_fires_nothing() {
     assert_eq!(labels(&segments(b.samples())), vec![Move]);
 }
 
-/// A 2 N press after 15 s of quiet free motion: the noise floor has brought the threshold down
-/// from 3 N to its 1 N minimum by then.
-fn light_press_after_quiet_motion() -> Vec<skillseg_core::Sample> {
-    let mut b = Builder::new(RATE).noise(0.05);
-    b.free(15.0);
+/// A 2 N press between `before` and `after` seconds of free motion with ± `noise` newtons per
+/// force component.
+fn light_press_in_noise(noise: f64, before: f64, after: f64) -> Vec<skillseg_core::Sample> {
+    let mut b = Builder::new(RATE).noise(noise);
+    b.free(before);
     b.smooth_press(0.3, 1.5, 2.0);
-    b.free(2.0);
+    b.free(after);
     b.build()
 }
 
 #[test]
 fn a_quiet_recording_lowers_the_threshold_to_a_light_contact() {
-    let samples = light_press_after_quiet_motion();
+    // After 15 s of quiet free motion the noise floor has brought the threshold down from 3 N
+    // to its 1 N minimum.
+    let samples = light_press_in_noise(0.05, 15.0, 2.0);
     let params = SymbolicParams::light_contact();
     assert!(params.noise_floor.is_some());
     assert_eq!(
@@ -308,15 +310,9 @@ fn a_quiet_recording_lowers_the_threshold_to_a_light_contact() {
 fn a_light_contact_in_a_noisy_recording_keeps_below_the_threshold_as_noise_does() {
     // ±1.2 N per component: the free-motion median holds the threshold at its fixed 3 N, where
     // neither the noise nor the 2 N press reach it for the debounce time.
-    let mut b = Builder::new(RATE).noise(1.2);
-    b.free(30.0);
-    b.smooth_press(0.3, 1.5, 2.0);
-    b.free(30.0);
+    let samples = light_press_in_noise(1.2, 30.0, 30.0);
     assert_eq!(
-        labels(&segments_with(
-            b.samples(),
-            &SymbolicParams::light_contact()
-        )),
+        labels(&segments_with(&samples, &SymbolicParams::light_contact())),
         vec![Move]
     );
 }
