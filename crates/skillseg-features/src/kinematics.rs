@@ -40,6 +40,25 @@ pub struct DerivedSample {
     pub on_grid: bool,
 }
 
+impl DerivedSample {
+    /// The same sample as a sensor reading `factor` times the wrench would give it: force,
+    /// torque, their magnitudes and the powers scale, the motion does not. Training uses it
+    /// to show the classifiers one contact at several force scales (another robot's sensor
+    /// gain, a lighter or heavier-handed teacher), so that a skill is told by how force and
+    /// motion relate rather than by how strong the contact is.
+    pub fn with_wrench_scaled(&self, factor: f64) -> DerivedSample {
+        DerivedSample {
+            force_base: self.force_base * factor,
+            torque_base: self.torque_base * factor,
+            force_norm: self.force_norm * factor.abs(),
+            torque_norm: self.torque_norm * factor.abs(),
+            translation_power: self.translation_power * factor,
+            rotation_power: self.rotation_power * factor,
+            ..*self
+        }
+    }
+}
+
 /// Streaming computation of [`DerivedSample`]s, one sample at a time.
 ///
 /// Definitions, for sample `k` with predecessor `k-1` and step `Δt = t_k - t_{k-1}`:
@@ -358,6 +377,7 @@ fn rotation_vector(q: UnitQuaternion<f64>) -> Vector3<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
     use skillseg_core::GripperState;
     use skillseg_core::nalgebra::Unit;
 
@@ -620,6 +640,29 @@ mod tests {
         assert_eq!(taken.len(), expected.len(), "{taken:?}");
         for (t, e) in taken.iter().zip(expected) {
             assert!((t - e).abs() < 1e-9, "{taken:?}");
+        }
+    }
+
+    #[test]
+    fn a_scaled_wrench_changes_the_force_channels_and_not_the_motion() {
+        let samples: Vec<Sample> = (0..5)
+            .map(|i| {
+                let t = i as f64 * 0.02;
+                Sample {
+                    force: Vector3::new(1.0, -2.0, 4.0 + t),
+                    torque: Vector3::new(0.1, 0.0, -0.2),
+                    ..sample(t, Vector3::new(0.1 * t, 0.0, 0.3), Quaternion::identity())
+                }
+            })
+            .collect();
+        for derived in KinematicsTracker::new().derive(&samples) {
+            let scaled = derived.with_wrench_scaled(3.0);
+            assert_eq!(scaled.force_base, derived.force_base * 3.0);
+            assert_eq!(scaled.torque_norm, derived.torque_norm * 3.0);
+            assert_eq!(scaled.translation_power, derived.translation_power * 3.0);
+            assert_eq!(scaled.velocity, derived.velocity);
+            assert_eq!(scaled.position, derived.position);
+            assert_eq!(scaled.time, derived.time);
         }
     }
 }

@@ -48,13 +48,18 @@ pub fn file_sha256(path: &Path) -> anyhow::Result<String> {
 
 /// The settings `skillseg train` starts from for a search mode: the paper's recogniser trains
 /// its segment SVM on whole skills only and on the paper's features, the exact search on
-/// augmented segments, centred window labels and the transfer features. `features` replaces
-/// the feature set.
+/// augmented segments (halves, mixed spans, contacts at other wrench scales), centred window
+/// labels and the transfer features. `features` replaces the feature set.
 pub fn params_for_search(mode: SearchMode, features: Option<FeatureSet>) -> RecognizerParams {
     let exact = matches!(mode, SearchMode::Exact { .. });
     RecognizerParams {
         mode,
         augment_segments: exact,
+        wrench_scale_augmentation: if exact {
+            RecognizerParams::default().wrench_scale_augmentation
+        } else {
+            Vec::new()
+        },
         centre_window_labels: exact,
         features: features.unwrap_or(if exact {
             FeatureSet::Transfer

@@ -9,7 +9,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use skillseg_core::{Demonstration, Skill, label_runs};
 use skillseg_features::{
-    FEATURE_COUNT, FeatureSet, KinematicsTracker, SlidingWindow, WindowConfig, segment_features,
+    DerivedSample, FEATURE_COUNT, FeatureSet, KinematicsTracker, SlidingWindow, WindowConfig,
+    segment_features,
 };
 use skillseg_svm::SvmParams;
 use skillseg_symbolic::SymbolicParams;
@@ -123,6 +124,12 @@ pub struct RecognizerParams {
     /// across a skill boundary (as the mixed class), so that it can judge the partial and
     /// composite candidates the pool offers. The paper trains on whole skills only.
     pub augment_segments: bool,
+    /// Also train both SVMs on every contact skill with its wrench scaled by each of these
+    /// factors (see [`DerivedSample::with_wrench_scaled`]): robots, sensors and teachers differ
+    /// in force scale by more than one simulated setup shows, and a slide at 3 N is as much a
+    /// slide as one at 30 N. Model files written before this setting existed trained without.
+    #[serde(default)]
+    pub wrench_scale_augmentation: Vec<f64>,
     /// The window SVM (paper: RBF, C = 100, γ = 0.01).
     pub window_svm: SvmParams,
     /// The full-segment SVM (paper: RBF, C = 100, γ = 0.01).
@@ -157,6 +164,7 @@ impl Default for RecognizerParams {
             max_windows_per_class: 3000,
             min_skill_s: 0.4,
             augment_segments: true,
+            wrench_scale_augmentation: vec![0.3, 3.0],
             window_svm,
             segment_svm,
             symbolic: SymbolicParams::light_contact(),
@@ -314,6 +322,13 @@ impl RecognizerParams {
         if !(self.min_skill_s >= 0.0 && self.min_skill_s.is_finite()) {
             return bad(format!("min_skill_s = {}", self.min_skill_s));
         }
+        if let Some(factor) = self
+            .wrench_scale_augmentation
+            .iter()
+            .find(|factor| !(**factor > 0.0 && factor.is_finite()))
+        {
+            return bad(format!("wrench_scale_augmentation has the factor {factor}"));
+        }
         if self.max_windows_per_class == 0 {
             return bad("max_windows_per_class = 0".into());
         }
@@ -369,27 +384,37 @@ impl RecognizerParams {
             .into_iter()
             .filter(|run| class_index(run.label).is_some() && run.range.len() >= 2)
             .collect();
+        let add_samples =
+            |samples: &[DerivedSample], label: Option<Skill>, set: &mut TrainingSet| {
+                let mut features = [0.0; FEATURE_COUNT];
+                segment_features(samples, &mut features);
+                set.segments.push(features);
+                set.segment_labels.push(label);
+                set.segment_sources.push(0);
+                features
+            };
         let add_segment = |range: Range<usize>, label: Option<Skill>, set: &mut TrainingSet| {
-            let mut features = [0.0; FEATURE_COUNT];
-            segment_features(&derived[range], &mut features);
-            set.segments.push(features);
-            set.segment_labels.push(label);
-            set.segment_sources.push(0);
-            features
+            add_samples(&derived[range], label, set)
+        };
+        let mut add_whole_run = |samples: &[DerivedSample], label: Skill, set: &mut TrainingSet| {
+            let features = add_samples(samples, Some(label), set);
+            set.windows.push(features);
+            set.window_labels.push(label);
+            self.push_sub_windows(samples, label, &mut window, set);
         };
         let duration =
             |range: &Range<usize>| derived[range.end - 1].time - derived[range.start].time;
         for run in &runs {
-            let features = add_segment(run.range.clone(), Some(run.label), &mut set);
-            set.windows.push(features);
-            set.window_labels.push(run.label);
-            self.push_sub_windows(
-                &derived,
-                run.range.clone(),
-                run.label,
-                &mut window,
-                &mut set,
-            );
+            add_whole_run(&derived[run.range.clone()], run.label, &mut set);
+            if run.label.is_contact() {
+                for &factor in &self.wrench_scale_augmentation {
+                    let scaled: Vec<DerivedSample> = derived[run.range.clone()]
+                        .iter()
+                        .map(|sample| sample.with_wrench_scaled(factor))
+                        .collect();
+                    add_whole_run(&scaled, run.label, &mut set);
+                }
+            }
             if self.augment_segments && duration(&run.range) >= 2.0 * self.min_skill_s {
                 let middle = run.range.start + run.range.len() / 2;
                 add_segment(run.range.start..middle, Some(run.label), &mut set);
@@ -449,21 +474,21 @@ impl RecognizerParams {
             .collect())
     }
 
+    /// Adds the sub-windows of one skill's samples to the window SVM's examples.
     fn push_sub_windows(
         &self,
-        derived: &[skillseg_features::DerivedSample],
-        range: Range<usize>,
+        run: &[DerivedSample],
         label: Skill,
         window: &mut SlidingWindow,
         set: &mut TrainingSet,
     ) {
-        let start_time = derived[range.start].time;
+        let start_time = run[0].time;
         // A window counts once it spans (almost) W inside the run: one sample period short
         // of W is what a full window of evenly spaced samples spans.
         let full = self.window.length_s() * 0.9;
         let mut next_take = start_time + full;
         window.reset();
-        for sample in derived[range].iter().filter(|sample| sample.on_grid) {
+        for sample in run.iter().filter(|sample| sample.on_grid) {
             let features = window.push(*sample);
             if sample.time + 1e-9 >= next_take {
                 set.windows.push(*features);
@@ -756,5 +781,69 @@ mod tests {
         assert!(params.check().is_ok());
         params.training_stride_s = 0.0;
         assert!(params.check().is_err());
+        let params = RecognizerParams {
+            wrench_scale_augmentation: vec![2.0, 0.0],
+            ..RecognizerParams::default()
+        };
+        assert!(params.check().is_err(), "a wrench scale must be positive");
+    }
+
+    #[test]
+    fn contact_skills_train_at_every_wrench_scale_and_free_motion_at_its_own() {
+        use skillseg_features::FEATURE_NAMES;
+        use skillseg_sim::{DemoSpec, SetupFamily, SimParams, Task, simulate_spec};
+        let spec = DemoSpec {
+            user: 2,
+            task: Task::Batch(Skill::Slide),
+            family: SetupFamily::Bench,
+        };
+        let demo = simulate_spec(&SimParams::default(), &spec)
+            .expect("valid parameters")
+            .demonstration;
+        let mut plain = RecognizerParams::default();
+        plain.wrench_scale_augmentation.clear();
+        let mut scaled = plain.clone();
+        scaled.wrench_scale_augmentation = vec![0.3, 3.0];
+        let (plain, scaled) = (
+            plain.examples(&demo).unwrap(),
+            scaled.examples(&demo).unwrap(),
+        );
+        let count =
+            |set: &TrainingSet, skill| set.window_labels.iter().filter(|&&l| l == skill).count();
+        assert_eq!(count(&scaled, Skill::Move), count(&plain, Skill::Move));
+        assert_eq!(
+            count(&scaled, Skill::Slide),
+            3 * count(&plain, Skill::Slide)
+        );
+        let column = |name| FEATURE_NAMES.iter().position(|n| *n == name).unwrap();
+        let (peak, speed) = (column("force__maximum"), column("speed__mean"));
+        let slides = |set: &TrainingSet| -> Vec<[f64; FEATURE_COUNT]> {
+            set.segments
+                .iter()
+                .zip(&set.segment_labels)
+                .filter(|(_, label)| **label == Some(Skill::Slide))
+                .map(|(row, _)| *row)
+                .collect()
+        };
+        let (original, with_scaled) = (slides(&plain), slides(&scaled));
+        let added: Vec<_> = with_scaled
+            .iter()
+            .filter(|row| !original.contains(row))
+            .collect();
+        let runs = label_runs(demo.labels().unwrap())
+            .into_iter()
+            .filter(|run| run.label == Skill::Slide)
+            .count();
+        assert!(runs >= 5, "{runs} slides");
+        assert_eq!(added.len(), 2 * runs);
+        for row in added {
+            assert!(
+                original.iter().any(|twin| [0.3, 3.0].iter().any(|factor| {
+                    (row[peak] - factor * twin[peak]).abs() < 1e-9 * row[peak]
+                        && row[speed] == twin[speed]
+                })),
+                "an added slide is no original at another force scale"
+            );
+        }
     }
 }

@@ -154,6 +154,7 @@ pub fn paper_faithful_params() -> RecognizerParams {
         mode: SearchMode::Paper,
         features: skillseg_recognize::FeatureSet::Paper,
         augment_segments: false,
+        wrench_scale_augmentation: Vec::new(),
         centre_window_labels: false,
         ..RecognizerParams::default()
     }
