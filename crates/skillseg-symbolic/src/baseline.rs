@@ -18,10 +18,12 @@
 //!   default (5 s) is well beyond a careful press (1-2 s).
 //! * A held object is **not** absorbed into it. After a pick the object rests on the table until
 //!   lift-off, then its weight (and inertia) appear; instead of re-taring, a force of up to the
-//!   heaviest payload along the weight's direction is attributed to the object while it is held. This keeps the
-//!   natural meaning of a press with a held object — the table's push beyond the object's
-//!   weight — and setting the object down gently reads as no contact at all, where a re-tared
-//!   baseline would read the object's whole weight as a push.
+//!   object's weight along the weight's direction is attributed to the object while it is held:
+//!   up to `max_payload_n`, or the weight measured as the object left the table if that is more
+//!   (see [`SymbolicParams::max_measured_payload_n`]). This keeps the natural meaning of a press
+//!   with a held object — the table's push beyond the object's weight — and setting the object
+//!   down gently reads as no contact at all, where a re-tared baseline would read the object's
+//!   whole weight as a push.
 //! * A recording that starts already holding an object acquires its baseline with the object
 //!   (its weight, if any, is then part of the reference, as a tared sensor would have it); after
 //!   that object is placed, the empty-gripper baseline is acquired afresh.
@@ -29,7 +31,7 @@
 //! The direction in which a held object's weight reads is a parameter, since sensors differ in
 //! sign convention (by default up, as for the wrench the sensor flange exerts on the tool).
 
-use crate::SymbolicParams;
+use crate::{PAYLOAD_SETTLE_S, SymbolicParams};
 use skillseg_core::nalgebra::Vector3;
 use skillseg_core::{GripperState, Sample};
 
@@ -100,6 +102,43 @@ fn initial_free_motion_median(params: &SymbolicParams) -> f64 {
         .map_or(0.0, |floor| params.force_threshold_n / floor.multiple)
 }
 
+/// The weight of a held object, measured as it leaves the table: the force along the weight's
+/// direction is followed upwards (a lift-off only adds weight, and the inertia of the lift a
+/// little more), and once it has risen beyond the fixed allowance and then not risen for
+/// [`PAYLOAD_SETTLE_S`], the weight is settled. A later pull along the weight's direction (a
+/// hand, a part that sticks) is then measured as contact, not taken for more weight. Objects
+/// lighter than the fixed allowance never settle: the allowance covers them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct PayloadScale {
+    /// The highest force along the weight's direction so far, newtons.
+    weight_n: f64,
+    /// When it last rose, seconds.
+    last_rise: f64,
+    settled: bool,
+}
+
+impl PayloadScale {
+    /// Takes the force along the weight's direction of a held sample at `time`.
+    fn observe(&mut self, along: f64, time: f64, params: &SymbolicParams) {
+        if self.settled || along > params.max_measured_payload_n {
+            return;
+        }
+        if along > self.weight_n {
+            self.weight_n = along;
+            self.last_rise = time;
+        } else if self.weight_n > params.max_payload_n && time - self.last_rise >= PAYLOAD_SETTLE_S
+        {
+            self.settled = true;
+        }
+    }
+}
+
+/// How far across the weight's direction a held object's weight may read, as a share of the
+/// weight (0.2: about 11°): a sensor mounted a few degrees off the flange, and its bias turning
+/// with the wrist, read a 12 N weight with 1-2 N across the vertical, a contact on a quiet
+/// sensor.
+const PAYLOAD_CROSS_SHARE: f64 = 0.2;
+
 /// Tracks the reference wrench and measures a sample's deviation from it.
 #[derive(Clone, Debug)]
 pub(crate) struct WrenchBaseline {
@@ -116,6 +155,8 @@ pub(crate) struct WrenchBaseline {
     includes_payload: bool,
     /// An object picked up during the recording is held: its weight is excused.
     payload_excused: bool,
+    /// The held object's weight as measured so far (see [`PayloadScale`]).
+    payload: PayloadScale,
     /// The run of offset samples in progress.
     offset: Option<Offset>,
     /// Unit vector along which a held object's weight reads, base frame.
@@ -141,6 +182,7 @@ impl WrenchBaseline {
             acquiring: true,
             includes_payload: false,
             payload_excused: false,
+            payload: PayloadScale::default(),
             offset: None,
             payload_direction: params.payload_direction_base.normalize(),
             force_threshold_n: params.force_threshold_n,
@@ -152,6 +194,7 @@ impl WrenchBaseline {
     pub(crate) fn reset(&mut self, params: &SymbolicParams) {
         self.restart_acquisition();
         self.payload_excused = false;
+        self.payload = PayloadScale::default();
         self.includes_payload = false;
         self.force_threshold_n = params.force_threshold_n;
         self.free_motion_median_n = initial_free_motion_median(params);
@@ -242,9 +285,17 @@ impl WrenchBaseline {
     ) -> Deviation {
         let mut force = wrench.force_base - self.force_base;
         if self.payload_excused && sample.gripper_state == GripperState::Holding {
-            let along = force.dot(&self.payload_direction);
+            let direction = self.payload_direction;
+            let along = force.dot(&direction);
             if along > 0.0 {
-                force -= self.payload_direction * along.min(params.max_payload_n);
+                let excused = along.min(params.max_payload_n.max(self.payload.weight_n));
+                force -= direction * excused;
+                let across = force - direction * force.dot(&direction);
+                let slack = PAYLOAD_CROSS_SHARE * excused;
+                let across_n = across.norm();
+                if across_n > 0.0 {
+                    force -= across * (across_n.min(slack) / across_n);
+                }
             }
         }
         let torque = wrench.torque_sensor - self.torque_sensor;
@@ -253,6 +304,22 @@ impl WrenchBaseline {
             torque,
             level: (force.norm() / params.force_threshold_n)
                 .max(torque.norm() / params.torque_threshold_nm),
+        }
+    }
+
+    /// Weighs a held object on a sample's wrench (before [`WrenchBaseline::deviation`]): while
+    /// an object picked up during the recording is held and its weight is not yet settled, the
+    /// measured weight follows the force along the weight's direction upwards.
+    pub(crate) fn weigh_payload(
+        &mut self,
+        sample: &Sample,
+        wrench: &Wrench,
+        params: &SymbolicParams,
+    ) {
+        if self.payload_excused && sample.gripper_state == GripperState::Holding {
+            let force = wrench.force_base - self.force_base;
+            self.payload
+                .observe(force.dot(&self.payload_direction), sample.time, params);
         }
     }
 
@@ -304,6 +371,7 @@ impl WrenchBaseline {
     pub(crate) fn on_pick(&mut self) {
         if !self.includes_payload {
             self.payload_excused = true;
+            self.payload = PayloadScale::default();
         }
     }
 
@@ -311,6 +379,7 @@ impl WrenchBaseline {
     /// acquired again.
     pub(crate) fn on_place(&mut self) {
         self.payload_excused = false;
+        self.payload = PayloadScale::default();
         if self.includes_payload {
             self.includes_payload = false;
             self.restart_acquisition();

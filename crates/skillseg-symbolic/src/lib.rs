@@ -91,7 +91,10 @@ mod params;
 mod recognizer;
 
 pub use events::{Events, MAX_EVENTS_PER_SAMPLE, SymbolicEvent, SymbolicSegment};
-pub use params::{LIGHT_CONTACT_THRESHOLD_N, NoiseFloor, ParamError, SymbolicParams};
+pub use params::{
+    LIGHT_CONTACT_THRESHOLD_N, MAX_MEASURED_PAYLOAD_N, NoiseFloor, PAYLOAD_SETTLE_S, ParamError,
+    SymbolicParams,
+};
 pub use recognizer::{Predicates, SymbolicRecognizer};
 
 use skillseg_core::Sample;

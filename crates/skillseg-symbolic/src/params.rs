@@ -48,6 +48,15 @@ pub struct SymbolicParams {
     /// during the recording is held, a force up to this size along `payload_direction_base` is
     /// attributed to it.
     pub max_payload_n: f64,
+    /// The heaviest held object whose weight is *measured*, newtons; 0 measures none. An object
+    /// heavier than `max_payload_n` (a 1.3 kg part is 13 N) would otherwise read as contact from
+    /// lift-off to release, and every skill done while holding it would vanish into that one
+    /// contact. After a pick, the force along `payload_direction_base` is followed upwards as
+    /// the object leaves the table, and once it has risen beyond `max_payload_n` and then not
+    /// risen for [`PAYLOAD_SETTLE_S`], the weight it reached is held as the object's until the
+    /// place. Model files written before this setting existed measured none.
+    #[serde(default)]
+    pub max_measured_payload_n: f64,
     /// The direction in the robot base frame along which a held object's weight reads (the
     /// opposite of where a push on the tool from below reads). The sign depends on the sensor's
     /// convention; the default, up (+z), is that of a sensor reporting the wrench its flange
@@ -125,6 +134,15 @@ fn default_wrench_smoothing_s() -> f64 {
 /// together), and the real HIRO approaches reach at most 2.7 N.
 pub const LIGHT_CONTACT_THRESHOLD_N: f64 = 3.0;
 
+/// The heaviest held object the default recogniser measures, newtons: about the rated payload
+/// of a collaborative arm (5 kg).
+pub const MAX_MEASURED_PAYLOAD_N: f64 = 50.0;
+
+/// How long a held object's weight must have stopped rising before it is taken as measured,
+/// seconds: longer than a lift-off (the part leaves the table within a few tenths of a second
+/// of the arm starting upwards), short against the carry that follows.
+pub const PAYLOAD_SETTLE_S: f64 = 1.0;
+
 impl SymbolicParams {
     /// The paper's settings with the contact threshold at [`LIGHT_CONTACT_THRESHOLD_N`], lowered
     /// towards a quiet recording's noise floor ([`NoiseFloor::default`]): what the default
@@ -133,6 +151,7 @@ impl SymbolicParams {
         SymbolicParams {
             force_threshold_n: LIGHT_CONTACT_THRESHOLD_N,
             noise_floor: Some(NoiseFloor::default()),
+            max_measured_payload_n: MAX_MEASURED_PAYLOAD_N,
             ..SymbolicParams::default()
         }
     }
@@ -154,6 +173,7 @@ impl Default for SymbolicParams {
             baseline_recovery_s: 5.0,
             baseline_warmup_s: 0.2,
             max_payload_n: 5.0,
+            max_measured_payload_n: 0.0,
             payload_direction_base: Vector3::z(),
             closed_width_m: 0.01,
             max_rate_hz: 2000.0,
@@ -274,6 +294,12 @@ impl SymbolicParams {
             "max_payload_n",
             p.max_payload_n,
             p.max_payload_n >= 0.0,
+            "finite and >= 0",
+        )?;
+        require(
+            "max_measured_payload_n",
+            p.max_measured_payload_n,
+            p.max_measured_payload_n >= 0.0,
             "finite and >= 0",
         )?;
         let direction = p.payload_direction_base.norm();

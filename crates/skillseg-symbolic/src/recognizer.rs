@@ -216,6 +216,7 @@ impl SymbolicRecognizer {
             self.baseline.acquire(sample, &wrench, &self.params);
             None
         } else {
+            self.baseline.weigh_payload(sample, &wrench, &self.params);
             Some(self.baseline.deviation(sample, &wrench, &self.params))
         };
         // Samples without a level cannot belong to a refined onset.

@@ -139,6 +139,96 @@ fn picking_and_carrying_a_heavy_object_fires_no_contact() {
     assert!(labels(&segments_with(b.samples(), &no_allowance)).contains(&Contact));
 }
 
+/// Free motion, a pick and lift-off of an object of `weight` N, 3 s of carrying with the wrist
+/// turning about the vertical, and what `held` adds while holding it; then setting it down and
+/// placing it. Returns the index range of `held`'s piece.
+fn carry_heavy(b: &mut Builder, weight: f64, held: impl FnOnce(&mut Builder)) -> (usize, usize) {
+    b.free(1.0);
+    b.gripper(0.8, 0.04, Holding);
+    b.free(0.5); // the object still rests on the table
+    b.carry(0.3, weight); // lift-off
+    for step in 0..30 {
+        b.rotate_to(UnitQuaternion::from_euler_angles(
+            0.0,
+            0.0,
+            0.05 * step as f64,
+        ));
+        b.free(0.1);
+    }
+    let start = b.index();
+    held(b);
+    let end = b.index();
+    b.free(1.0);
+    b.carry(0.3, 0.0); // set down: the table takes the weight
+    b.free(0.3);
+    b.gripper(0.8, 0.085, NoObject);
+    b.free(1.0);
+    (start, end)
+}
+
+#[test]
+fn a_heavy_object_is_weighed_as_it_leaves_the_table() {
+    let light_contact = SymbolicParams::light_contact();
+    let unweighed = SymbolicParams {
+        max_measured_payload_n: 0.0,
+        ..light_contact.clone()
+    };
+    // 1.2 and 3 kg, read by a sensor mounted straight and 6° off the flange (1.2 N of a 12 N
+    // weight across the vertical, turning with the wrist).
+    for weight in [12.0, 30.0] {
+        for tilt in [0.0, 0.1] {
+            let mut b = Builder::new(RATE)
+                .noise(0.1)
+                .mounted_off_by(UnitQuaternion::from_euler_angles(tilt, 0.0, 0.0));
+            // A press with the held object, 10 N beyond its weight.
+            let press = carry_heavy(&mut b, weight, |b| {
+                b.smooth_press(0.3, 0.5, weight + 10.0);
+            });
+            let samples = b.build();
+            let segments = segments_with(&samples, &light_contact);
+            let case = format!("{weight} N, tilt {tilt}");
+            assert_eq!(
+                labels(&segments),
+                vec![Move, Pick, Move, Contact, Move, Place, Move],
+                "{case}"
+            );
+            assert!(
+                segments[3].start >= press.0 && segments[3].end <= press.1 + 10,
+                "{case}: contact {:?}, press {press:?}",
+                segments[3].range()
+            );
+            // Allowed only the fixed 5 N, the weight reads as contact from lift-off on.
+            let fixed = segments_with(&samples, &unweighed);
+            assert!(
+                fixed
+                    .iter()
+                    .any(|s| s.skill == Contact && s.start + 100 < press.0 && s.end > press.0),
+                "{case}: {:?}",
+                labels(&fixed)
+            );
+        }
+    }
+}
+
+#[test]
+fn a_pull_on_a_weighed_object_is_contact() {
+    let mut b = Builder::new(RATE).noise(0.1);
+    // Once the weight has settled, a hand pulls the held object down by 8 N: the same direction
+    // as more weight, but not taken for it.
+    let pull = carry_heavy(&mut b, 12.0, |b| {
+        b.wrench(1.0, |t| {
+            (Vector3::z() * 8.0 * bump(t, 0.3, 0.4), Vector3::zeros())
+        });
+    });
+    let samples = b.build();
+    let segments = segments_with(&samples, &SymbolicParams::light_contact());
+    assert_eq!(
+        labels(&segments),
+        vec![Move, Pick, Move, Contact, Move, Place, Move]
+    );
+    assert!(segments[3].start >= pull.0 && segments[3].end <= pull.1 + 10);
+}
+
 /// Free motion, a pick, lift-off of an object of `weight` N, a second of carrying, and setting it
 /// down again (the table takes the weight), still held.
 fn pick_lift_set_down(b: &mut Builder, weight: f64) {

@@ -15,6 +15,8 @@ pub struct Builder {
     period: f64,
     samples: Vec<Sample>,
     rotation: UnitQuaternion<f64>,
+    /// How the sensor sits on the flange whose orientation is recorded.
+    mount: UnitQuaternion<f64>,
     width: f64,
     state: GripperState,
     /// Weight currently carried by the gripper, newtons.
@@ -29,6 +31,7 @@ impl Builder {
             period: 1.0 / rate_hz,
             samples: Vec::new(),
             rotation: UnitQuaternion::identity(),
+            mount: UnitQuaternion::identity(),
             width: 0.085,
             state: GripperState::NoObject,
             payload: 0.0,
@@ -41,6 +44,13 @@ impl Builder {
     /// torque).
     pub fn noise(mut self, amplitude: f64) -> Self {
         self.noise = amplitude;
+        self
+    }
+
+    /// A sensor mounted off the flange by `mount`: it reads the wrench in its own, rotated frame
+    /// while the recorded orientation stays the flange's.
+    pub fn mounted_off_by(mut self, mount: UnitQuaternion<f64>) -> Self {
+        self.mount = mount;
         self
     }
 
@@ -78,7 +88,7 @@ impl Builder {
 
     fn emit(&mut self, force_base: Vector3<f64>, torque_sensor: Vector3<f64>) {
         let total = force_base + Vector3::z() * self.payload;
-        let mut force = self.rotation.inverse() * total;
+        let mut force = self.mount.inverse() * (self.rotation.inverse() * total);
         let mut torque = torque_sensor;
         for axis in 0..3 {
             force[axis] += self.noise * self.uniform();
