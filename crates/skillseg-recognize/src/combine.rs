@@ -235,18 +235,20 @@ pub fn combine_region(
         symbolic,
         model.params.symbolic.onset_level,
     );
-    let (disagreement, contact_change, contact_split) = match mode {
+    let (disagreement, contact_change, contact_split, keep_touches) = match mode {
         SearchMode::Exact {
             symbolic_disagreement,
             contact_change_penalty,
             contact_split_penalty,
+            keep_witnessed_touches,
             ..
         } => (
             symbolic_disagreement,
             contact_change_penalty,
             contact_split_penalty,
+            keep_witnessed_touches,
         ),
-        SearchMode::Paper => (0.0, 0.0, 0.0),
+        SearchMode::Paper => (0.0, 0.0, 0.0, false),
     };
     // Free motion counts against a contact skill as far as the wrench sat at its baseline: a
     // wrench between the onset band and the threshold may be a light contact.
@@ -279,7 +281,17 @@ pub fn combine_region(
             range: scored[index].range.clone(),
         })
         .collect();
-    fold_short_runs(&mut runs, model.params.min_skill_s, &duration);
+    let witnessed_touch = |run: &LabelRun| {
+        keep_touches
+            && run.label == Skill::User
+            && 2.0 * evidence.seconds(run.range.clone())[0] >= duration(run.range.clone())
+    };
+    fold_short_runs(
+        &mut runs,
+        model.params.min_skill_s,
+        &duration,
+        &witnessed_touch,
+    );
     runs
 }
 

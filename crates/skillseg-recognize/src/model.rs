@@ -53,6 +53,13 @@ pub enum SearchMode {
         /// five). Model files written before it existed load with 0.
         #[serde(default)]
         contact_split_penalty: f64,
+        /// Keep a `user` segment shorter than the minimum skill length where the symbolic
+        /// recogniser saw contact for at least half of it. A touch that triggers a hand-over
+        /// is brief by nature (a tap lasts 20-60 ms), and the force witnesses it; the minimum
+        /// length is there against the classifiers' flicker, which this is not. Model files
+        /// written before it existed load with `false`, as the paper folds every short segment.
+        #[serde(default)]
+        keep_witnessed_touches: bool,
     },
 }
 
@@ -64,6 +71,7 @@ impl SearchMode {
         max_concatenated: 4,
         contact_change_penalty: 50.0,
         contact_split_penalty: 50.0,
+        keep_witnessed_touches: true,
     };
 
     /// The pool construction this mode uses.
@@ -340,6 +348,7 @@ impl RecognizerParams {
             max_concatenated,
             contact_change_penalty,
             contact_split_penalty,
+            keep_witnessed_touches: _,
         } = self.mode
         {
             if !(contact_change_penalty >= 0.0 && contact_change_penalty.is_finite()) {

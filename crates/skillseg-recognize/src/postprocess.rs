@@ -1,5 +1,6 @@
 //! Final clean-up of a segmentation (§2.4.3): merge equal neighbours and fold segments shorter
-//! than the minimum skill length into their neighbours. Gripper skills are never changed.
+//! than the minimum skill length into their neighbours. Gripper skills are never changed, and
+//! a caller may keep other short runs too (see [`fold_short_runs`]).
 
 use skillseg_core::LabelRun;
 use std::ops::Range;
@@ -23,18 +24,21 @@ pub fn merge_equal_neighbours(runs: &mut Vec<LabelRun>) {
 /// second half the run after. A gripper neighbour takes nothing (gripper skills are exact), so
 /// the other neighbour takes the whole run; a run with no mergeable neighbour stays.
 ///
-/// `duration` gives the length in seconds of a range of samples. The shortest offending run is
-/// folded first, so the outcome does not depend on the order of the runs.
+/// `duration` gives the length in seconds of a range of samples; a run for which `keep` is true
+/// is never folded, though it takes its share of a folded neighbour. The shortest offending run
+/// is folded first, so the outcome does not depend on the order of the runs.
 pub fn fold_short_runs(
     runs: &mut Vec<LabelRun>,
     min_duration: f64,
     duration: &dyn Fn(Range<usize>) -> f64,
+    keep: &dyn Fn(&LabelRun) -> bool,
 ) {
     merge_equal_neighbours(runs);
     loop {
         let foldable = |i: usize| {
             let mergeable = |j: Option<usize>| j.is_some_and(|j| !runs[j].label.is_gripper());
             !runs[i].label.is_gripper()
+                && !keep(&runs[i])
                 && duration(runs[i].range.clone()) < min_duration
                 && (mergeable(i.checked_sub(1))
                     || mergeable(Some(i + 1).filter(|&j| j < runs.len())))
@@ -80,7 +84,7 @@ mod tests {
     #[test]
     fn short_run_is_split_in_the_middle_into_its_neighbours() {
         let mut segmentation = runs(&[(Move, 0, 50), (Slide, 50, 60), (Press, 60, 120)]);
-        fold_short_runs(&mut segmentation, 0.4, &at_50_hz);
+        fold_short_runs(&mut segmentation, 0.4, &at_50_hz, &|_| false);
         assert_eq!(segmentation, runs(&[(Move, 0, 55), (Press, 55, 120)]));
     }
 
@@ -94,7 +98,7 @@ mod tests {
             (User, 104, 110),
             (Move, 110, 200),
         ]);
-        fold_short_runs(&mut segmentation, 0.4, &at_50_hz);
+        fold_short_runs(&mut segmentation, 0.4, &at_50_hz, &|_| false);
         assert_eq!(
             segmentation,
             runs(&[(Move, 0, 100), (Pick, 100, 104), (Move, 104, 200)])
@@ -105,7 +109,23 @@ mod tests {
     fn a_run_between_two_gripper_skills_stays() {
         let mut segmentation = runs(&[(Pick, 0, 30), (Move, 30, 35), (Place, 35, 60)]);
         let before = segmentation.clone();
-        fold_short_runs(&mut segmentation, 0.4, &at_50_hz);
+        fold_short_runs(&mut segmentation, 0.4, &at_50_hz, &|_| false);
         assert_eq!(segmentation, before);
+    }
+
+    #[test]
+    fn a_kept_run_stays_however_short_and_takes_its_share_of_a_folded_neighbour() {
+        let mut segmentation = runs(&[
+            (Move, 0, 50),
+            (User, 50, 53),
+            (Move, 53, 60),
+            (Press, 60, 120),
+        ]);
+        let touch = |run: &LabelRun| run.label == User;
+        fold_short_runs(&mut segmentation, 0.4, &at_50_hz, &touch);
+        assert_eq!(
+            segmentation,
+            runs(&[(Move, 0, 50), (User, 50, 56), (Press, 56, 120)])
+        );
     }
 }

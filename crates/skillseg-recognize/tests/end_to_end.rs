@@ -225,3 +225,66 @@ fn a_model_saved_before_the_feature_grid_and_wrench_smoothing_loads_with_their_d
     let loaded: RecognizerModel = serde_json::from_value(json).unwrap();
     assert_eq!(&loaded, &*model);
 }
+
+/// Counts the true `user` runs shorter than the minimum skill length (taps) in the held-out
+/// demonstrations and how many of them a recognised `user` run overlaps.
+fn taps_found(model: &Arc<RecognizerModel>) -> (usize, usize, usize) {
+    let min_skill_s = model.params.min_skill_s;
+    let (mut taps, mut found, mut short_user_runs) = (0, 0, 0);
+    for demo in held_out() {
+        let times = demo.demonstration.times();
+        let duration = |run: &skillseg_core::LabelRun| {
+            times
+                .get(run.range.end)
+                .copied()
+                .unwrap_or(times[run.range.end - 1])
+                - times[run.range.start]
+        };
+        let recognised = model.recognize(demo.demonstration.samples()).unwrap();
+        let predicted: Vec<_> = recognised
+            .combined
+            .iter()
+            .filter(|run| run.label == Skill::User)
+            .collect();
+        short_user_runs += predicted
+            .iter()
+            .filter(|run| duration(run) < min_skill_s)
+            .count();
+        for tap in label_runs(demo.demonstration.labels().unwrap())
+            .into_iter()
+            .filter(|run| run.label == Skill::User && duration(run) < min_skill_s)
+        {
+            taps += 1;
+            let overlaps = |run: &&&skillseg_core::LabelRun| {
+                run.range.start < tap.range.end && tap.range.start < run.range.end
+            };
+            found += usize::from(predicted.iter().any(|run| overlaps(&run)));
+        }
+    }
+    (taps, found, short_user_runs)
+}
+
+#[test]
+fn a_tap_the_force_witnesses_stays_a_user_skill_however_brief() {
+    let model = model();
+    let (taps, found, _) = taps_found(&model);
+    let mut paper_folding = (*model).clone();
+    if let skillseg_recognize::SearchMode::Exact {
+        keep_witnessed_touches,
+        ..
+    } = &mut paper_folding.params.mode
+    {
+        *keep_witnessed_touches = false;
+    }
+    let (_, found_folding, short_folding) = taps_found(&Arc::new(paper_folding));
+    assert!(taps >= 3, "the held-out teacher taps {taps} times");
+    assert!(
+        2 * found >= taps,
+        "{found} of {taps} taps recognised as user"
+    );
+    assert_eq!(short_folding, 0, "folding keeps no short run");
+    assert!(
+        found_folding < found,
+        "folding finds {found_folding} taps, keeping {found}"
+    );
+}
