@@ -108,16 +108,18 @@ impl ClassifierScorer<'_> {
     }
 }
 
-/// Seconds of symbolic contact, and of quiet free motion, in any range of a region, from
-/// prefix sums. A free sample counts as quiet in full while its contact level is below
-/// `quiet_level` (the onset band), not at all from the contact threshold (level 1) on, and in
-/// proportion between. A contact that a `place` ends counts as neither: the wrench cannot tell
-/// an object set down before its release (free motion) from a press onto it (paper §4.2.2),
-/// so there the classifier decides alone.
+/// Seconds of symbolic contact, weighed by its strength, and of quiet free motion, in any
+/// range of a region, from prefix sums. A contact sample counts its contact level (the wrench's
+/// deviation in units of the threshold) clamped to `1..=max_strength`. A free sample counts as
+/// quiet in full while its contact level is below `quiet_level` (the onset band), not at all
+/// from the contact threshold (level 1) on, and in proportion between. A contact that a `place`
+/// ends counts as neither: the wrench cannot tell an object set down before its release (free
+/// motion) from a press onto it (paper §4.2.2), so there the classifier decides alone.
 struct SymbolicEvidence {
     start: usize,
-    /// Cumulative `[contact, quiet free]` seconds.
-    cumulative: Vec<[f64; 2]>,
+    /// Cumulative `[strength-weighted contact, quiet free, contact]` seconds (the last
+    /// unweighted, a contact a `place` ends included).
+    cumulative: Vec<[f64; 3]>,
     /// Whether each sample of the region is in symbolic contact.
     in_contact: Vec<bool>,
 }
@@ -128,6 +130,7 @@ impl SymbolicEvidence {
         region: Range<usize>,
         symbolic: &[LabelRun],
         quiet_level: f64,
+        max_strength: f64,
     ) -> Self {
         let mut in_contact = vec![false; region.len()];
         let mut released = vec![false; region.len()];
@@ -148,17 +151,18 @@ impl SymbolicEvidence {
             }
         }
         let mut cumulative = Vec::with_capacity(region.len() + 1);
-        let mut total = [0.0; 2];
+        let mut total = [0.0; 3];
         cumulative.push(total);
         for (offset, (&contact, &released)) in in_contact.iter().zip(&released).enumerate() {
             let index = region.start + offset;
             let step = stretch.time(index + 1) - stretch.time(index);
+            let level = f64::from(stretch.contact_levels[index - stretch.base]);
             if contact {
+                total[2] += step;
                 if !released {
-                    total[0] += step;
+                    total[0] += step * level.clamp(1.0, max_strength);
                 }
             } else {
-                let level = f64::from(stretch.contact_levels[index - stretch.base]);
                 total[1] += step * ((1.0 - level) / (1.0 - quiet_level)).clamp(0.0, 1.0);
             }
             cumulative.push(total);
@@ -180,13 +184,23 @@ impl SymbolicEvidence {
             && self.in_contact[offset]
     }
 
-    /// Seconds of `[contact, quiet free motion]` in `range`.
+    /// Seconds of `[strength-weighted contact, quiet free motion]` in `range`.
     fn seconds(&self, range: Range<usize>) -> [f64; 2] {
+        let [weighted, quiet, _] = self.difference(range);
+        [weighted, quiet]
+    }
+
+    /// Seconds of symbolic contact in `range`, unweighted.
+    fn contact_seconds(&self, range: Range<usize>) -> f64 {
+        self.difference(range)[2]
+    }
+
+    fn difference(&self, range: Range<usize>) -> [f64; 3] {
         let (end, start) = (
             self.cumulative[range.end - self.start],
             self.cumulative[range.start - self.start],
         );
-        [end[0] - start[0], end[1] - start[1]]
+        std::array::from_fn(|k| end[k] - start[k])
     }
 }
 
@@ -229,27 +243,30 @@ pub fn combine_region(
         stretch,
         kind,
     };
-    let evidence = SymbolicEvidence::new(
-        stretch,
-        region.clone(),
-        symbolic,
-        model.params.symbolic.onset_level,
-    );
-    let (disagreement, contact_change, contact_split, keep_touches) = match mode {
+    let (disagreement, contact_change, contact_split, keep_touches, max_strength) = match mode {
         SearchMode::Exact {
             symbolic_disagreement,
             contact_change_penalty,
             contact_split_penalty,
             keep_witnessed_touches,
+            max_contact_strength,
             ..
         } => (
             symbolic_disagreement,
             contact_change_penalty,
             contact_split_penalty,
             keep_witnessed_touches,
+            max_contact_strength,
         ),
-        SearchMode::Paper => (0.0, 0.0, 0.0, false),
+        SearchMode::Paper => (0.0, 0.0, 0.0, false, 1.0),
     };
+    let evidence = SymbolicEvidence::new(
+        stretch,
+        region.clone(),
+        symbolic,
+        model.params.symbolic.onset_level,
+        max_strength,
+    );
     // Free motion counts against a contact skill as far as the wrench sat at its baseline: a
     // wrench between the onset band and the threshold may be a light contact.
     let log_prior = |range: Range<usize>| {
@@ -284,7 +301,7 @@ pub fn combine_region(
     let witnessed_touch = |run: &LabelRun| {
         keep_touches
             && run.label == Skill::User
-            && 2.0 * evidence.seconds(run.range.clone())[0] >= duration(run.range.clone())
+            && 2.0 * evidence.contact_seconds(run.range.clone()) >= duration(run.range.clone())
     };
     fold_short_runs(
         &mut runs,
@@ -333,7 +350,7 @@ mod tests {
             end_time: 1.0,
         };
         let symbolic = runs(&[(Skill::Move, 100, 106), (Skill::Contact, 106, 110)]);
-        let evidence = SymbolicEvidence::new(stretch, 100..110, &symbolic, 0.2);
+        let evidence = SymbolicEvidence::new(stretch, 100..110, &symbolic, 0.2, 1.0);
         let close =
             |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
         assert!(close(evidence.seconds(100..102), [0.0, 0.2]));
@@ -341,6 +358,29 @@ mod tests {
         assert!(close(evidence.seconds(104..106), [0.0, 0.0]));
         assert!(close(evidence.seconds(106..110), [0.4, 0.0]));
         assert!(close(evidence.seconds(100..110), [0.4, 0.3]));
+    }
+
+    #[test]
+    fn contact_weighs_by_its_strength_up_to_the_cap_and_touches_by_their_time() {
+        // Ten samples 0.1 s apart: free, then contact at 0.9, 2 and 6 thresholds.
+        let derived: Vec<DerivedSample> = (0..10).map(|k| derived_at(k as f64 * 0.1)).collect();
+        let levels = [0.0, 0.0, 0.0, 0.0, 0.9, 0.9, 2.0, 2.0, 6.0, 6.0];
+        let stretch = Stretch {
+            base: 0,
+            derived: &derived,
+            contact_levels: &levels,
+            end_time: 1.0,
+        };
+        let symbolic = runs(&[(Skill::Move, 0, 4), (Skill::Contact, 4, 10)]);
+        let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        let capped = SymbolicEvidence::new(stretch, 0..10, &symbolic, 0.2, 4.0);
+        // Never below one threshold's worth, 2 as it is, 6 capped at 4.
+        assert!(near(capped.seconds(4..6)[0], 0.2));
+        assert!(near(capped.seconds(6..8)[0], 0.4));
+        assert!(near(capped.seconds(8..10)[0], 0.8));
+        assert!(near(capped.contact_seconds(0..10), 0.6));
+        let alike = SymbolicEvidence::new(stretch, 0..10, &symbolic, 0.2, 1.0);
+        assert!(near(alike.seconds(4..10)[0], 0.6));
     }
 
     #[test]
@@ -398,13 +438,13 @@ mod tests {
             (Skill::Contact, 110, 113),
             (Skill::CloseGripper, 113, 116),
         ]);
-        let released = SymbolicEvidence::new(stretch, 100..108, &symbolic, 0.2);
+        let released = SymbolicEvidence::new(stretch, 100..108, &symbolic, 0.2, 1.0);
         let contact = |evidence: &SymbolicEvidence, range| evidence.seconds(range)[0];
         assert!((contact(&released, 100..103) - 0.3).abs() < 1e-9);
         assert_eq!(released.seconds(105..108), [0.0, 0.0]);
         // Still one unbroken contact for the boundary costs.
         assert!(released.inside_contact(106));
-        let closed = SymbolicEvidence::new(stretch, 110..113, &symbolic, 0.2);
+        let closed = SymbolicEvidence::new(stretch, 110..113, &symbolic, 0.2, 1.0);
         assert!((contact(&closed, 110..113) - 0.3).abs() < 1e-9);
     }
 
@@ -419,7 +459,7 @@ mod tests {
             end_time: 1.2,
         };
         let symbolic = runs(&[(Skill::Move, 100, 103), (Skill::Contact, 103, 112)]);
-        let evidence = SymbolicEvidence::new(stretch, 100..112, &symbolic, 0.2);
+        let evidence = SymbolicEvidence::new(stretch, 100..112, &symbolic, 0.2, 1.0);
         // In free motion, at the onset and at the region's ends: not inside.
         assert!(!evidence.inside_contact(100));
         assert!(!evidence.inside_contact(102));

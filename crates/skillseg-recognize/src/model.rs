@@ -60,7 +60,20 @@ pub enum SearchMode {
         /// written before it existed load with `false`, as the paper folds every short segment.
         #[serde(default)]
         keep_witnessed_touches: bool,
+        /// Symbolic contact counts against `move` by `symbolic_disagreement` per second times
+        /// the wrench's deviation in units of the contact threshold, at least 1 and at most
+        /// this. A wipe at 24 N, eight times a 3 N threshold, is far surer contact than a
+        /// touch at the threshold, where a tool's inertia or a sensor's drift can still read as
+        /// one; weighed alike, the classifier's vote for `move` on a contact unlike its
+        /// training data outweighed the force. 1 weighs all contact alike, as model files
+        /// written before it do.
+        #[serde(default = "no_contact_strength")]
+        max_contact_strength: f64,
     },
+}
+
+fn no_contact_strength() -> f64 {
+    1.0
 }
 
 impl SearchMode {
@@ -72,6 +85,7 @@ impl SearchMode {
         contact_change_penalty: 50.0,
         contact_split_penalty: 50.0,
         keep_witnessed_touches: true,
+        max_contact_strength: 4.0,
     };
 
     /// The pool construction this mode uses.
@@ -349,8 +363,12 @@ impl RecognizerParams {
             contact_change_penalty,
             contact_split_penalty,
             keep_witnessed_touches: _,
+            max_contact_strength,
         } = self.mode
         {
+            if !(max_contact_strength >= 1.0 && max_contact_strength.is_finite()) {
+                return bad(format!("max_contact_strength = {max_contact_strength}"));
+            }
             if !(contact_change_penalty >= 0.0 && contact_change_penalty.is_finite()) {
                 return bad(format!("contact_change_penalty = {contact_change_penalty}"));
             }
@@ -795,6 +813,18 @@ mod tests {
             ..RecognizerParams::default()
         };
         assert!(params.check().is_err(), "a wrench scale must be positive");
+        let mut params = RecognizerParams::default();
+        if let SearchMode::Exact {
+            max_contact_strength,
+            ..
+        } = &mut params.mode
+        {
+            *max_contact_strength = 0.5;
+        }
+        assert!(
+            params.check().is_err(),
+            "contact weighs at least one threshold"
+        );
     }
 
     #[test]
