@@ -336,21 +336,42 @@ mod tests {
         }
     }
 
+    /// `count` samples 0.1 s apart from time 0.
+    fn tenths(count: usize) -> Vec<DerivedSample> {
+        (0..count).map(|k| derived_at(k as f64 * 0.1)).collect()
+    }
+
+    /// The evidence over samples 0.1 s apart from index `base`, one per level, onset band 0.2.
+    fn evidence_over_tenths(
+        base: usize,
+        levels: &[f32],
+        symbolic: &[LabelRun],
+        max_strength: f64,
+    ) -> SymbolicEvidence {
+        let derived = tenths(levels.len());
+        let stretch = Stretch {
+            base,
+            derived: &derived,
+            contact_levels: levels,
+            end_time: levels.len() as f64 * 0.1,
+        };
+        SymbolicEvidence::new(
+            stretch,
+            base..base + levels.len(),
+            symbolic,
+            0.2,
+            max_strength,
+        )
+    }
+
     #[test]
     fn free_motion_counts_as_quiet_by_how_close_the_wrench_is_to_its_baseline() {
         // Ten samples 0.1 s apart from index 100: free at the baseline, free with a light
         // wrench (half-way to the threshold from the 0.2 band), free past the threshold (not
         // yet confirmed), then a symbolic contact.
-        let derived: Vec<DerivedSample> = (0..10).map(|k| derived_at(k as f64 * 0.1)).collect();
         let levels = [0.0, 0.1, 0.6, 0.6, 1.3, 1.3, 2.0, 2.0, 2.0, 2.0];
-        let stretch = Stretch {
-            base: 100,
-            derived: &derived,
-            contact_levels: &levels,
-            end_time: 1.0,
-        };
         let symbolic = runs(&[(Skill::Move, 100, 106), (Skill::Contact, 106, 110)]);
-        let evidence = SymbolicEvidence::new(stretch, 100..110, &symbolic, 0.2, 1.0);
+        let evidence = evidence_over_tenths(100, &levels, &symbolic, 1.0);
         let close =
             |a: [f64; 2], b: [f64; 2]| (a[0] - b[0]).abs() < 1e-6 && (a[1] - b[1]).abs() < 1e-6;
         assert!(close(evidence.seconds(100..102), [0.0, 0.2]));
@@ -363,23 +384,16 @@ mod tests {
     #[test]
     fn contact_weighs_by_its_strength_up_to_the_cap_and_touches_by_their_time() {
         // Ten samples 0.1 s apart: free, then contact at 0.9, 2 and 6 thresholds.
-        let derived: Vec<DerivedSample> = (0..10).map(|k| derived_at(k as f64 * 0.1)).collect();
         let levels = [0.0, 0.0, 0.0, 0.0, 0.9, 0.9, 2.0, 2.0, 6.0, 6.0];
-        let stretch = Stretch {
-            base: 0,
-            derived: &derived,
-            contact_levels: &levels,
-            end_time: 1.0,
-        };
         let symbolic = runs(&[(Skill::Move, 0, 4), (Skill::Contact, 4, 10)]);
         let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
-        let capped = SymbolicEvidence::new(stretch, 0..10, &symbolic, 0.2, 4.0);
+        let capped = evidence_over_tenths(0, &levels, &symbolic, 4.0);
         // Never below one threshold's worth, 2 as it is, 6 capped at 4.
         assert!(near(capped.seconds(4..6)[0], 0.2));
         assert!(near(capped.seconds(6..8)[0], 0.4));
         assert!(near(capped.seconds(8..10)[0], 0.8));
         assert!(near(capped.contact_seconds(0..10), 0.6));
-        let alike = SymbolicEvidence::new(stretch, 0..10, &symbolic, 0.2, 1.0);
+        let alike = evidence_over_tenths(0, &levels, &symbolic, 1.0);
         assert!(near(alike.seconds(4..10)[0], 0.6));
     }
 
@@ -422,7 +436,7 @@ mod tests {
     fn a_contact_a_place_ends_is_no_evidence_against_free_motion() {
         // A contact, free motion, then a contact that runs into a place (the object set down
         // before its release) and one that runs into closing the empty fingers.
-        let derived: Vec<DerivedSample> = (0..16).map(|k| derived_at(k as f64 * 0.1)).collect();
+        let derived = tenths(16);
         let levels = [0.0; 16];
         let stretch = Stretch {
             base: 100,
@@ -450,7 +464,7 @@ mod tests {
 
     #[test]
     fn only_boundaries_within_one_unbroken_contact_are_inside_it() {
-        let derived: Vec<DerivedSample> = (0..12).map(|k| derived_at(k as f64 * 0.1)).collect();
+        let derived = tenths(12);
         let levels = [0.0; 12];
         let stretch = Stretch {
             base: 100,
